@@ -1,0 +1,30 @@
+# Two commands a newcomer needs: `make run` and `make test`. Each creates .venv when missing.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: run test lint bench tensorboard clean
+
+$(STAMP): setup.cfg pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(PY) -m experiments.run
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+bench: $(STAMP)
+	$(PY) -m experiments.bench sim
+
+tensorboard: $(STAMP)
+	$(VENV)/bin/tensorboard --logdir outputs --logdir_spec "" 2>/dev/null || $(VENV)/bin/tensorboard --logdir .
+
+clean:
+	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache

@@ -1,0 +1,25 @@
+"""The world: layouts, the PyBullet board and ball, the Gymnasium goal env, pictures.
+
+Importing this package registers the env ids ``Labyrinth-v0`` and ``LabyrinthLocal-v0`` (the
+env module, and PyBullet with it, is imported only when an env is made).
+"""
+
+import gymnasium as gym
+
+from maze.generate import generate
+from maze.layout import LayoutError, Maze, load_maze
+
+__all__ = ["Maze", "LayoutError", "generate", "load_maze", "register_envs"]
+
+
+def register_envs() -> None:
+    """Register ``Labyrinth-v0`` and ``LabyrinthLocal-v0`` with Gymnasium (idempotent)."""
+    for env_id, entry in (
+        ("Labyrinth-v0", "maze.env:LabyrinthEnv"),
+        ("LabyrinthLocal-v0", "maze.env:LabyrinthLocalEnv"),
+    ):
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry)
+
+
+register_envs()

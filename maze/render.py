@@ -1,0 +1,185 @@
+"""Pictures of the board: top-down layout drawings with overlays, and episode videos.
+
+Everything that draws lives here (planners and controllers never plot). Drawings use matplotlib
+with the Agg backend, in world metres, so overlays (points, polylines, graphs, trajectories) are
+given in the same coordinates the rest of the code uses. The start is red and the goal green, as in
+the reference's figures 4.8-4.11.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from maze.layout import Maze  # noqa: E402
+
+WALL_COLOR = "#3b2f2f"
+FLOOR_COLOR = "#e9dcc0"
+HOLE_COLOR = "#111111"
+START_COLOR = "#d62728"
+GOAL_COLOR = "#2ca02c"
+
+
+def draw_layout(
+    ax: Axes,
+    maze: Maze,
+    start_xy=None,
+    goal_xy=None,
+    title: str | None = None,
+    hole_radius: float | None = None,
+) -> Axes:
+    """Draw walls, floor and holes of ``maze`` on ``ax`` in world metres; mark start and goal.
+
+    Args:
+        ax: matplotlib axes to draw on.
+        maze: the layout.
+        start_xy: ``(2,)`` start point in metres; default the layout's start cell, if any.
+        goal_xy: ``(2,)`` goal point in metres; default the layout's goal cell, if any.
+        title: optional axes title.
+        hole_radius: hole disc radius in metres (default 0.4 cell).
+    """
+    w, h = maze.size_m
+    img = np.where(maze.walls, 0.0, 1.0)
+    cmap = matplotlib.colors.ListedColormap([WALL_COLOR, FLOOR_COLOR])
+    ax.imshow(
+        img, cmap=cmap, vmin=0, vmax=1, extent=(-w / 2, w / 2, -h / 2, h / 2),
+        interpolation="nearest", origin="upper", zorder=0,
+    )
+    r_hole = 0.4 * maze.cell_size if hole_radius is None else hole_radius
+    for xy in maze.cell_to_world(np.argwhere(maze.holes)):
+        ax.add_patch(plt.Circle(xy, r_hole, color=HOLE_COLOR, zorder=1))
+    if start_xy is None and maze.start is not None:
+        start_xy = maze.cell_to_world(maze.start)
+    if goal_xy is None and maze.goal is not None:
+        goal_xy = maze.cell_to_world(maze.goal)
+    if start_xy is not None:
+        ax.plot(*start_xy, "o", color=START_COLOR, ms=9, mec="k", zorder=6, label="start")
+    if goal_xy is not None:
+        ax.plot(*goal_xy, "*", color=GOAL_COLOR, ms=15, mec="k", zorder=6, label="goal")
+    ax.set_xlim(-w / 2, w / 2)
+    ax.set_ylim(-h / 2, h / 2)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax
+
+
+def draw_points(ax: Axes, points, color="tab:blue", size=20.0, marker="o", label=None, zorder=4):
+    """Scatter ``(N, 2)`` world points."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    ax.scatter(pts[:, 0], pts[:, 1], s=size, c=color, marker=marker, label=label, zorder=zorder,
+               edgecolors="k", linewidths=0.4)
+    return ax
+
+
+def draw_polyline(ax: Axes, points, color="tab:blue", lw=1.5, ls="-", label=None, zorder=3,
+                  alpha=1.0):
+    """Draw an ``(N, 2)`` polyline of world points."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw, ls=ls, label=label, zorder=zorder,
+            alpha=alpha)
+    return ax
+
+
+def draw_edges(ax: Axes, nodes, edges, color="0.35", lw=0.8, zorder=2, alpha=0.8):
+    """Draw undirected edges ``(E, 2)`` between ``(N, 2)`` world nodes as line segments."""
+    from matplotlib.collections import LineCollection
+
+    nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
+    edges = np.asarray(edges, dtype=int).reshape(-1, 2)
+    if len(edges):
+        segs = np.stack([nodes[edges[:, 0]], nodes[edges[:, 1]]], axis=1)
+        ax.add_collection(LineCollection(segs, colors=color, linewidths=lw, zorder=zorder,
+                                         alpha=alpha))
+    return ax
+
+
+def new_figure(n: int = 1, size: float = 4.0, ncols: int | None = None) -> tuple[Figure, list[Axes]]:
+    """A figure with ``n`` square panels (in up to ``ncols`` columns)."""
+    ncols = min(n, ncols or n)
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(size * ncols, size * nrows), squeeze=False)
+    flat = list(axes.ravel())
+    for ax in flat[n:]:
+        ax.axis("off")
+    return fig, flat[:n]
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Save ``fig`` to ``path`` (parents created) and close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def layout_png(maze: Maze, path: str | Path, overlays: Iterable[dict] = (), title=None) -> Path:
+    """Write a top-down PNG of ``maze`` with optional overlays.
+
+    Args:
+        maze: the layout.
+        path: output file.
+        overlays: dicts ``{"kind": "points" | "polyline", "data": (N, 2), **style}`` drawn in
+            order, e.g. ``{"kind": "polyline", "data": traj, "color": "tab:blue"}``.
+        title: optional title (default the layout's name).
+    """
+    fig, (ax,) = new_figure(1, size=5)
+    draw_layout(ax, maze, title=title if title is not None else maze.name)
+    for ov in overlays:
+        ov = dict(ov)
+        kind, data = ov.pop("kind"), ov.pop("data")
+        if kind == "points":
+            draw_points(ax, data, **ov)
+        elif kind == "polyline":
+            draw_polyline(ax, data, **ov)
+        else:
+            raise ValueError(f"unknown overlay kind {kind!r} (use 'points' or 'polyline')")
+    return save_figure(fig, path)
+
+
+def figure_to_rgb(fig: Figure) -> np.ndarray:
+    """Render a matplotlib figure to an ``(H, W, 3)`` uint8 array."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: int = 25) -> Path:
+    """Write ``(H, W, 3)`` uint8 frames to an MP4 (ffmpeg, shipped by imageio-ffmpeg) or a GIF.
+
+    The format follows the suffix: ``.mp4`` or ``.gif``.
+    """
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    if not len(frames):
+        raise ValueError(f"{path}: no frames to write")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    suffix = path.suffix.lower()
+    if suffix == ".mp4":
+        # H.264 wants even frame sizes; pad by one pixel where needed.
+        def even(f):
+            h, w = f.shape[:2]
+            return np.pad(f, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+
+        with imageio.get_writer(path, fps=fps, codec="libx264", quality=6,
+                                macro_block_size=1) as writer:
+            for f in frames:
+                writer.append_data(even(np.asarray(f, dtype=np.uint8)))
+    elif suffix == ".gif":
+        imageio.mimsave(path, [np.asarray(f, dtype=np.uint8) for f in frames],
+                        duration=1.0 / fps, loop=0)
+    else:
+        raise ValueError(f"{path}: unknown video format {suffix!r} (use .mp4 or .gif)")
+    return path
