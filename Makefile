@@ -12,7 +12,7 @@ $(STAMP): setup.cfg pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(PY) -m experiments.run
+	$(PY) -m experiments.run +planner=convex
 
 test: $(STAMP)
 	$(PY) -m pytest -q

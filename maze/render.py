@@ -183,3 +183,95 @@ def write_video(frames: Sequence[np.ndarray], path: str | Path, fps: int = 25) -
     else:
         raise ValueError(f"{path}: unknown video format {suffix!r} (use .mp4 or .gif)")
     return path
+
+
+# --- waypoint graphs ---
+# Drawings of planners.WaypointGraph objects in the spirit of the reference's figures 4.1-4.6:
+# regions outlined in red, centres dark green, gateways light green, attraction points cyan,
+# samples / cells / fixations blue, and a planned path on top. The graph is duck-typed (nodes,
+# edges, kinds, regions, cspace) so this module still imports nothing from planners.
+
+NODE_STYLES = {
+    "centre": dict(color="#1b7f3b", size=28.0, marker="o"),
+    "gateway": dict(color="#9be29b", size=18.0, marker="D"),
+    "attraction": dict(color="#00d5e0", size=34.0, marker="o"),
+    "sample": dict(color="#4c72b0", size=10.0, marker="o"),
+    "cell": dict(color="#4c72b0", size=6.0, marker="s"),
+    "fixation": dict(color="#8e44ad", size=22.0, marker="o"),
+}
+
+
+def _region_outlines(graph) -> list[np.ndarray]:
+    """World-metre polygons outlining each region of ``graph`` (pixels of its C-space)."""
+    import cv2
+
+    cs = graph.cspace
+    out = []
+    for pix in graph.regions:
+        if not len(pix):
+            continue
+        lo = pix.min(axis=0)
+        hi = pix.max(axis=0)
+        mask = np.zeros((hi[0] - lo[0] + 3, hi[1] - lo[1] + 3), dtype=np.uint8)
+        mask[pix[:, 0] - lo[0] + 1, pix[:, 1] - lo[1] + 1] = 1
+        # Upsample x2 so the contour runs along pixel edges rather than through pixel centres.
+        big = np.kron(mask, np.ones((2, 2), dtype=np.uint8))
+        contours, _ = cv2.findContours(big, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        for cnt in contours:
+            xy = cnt.reshape(-1, 2).astype(float)
+            rc = np.stack([xy[:, 1], xy[:, 0]], axis=1) / 2.0 + lo - 1 + 0.25
+            poly = cs.to_world(rc)
+            out.append(np.vstack([poly, poly[:1]]))
+    return out
+
+
+def draw_graph(ax: Axes, graph, maze: Maze | None = None, path=None, show_regions: bool = True,
+               show_edges: bool = True, title: str | None = None, path_color: str = "#ff7f0e",
+               legend: bool = False) -> Axes:
+    """Draw a waypoint graph (and optionally the layout and a planned path) on ``ax``.
+
+    Args:
+        ax: matplotlib axes.
+        graph: a ``planners.WaypointGraph``.
+        maze: layout drawn underneath (default: none, e.g. when already drawn).
+        path: ``(K, 2)`` world points of a planned path, drawn on top.
+        show_regions: outline the graph's regions (red, as in reference figure 4.2).
+        show_edges: draw the edges.
+        title: axes title.
+        path_color: colour of the path.
+        legend: add a legend of node kinds.
+    """
+    if maze is not None:
+        start = path[0] if path is not None and len(path) else None
+        goal = path[-1] if path is not None and len(path) else None
+        draw_layout(ax, maze, start_xy=start, goal_xy=goal, title=title)
+    elif title:
+        ax.set_title(title, fontsize=10)
+    if show_regions:
+        for poly in _region_outlines(graph):
+            ax.plot(poly[:, 0], poly[:, 1], color="#d62728", lw=0.6, zorder=1.5, alpha=0.8)
+    if show_edges and len(graph.edges):
+        lw = 0.8 if len(graph.nodes) < 500 else 0.4
+        draw_edges(ax, graph.nodes, graph.edges, color="0.25", lw=lw, zorder=2)
+    kinds = np.asarray(graph.kinds)
+    small = len(graph.nodes) > 500
+    for kind, style in NODE_STYLES.items():
+        sel = kinds == kind
+        if sel.any():
+            st = dict(style)
+            if small:
+                st["size"] = st["size"] / 3
+            draw_points(ax, graph.nodes[sel], label=f"{kind} ({int(sel.sum())})", zorder=4, **st)
+    if path is not None and len(path):
+        draw_polyline(ax, path, color=path_color, lw=2.0, zorder=5, label="plan")
+    if legend:
+        ax.legend(loc="lower left", fontsize=6, framealpha=0.8)
+    return ax
+
+
+def graph_png(graph, maze: Maze, path_file: str | Path, planned=None, title=None) -> Path:
+    """Write a PNG of ``graph`` over ``maze`` with an optional planned ``(K, 2)`` path."""
+    fig, (ax,) = new_figure(1, size=6)
+    name = title if title is not None else f"{graph.name} on {maze.name}"
+    draw_graph(ax, graph, maze, path=planned, title=name, legend=True)
+    return save_figure(fig, path_file)

@@ -1,0 +1,2 @@
+name: classic
+path: null

@@ -1,0 +1,2 @@
+name: holes
+path: null

@@ -1,0 +1,2 @@
+name: large
+path: null

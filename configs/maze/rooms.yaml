@@ -1,0 +1,2 @@
+name: rooms
+path: null

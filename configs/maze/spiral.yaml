@@ -1,0 +1,2 @@
+name: spiral
+path: null

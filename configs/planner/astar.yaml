@@ -1,0 +1,2 @@
+# planners.build('astar', maze, **params): parameters of the astar planner
+name: astar

@@ -1,0 +1,2 @@
+# planners.build('convex', maze, **params): parameters of the convex planner
+name: convex

@@ -1,0 +1,2 @@
+# planners.build('floodfill', maze, **params): parameters of the floodfill planner
+name: floodfill

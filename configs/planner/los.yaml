@@ -1,0 +1,2 @@
+# planners.build('los', maze, **params): parameters of the los planner
+name: los

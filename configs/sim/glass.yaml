@@ -1,0 +1,5 @@
+# Ball preset: 16 mm glass marble, bouncier.
+ball: glass
+actuator: pid        # pid: the board's internal PID tracks the command; direct: joint servo
+max_tilt_deg: 5.0    # tilt of a full-scale action, degrees (mechanical limit 10)
+board: {}            # extra maze.board.Board arguments (pid_gains, substeps, max_speed, ...)

@@ -1,0 +1,96 @@
+"""The low level: (observation, target) -> tilt action, and plan following.
+
+Every controller has ``reset(obs)`` and ``act(obs, target_xy) -> action`` in ``[-1, 1]^2``::
+
+    from controllers import make_controller, PlanFollower
+    c = make_controller("mpc", env=env)
+    f = PlanFollower(maze=m, planner="convex", low=c)
+
+Controllers (reference, section 4.2): ``direction`` (4.2.1), ``knn`` (4.2.2), ``pid`` (4.2.3),
+``mpc`` (an LQR on an identified model, the low-velocity arrival asked for in 5.3) and ``ddpg``
+(4.2.4, a trained policy).
+"""
+
+from __future__ import annotations
+
+import inspect
+
+from controllers.base import Controller, Physics, State, read_state
+from controllers.ddpg import DdpgController, MissingCheckpoint
+from controllers.direction import DirectionController
+from controllers.follow import PlanFollower
+from controllers.knn import ClusterLookup, KnnController, PidController
+from controllers.mpc import MpcController
+
+CONTROLLERS: dict[str, type[Controller]] = {
+    "direction": DirectionController,
+    "knn": KnnController,
+    "pid": PidController,
+    "mpc": MpcController,
+    "ddpg": DdpgController,
+}
+
+
+def available() -> list[str]:
+    """Names accepted by :func:`make_controller`."""
+    return list(CONTROLLERS)
+
+
+def _param_names(cls: type) -> set[str]:
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        if klass is Controller or klass is object:
+            continue
+        sig = inspect.signature(klass.__init__)
+        names |= {n for n, p in sig.parameters.items()
+                  if n not in ("self", "physics") and p.kind is not p.VAR_KEYWORD}
+        if not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+            break
+    return names
+
+
+def make_controller(name: str, env=None, physics: Physics | None = None, **params) -> Controller:
+    """Build a low-level controller by name.
+
+    Args:
+        name: one of :func:`available`.
+        env: a ``maze.env`` environment; its board's physics (ball, actuator, dt, full-scale
+            tilt) are what the controller acts on and learns for.
+        physics: the physics directly, instead of ``env`` (default: the steel ball on the default
+            board).
+        **params: the controller's own parameters.
+
+    Raises:
+        ValueError: an unknown name (the known ones listed) or unknown parameters (named).
+    """
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+    cls = CONTROLLERS[name]
+    unknown = sorted(set(params) - _param_names(cls))
+    if unknown:
+        raise ValueError(
+            f"unknown parameter(s) {', '.join(unknown)} for controller {name!r}; "
+            f"known: {', '.join(sorted(_param_names(cls)))}"
+        )
+    if physics is None:
+        physics = Physics.of_env(env) if env is not None else Physics.default()
+    return cls(physics, **params)
+
+
+__all__ = [
+    "CONTROLLERS",
+    "ClusterLookup",
+    "Controller",
+    "DdpgController",
+    "DirectionController",
+    "KnnController",
+    "MissingCheckpoint",
+    "MpcController",
+    "Physics",
+    "PidController",
+    "PlanFollower",
+    "State",
+    "available",
+    "make_controller",
+    "read_state",
+]

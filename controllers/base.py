@@ -1,0 +1,175 @@
+"""What every low-level controller shares: the interface, the physics it runs on, the state read
+from an observation.
+
+A controller turns an observation of the env (``maze.env``) and a target point into a tilt action
+in ``[-1, 1]^2``. It sees only what the observation holds (reference, section 4.2.4): the last four
+ball positions and board tilts. Velocity and acceleration are therefore estimated by finite
+differences of the position history, as a controller on the real board would from camera frames.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+HISTORY = 4  # positions / tilts in the observation vector (maze.env)
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The physical parameters a model-based controller learns for: ball, actuator, timing.
+
+    Attributes:
+        ball: ball preset values (``maze.board.BallSpec`` fields: mass kg, radius m, ...).
+        actuator: ``"pid"`` or ``"direct"`` (``maze.board.Board``).
+        pid_gains: ``(kp, ki, kd)`` of the board's ``pid`` actuator.
+        max_speed: joint speed limit, rad/s.
+        max_torque: joint torque limit, N m.
+        dt: control period, s.
+        substeps: physics substeps per control period.
+        max_angle: mechanical tilt limit, rad.
+        max_tilt: tilt of a full-scale action, rad (the env's ``max_tilt``).
+    """
+
+    ball: tuple[tuple[str, float], ...]
+    actuator: str = "pid"
+    pid_gains: tuple[float, float, float] = (40.0, 20.0, 0.0)
+    max_speed: float = 2.0
+    max_torque: float = 5.0
+    dt: float = 0.01
+    substeps: int = 4
+    max_angle: float = math.radians(10.0)
+    max_tilt: float = math.radians(5.0)
+
+    @classmethod
+    def of_env(cls, env) -> Physics:
+        """The physics of a ``maze.env`` environment (wrapped or not)."""
+        base = env.unwrapped
+        b = base.board
+        return cls(
+            ball=tuple(sorted(dataclasses.asdict(b.ball).items())),
+            actuator=b.actuator,
+            pid_gains=tuple(float(g) for g in b.pid_gains),
+            max_speed=float(b.max_speed),
+            max_torque=float(b.max_torque),
+            dt=float(b.dt),
+            substeps=int(b.substeps),
+            max_angle=float(b.max_angle),
+            max_tilt=float(base.max_tilt),
+        )
+
+    @classmethod
+    def default(cls, ball: str = "steel", **kwargs) -> Physics:
+        """The board's defaults with a ball preset (no env needed)."""
+        from maze.board import BALLS
+
+        return cls(ball=tuple(sorted(dataclasses.asdict(BALLS[ball]).items())), **kwargs)
+
+    @property
+    def ball_dict(self) -> dict[str, float]:
+        return dict(self.ball)
+
+    @property
+    def radius(self) -> float:
+        """Ball radius, m."""
+        return float(self.ball_dict["radius"])
+
+    def board_kwargs(self) -> dict:
+        """Keyword arguments that build a ``maze.board.Board`` with these physics."""
+        from maze.board import BallSpec
+
+        return {
+            "ball": BallSpec(**self.ball_dict), "actuator": self.actuator,
+            "pid_gains": self.pid_gains, "max_speed": self.max_speed,
+            "max_torque": self.max_torque, "dt": self.dt, "substeps": self.substeps,
+            "max_angle_deg": math.degrees(self.max_angle),
+        }
+
+    def key(self, **extra) -> str:
+        """A short hash of the physics that shape the ball's response (not ``max_tilt``), plus
+        ``extra`` values (e.g. the sampling plan)."""
+        fields = dataclasses.asdict(self)
+        fields.pop("max_tilt")
+        fields["ball"] = dict(self.ball)
+        fields.update(extra)
+        text = json.dumps(fields, sort_keys=True, default=float)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class State:
+    """The ball and board state read from one observation vector.
+
+    Attributes:
+        pos: ``(2,)`` ball centre, m.
+        vel: ``(2,)`` ball velocity, m/s (second-order backward difference of positions).
+        acc: ``(2,)`` ball acceleration, m/s^2 (second difference; lags one step).
+        tilt: ``(2,)`` board tilt, rad.
+        tilt_rate: ``(2,)`` board tilt rate, rad/s (backward difference).
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    tilt: np.ndarray
+    tilt_rate: np.ndarray
+
+
+def read_state(observation: np.ndarray, dt: float) -> State:
+    """Estimate the state from an env observation vector (``obs["observation"]``).
+
+    Args:
+        observation: ``(16 + map,)`` float vector, positions ``[0:8]`` and tilts ``[8:16]``,
+            oldest first.
+        dt: time between observations, s.
+    """
+    v = np.asarray(observation, dtype=np.float64).reshape(-1)
+    if v.shape[0] < 4 * HISTORY:
+        raise ValueError(f"observation has {v.shape[0]} entries, expected at least {4 * HISTORY}")
+    p = v[: 2 * HISTORY].reshape(HISTORY, 2)
+    t = v[2 * HISTORY : 4 * HISTORY].reshape(HISTORY, 2)
+    # (3 p_t - 4 p_{t-1} + p_{t-2}) / 2dt is exact for constant acceleration: no half-step lag.
+    vel = (3.0 * p[-1] - 4.0 * p[-2] + p[-3]) / (2.0 * dt)
+    acc = (p[-1] - 2.0 * p[-2] + p[-3]) / dt**2
+    return State(pos=p[-1], vel=vel, acc=acc, tilt=t[-1], tilt_rate=(t[-1] - t[-2]) / dt)
+
+
+class Controller:
+    """Base of the low-level controllers: ``reset(obs)`` then ``act(obs, target_xy)`` each step.
+
+    Args:
+        physics: the physics the controller acts on (dt and the action's full-scale tilt).
+    """
+
+    name = "base"
+
+    def __init__(self, physics: Physics) -> None:
+        self.physics = physics
+        self.dt = physics.dt
+        self.max_tilt = physics.max_tilt
+
+    def reset(self, obs: dict) -> None:
+        """Start of an episode (or after the ball was moved): forget internal state."""
+
+    def act(self, obs: dict, target_xy) -> np.ndarray:
+        """The action ``(2,)`` float32 in ``[-1, 1]`` that heads for ``target_xy`` (m)."""
+        raise NotImplementedError
+
+    def tilt_to_action(self, tilt) -> np.ndarray:
+        """A commanded tilt ``(2,)`` in rad as an action in ``[-1, 1]``."""
+        return np.clip(np.asarray(tilt, dtype=np.float64) / self.max_tilt, -1.0, 1.0).astype(
+            np.float32
+        )
+
+    @staticmethod
+    def target(target_xy) -> np.ndarray:
+        t = np.asarray(target_xy, dtype=np.float64).reshape(-1)
+        if t.shape != (2,) or not np.isfinite(t).all():
+            raise ValueError(
+                f"target_xy must be a finite (x, y) point in metres, got {target_xy!r}")
+        return t

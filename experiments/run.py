@@ -1,0 +1,308 @@
+"""The main run: ``python -m experiments.run [maze=...] [controller=...] [sim=...] [+planner=...]``.
+
+Builds the layout, the env (ball preset and actuator from ``sim``), the low-level controller and,
+with ``+planner=<name>``, the planner's waypoint graph; runs ``episodes`` episodes with a plan
+follower and writes into the run directory:
+
+- ``metrics.json``: per episode success, time to goal (simulated s), path length (m), wall hits,
+  replans, falls, arrival speed (m/s), planner stats; and a summary;
+- ``trajectory.png``: planned path, waypoints and executed path over the layout (start red, goal
+  green), one panel per episode, as in the reference's figures 4.8, 4.10 and 4.11;
+- ``episode.mp4`` with ``video=true``;
+- TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under ``tb/``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+log = logging.getLogger(__name__)
+
+VIDEO_EVERY = 4  # env steps per video frame
+VIDEO_FPS = 25  # real time at dt = 0.01 s
+
+
+def load_layout(cfg_maze: DictConfig):
+    """The layout of a ``maze`` config group entry (``name`` and optional ``path``)."""
+    from maze import Maze
+
+    path = cfg_maze.get("path")
+    if path:
+        return Maze.from_file(hydra.utils.to_absolute_path(str(path)))
+    return Maze.named(str(cfg_maze.name))
+
+
+def build_env(cfg: DictConfig, maze):
+    """The ``Labyrinth-v0`` env of the ``sim`` config (plain arguments only)."""
+    import gymnasium as gym
+
+    import maze as _maze  # noqa: F401  (registers the env ids)
+
+    sim = cfg.sim
+    return gym.make(
+        "Labyrinth-v0", maze=maze, ball=str(sim.ball), actuator=str(sim.actuator),
+        max_tilt_deg=float(sim.max_tilt_deg), max_steps=int(cfg.max_steps),
+        goal_tolerance=float(cfg.goal_tolerance),
+        render_mode="rgb_array" if cfg.get("video") else None,
+        render_size=(int(cfg.get("video_size", 256)),) * 2,
+        board_kwargs=_plain(sim.get("board")),
+    )
+
+
+def build_graph(cfg: DictConfig, maze, ball_radius: float):
+    """The planner's waypoint graph, or None without ``+planner``."""
+    if cfg.get("planner") is None:
+        return None
+    import planners
+
+    params = OmegaConf.to_container(cfg.planner, resolve=True)
+    name = params.pop("name")
+    known = planners.available()
+    if name not in known:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(known)}")
+    # The ball centre keeps its radius plus 1 mm from walls, but never more than a corridor allows.
+    default = min(ball_radius + 0.001, 0.45 * maze.cell_size)
+    clearance = float(params.pop("clearance", None) or default)
+    return planners.build(name, maze, clearance=clearance, seed=int(cfg.seed), **params)
+
+
+def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: bool) -> dict | None:
+    if not random_start_goal and maze.start is not None and maze.goal is not None:
+        return None
+    free = maze.cell_to_world(maze.free_cells())
+    i, j = rng.choice(len(free), size=2, replace=False)
+    return {"start": free[i], "goal": free[j]}
+
+
+def run_episode(env, follower, options: dict | None, seed: int,
+                video: bool = False) -> tuple[dict[str, Any], list[np.ndarray]]:
+    """One episode of the follower; returns its metrics and video frames."""
+    import planners
+
+    obs, info = env.reset(seed=seed, options=options)
+    base = env.unwrapped
+    rec: dict[str, Any] = {
+        "start": [float(v) for v in base.start], "goal": [float(v) for v in base.goal],
+        "success": False, "time_to_goal_s": None, "steps": 0, "path_length_m": 0.0,
+        "wall_hits": 0, "replans": 0, "falls": 0, "arrival_speed_mps": None, "reason": None,
+    }
+    try:
+        follower.reset(obs)
+    except (planners.NoPath, ValueError) as exc:
+        rec["reason"] = f"no plan: {exc}"
+        return rec, []
+    frames = [env.render()] if video else []
+    info: dict | None = None
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action = follower.act(obs, info)
+        obs, _, terminated, truncated, info = env.step(action)
+        if video and info["steps"] % VIDEO_EVERY == 0:
+            frames.append(env.render())
+    ex = np.vstack([follower.executed, np.asarray(obs["achieved_goal"], float)[None]])
+    rec.update(
+        success=bool(info["is_success"]), steps=int(info["steps"]),
+        path_length_m=float(np.linalg.norm(np.diff(ex, axis=0), axis=1).sum()),
+        wall_hits=int(info["collisions"]), replans=int(follower.replans),
+        falls=int(info["fell"] or info["hole"]),
+        planned_length_m=float(np.linalg.norm(np.diff(follower.paths[0], axis=0), axis=1).sum()),
+        waypoints=int(len(follower.paths[0])), replan_reasons=list(follower.replan_reasons),
+    )
+    if rec["success"]:
+        rec["time_to_goal_s"] = info["steps"] * base.dt
+        rec["arrival_speed_mps"] = float(info["speed"])
+    else:
+        rec["reason"] = "fell" if info["fell"] else "hole" if info["hole"] else "time limit"
+    return rec, frames
+
+
+def summarize(episodes: list[dict]) -> dict[str, Any]:
+    """Success rate, medians over successful episodes, totals."""
+    ok = [e for e in episodes if e["success"]]
+
+    def median(key: str) -> float | None:
+        vals = [e[key] for e in ok if e[key] is not None]
+        return float(np.median(vals)) if vals else None
+
+    return {
+        "episodes": len(episodes),
+        "success_rate": float(np.mean([e["success"] for e in episodes])) if episodes else 0.0,
+        "median_time_to_goal_s": median("time_to_goal_s"),
+        "median_path_length_m": median("path_length_m"),
+        "median_arrival_speed_mps": median("arrival_speed_mps"),
+        "wall_hits": int(sum(e["wall_hits"] for e in episodes)),
+        "replans": int(sum(e["replans"] for e in episodes)),
+        "falls": int(sum(e["falls"] for e in episodes)),
+        "failures": [e["reason"] for e in episodes if not e["success"]],
+    }
+
+
+def draw_trajectories(path: Path, maze, graph, episodes: list[dict], tracks: list[dict]) -> Path:
+    """``trajectory.png``: per episode, graph, plan, waypoints and executed path."""
+    from maze import render
+
+    fig, axes = render.new_figure(len(tracks), size=4.5, ncols=min(3, len(tracks)))
+    for ax, ep, tr in zip(axes, episodes, tracks, strict=True):
+        status = "ok" if ep["success"] else (ep["reason"] or "failed")
+        title = f"{maze.name}: episode {ep['episode']} ({status})"
+        render.draw_layout(ax, maze, start_xy=ep["start"], goal_xy=ep["goal"], title=title)
+        if graph is not None:
+            if hasattr(render, "draw_graph"):
+                render.draw_graph(ax, graph)
+            else:
+                render.draw_edges(ax, graph.nodes, graph.edges, color="0.6", lw=0.5)
+        for k, plan in enumerate(tr["paths"]):
+            first = k == 0
+            render.draw_polyline(ax, plan, color="tab:orange", lw=1.5 if first else 0.8,
+                                 ls="--", alpha=1.0 if first else 0.6,
+                                 label="plan" if first else None)
+            render.draw_points(ax, plan[1:-1], color="tab:orange", size=18,
+                               label="waypoints" if first else None)
+        if len(tr["executed"]):
+            render.draw_polyline(ax, tr["executed"], color="tab:blue", lw=1.2, label="ball")
+        ax.legend(loc="lower left", fontsize=6, framealpha=0.7)
+    return render.save_figure(fig, path)
+
+
+def _print_table(rows: list[dict], summary: dict) -> None:
+    head = f"{'ep':>3} {'success':>7} {'time_s':>7} {'path_m':>7} {'hits':>5} {'replans':>7} " \
+           f"{'falls':>5} {'arr_mps':>7}  reason"
+    print(head)
+    print("-" * len(head))
+
+    def f(v, fmt):
+        return format(v, fmt) if v is not None else "-"
+
+    for e in rows:
+        print(f"{e['episode']:>3} {str(e['success']):>7} {f(e['time_to_goal_s'], '7.2f')} "
+              f"{e['path_length_m']:7.3f} {e['wall_hits']:5d} {e['replans']:7d} {e['falls']:5d} "
+              f"{f(e['arrival_speed_mps'], '7.3f')}  {e['reason'] or ''}")
+    print(f"success {summary['success_rate']:.0%}, median time to goal "
+          f"{f(summary['median_time_to_goal_s'], '.2f')} s, wall hits {summary['wall_hits']}, "
+          f"replans {summary['replans']}, falls {summary['falls']}")
+
+
+def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True) -> dict:
+    """Run the episodes of ``cfg``; write metrics, pictures and scalars into ``out_dir``.
+
+    Args:
+        cfg: a composed ``run`` config.
+        out_dir: output folder; default Hydra's run directory.
+        verbose: print the summary table and where the files are.
+
+    Returns:
+        The ``metrics.json`` content: ``config``, ``planner``, ``episodes`` and ``summary``.
+    """
+    from torch.utils.tensorboard import SummaryWriter
+    from tqdm.auto import tqdm
+
+    from controllers import PlanFollower, make_controller
+
+    if out_dir is None:
+        from hydra.core.hydra_config import HydraConfig
+
+        out_dir = HydraConfig.get().runtime.output_dir
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    seed = int(cfg.seed)
+    maze = load_layout(cfg.maze)
+    env = build_env(cfg, maze)
+    try:
+        ctl_params = OmegaConf.to_container(cfg.controller, resolve=True)
+        ctl_name = ctl_params.pop("name")
+        t0 = time.perf_counter()
+        low = make_controller(ctl_name, env=env, **ctl_params)
+        ctl_time = time.perf_counter() - t0
+        radius = low.physics.radius
+        t0 = time.perf_counter()
+        graph = build_graph(cfg, maze, radius)
+        planner_info = None
+        if graph is not None:
+            planner_info = {"name": str(cfg.planner.name), "nodes": int(len(graph.nodes)),
+                            "edges": int(len(graph.edges)), "build_s": time.perf_counter() - t0,
+                            "stats": json.loads(json.dumps(graph.stats, default=float))}
+        follow = _plain(cfg.get("follow"))
+        follower = PlanFollower(maze=maze, planner=graph, low=low,
+                                goal_tolerance=float(cfg.goal_tolerance), **follow)
+        rng = np.random.default_rng(seed)
+        writer = SummaryWriter(str(out / "tb"))
+        writer.add_text("run/config", "```\n" + OmegaConf.to_yaml(cfg) + "\n```")
+        episodes, tracks, frames = [], [], []
+        bar = tqdm(range(int(cfg.episodes)), desc=f"{maze.name}/{ctl_name}",
+                   disable=not cfg.get("progress", True), leave=False)
+        for i in bar:
+            options = _episode_options(env, maze, rng, bool(cfg.random_start_goal))
+            want_video = bool(cfg.get("video")) and i == 0
+            rec, ep_frames = run_episode(env, follower, options, seed + i, video=want_video)
+            rec["episode"] = i
+            episodes.append(rec)
+            tracks.append({"paths": list(follower.paths), "executed": follower.executed})
+            frames += ep_frames
+            for key in ("success", "wall_hits", "replans", "falls", "path_length_m"):
+                writer.add_scalar(f"run/{key}", float(rec[key]), i)
+            for key in ("time_to_goal_s", "arrival_speed_mps"):
+                if rec[key] is not None:
+                    writer.add_scalar(f"run/{key}", rec[key], i)
+            bar.set_postfix(success=rec["success"])
+        summary = summarize(episodes)
+        for key, value in summary.items():
+            if isinstance(value, int | float) and value is not None:
+                writer.add_scalar(f"eval/{key}", float(value), 0)
+        writer.close()
+    finally:
+        env.close()
+    result = {
+        "config": OmegaConf.to_container(cfg, resolve=True),
+        "layout": maze.name, "controller": ctl_name, "controller_setup_s": ctl_time,
+        "planner": planner_info, "episodes": episodes, "summary": summary,
+    }
+    (out / "metrics.json").write_text(json.dumps(result, indent=2, default=_json_default))
+    picture = draw_trajectories(out / "trajectory.png", maze, graph, episodes, tracks)
+    video_path = None
+    if frames:
+        from maze.render import write_video
+
+        video_path = write_video(frames, out / "episode.mp4", fps=VIDEO_FPS)
+    if verbose:
+        print(f"{maze.name} | controller {ctl_name} | planner "
+              f"{planner_info['name'] if planner_info else 'none (flat)'} | sim {cfg.sim.ball}")
+        _print_table(episodes, summary)
+        print(f"metrics:    {out / 'metrics.json'}")
+        print(f"trajectory: {picture}")
+        if video_path is not None:
+            print(f"video:      {video_path}")
+        print(f"tensorboard --logdir {out / 'tb'}")
+    return result
+
+
+def _plain(node) -> dict:
+    """A config mapping (or None) as a plain dict."""
+    return {} if node is None else dict(OmegaConf.to_container(node, resolve=True))
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return str(value)
+
+
+@hydra.main(version_base="1.3", config_path="../configs", config_name="run")
+def main(cfg: DictConfig) -> None:
+    run(cfg)
+
+
+if __name__ == "__main__":
+    main()

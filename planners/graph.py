@@ -1,0 +1,275 @@
+"""The waypoint graph every planner builds, and path queries on it.
+
+Reference, section 4.1.1: the map's connectivity is kept as an undirected graph whose vertices
+are points on the board; a query joins the start and the goal to the nearest vertices they can
+reach directly (inside the fovea where the planner has one) and searches the graph (Dijkstra).
+Here edges carry their Euclidean length, so the returned path is the shortest one in the graph.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from maze.layout import Maze
+from planners.cspace import CSpace
+
+logger = logging.getLogger(__name__)
+
+KINDS = ("centre", "gateway", "attraction", "sample", "cell", "fixation")
+_ATTACH_K = 16  # nearest nodes tried first when joining a query point to the graph
+
+
+class NoPath(RuntimeError):
+    """The goal cannot be reached from the start through the graph."""
+
+
+class WaypointGraph:
+    """Waypoints in world metres, undirected edges, and the C-space they were built on.
+
+    Args:
+        cspace: the configuration space (line-of-sight checks at query time).
+        nodes: ``(N, 2)`` float world coordinates, metres.
+        edges: ``(E, 2)`` int node indices (undirected; duplicates and self-loops are dropped).
+        kinds: ``N`` node kinds, each one of :data:`KINDS`.
+        name: the planner's name.
+        stats: ``build_time_s``, ``foveal_steps`` (where it applies), ``regions``, ...
+        regions: optional list of ``(M, 2)`` int ``(row, col)`` pixels of the C-space raster,
+            one array per region, for drawing.
+        fovea: side of the square fovea in metres, or None; queries then join start and goal
+            only to nodes inside the fovea around them.
+        search: ``"dijkstra"`` or ``"astar"`` (grid graphs searched with the octile heuristic).
+    """
+
+    def __init__(
+        self, cspace: CSpace, nodes, edges, kinds, name: str = "graph",
+        stats: dict | None = None, regions: list[np.ndarray] | None = None,
+        fovea: float | None = None, search: str = "dijkstra",
+    ) -> None:
+        self.cspace = cspace
+        self.nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
+        e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        e = np.sort(e, axis=1)
+        e = e[e[:, 0] != e[:, 1]]
+        self.edges = np.unique(e, axis=0) if len(e) else e
+        if len(self.edges) and (self.edges.min() < 0 or self.edges.max() >= len(self.nodes)):
+            raise ValueError(f"edge index out of range for {len(self.nodes)} nodes")
+        self.kinds = [str(k) for k in kinds]
+        if len(self.kinds) != len(self.nodes):
+            raise ValueError(f"{len(self.kinds)} kinds for {len(self.nodes)} nodes")
+        unknown = sorted(set(self.kinds) - set(KINDS))
+        if unknown:
+            raise ValueError(f"unknown node kind(s) {unknown}; known: {', '.join(KINDS)}")
+        if search not in ("dijkstra", "astar"):
+            raise ValueError(f"search must be 'dijkstra' or 'astar', got {search!r}")
+        self.name = name
+        self.stats = dict(stats or {})
+        self.regions = [np.asarray(r, dtype=np.int32).reshape(-1, 2) for r in (regions or [])]
+        self.fovea = None if fovea is None else float(fovea)
+        self.search = search
+        self._tree = cKDTree(self.nodes) if len(self.nodes) else None
+        self._adj = None
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def lengths(self) -> np.ndarray:
+        """``(E,)`` Euclidean edge lengths, metres."""
+        return np.linalg.norm(self.nodes[self.edges[:, 0]] - self.nodes[self.edges[:, 1]], axis=1)
+
+    def __repr__(self) -> str:
+        return f"WaypointGraph({self.name!r}, {len(self.nodes)} nodes, {len(self.edges)} edges)"
+
+    def _adjacency(self):
+        if self._adj is None:
+            n = len(self.nodes)
+            w = np.maximum(self.lengths, 1e-12)
+            i, j = self.edges[:, 0], self.edges[:, 1]
+            self._adj = coo_matrix(
+                (np.r_[w, w], (np.r_[i, j], np.r_[j, i])), shape=(n, n)).tocsr()
+        return self._adj
+
+    # ------------------------------------------------------------------ queries
+    def check_point(self, xy, what: str) -> np.ndarray:
+        """Validate a query point: on the board and not inside a wall or a hole.
+
+        Returns:
+            ``(2,)`` float, the point itself.
+
+        Raises:
+            ValueError: naming ``what`` and the problem.
+        """
+        p = np.asarray(xy, dtype=float).reshape(-1)
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"{what} must be a finite (x, y) point in metres, got {xy!r}")
+        m = self.cspace.maze
+        if not m.contains(p):
+            w, h = m.size_m
+            raise ValueError(
+                f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is outside the board "
+                f"(|x| <= {w / 2:.4f}, |y| <= {h / 2:.4f})")
+        r, c = m.world_to_cell(p)
+        if m.walls[r, c]:
+            raise ValueError(f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is inside a wall (cell {r}, {c})")
+        if m.holes[r, c]:
+            raise ValueError(f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is inside a hole (cell {r}, {c})")
+        return p
+
+    def visible_nodes(self, p) -> tuple[np.ndarray, np.ndarray]:
+        """Nodes a free point ``(2,)`` can see (within the fovea, if any), nearest first.
+
+        Returns:
+            ``(ids, distances)``: int and float arrays (possibly empty).
+        """
+        n = len(self.nodes)
+        if n == 0:
+            return np.zeros(0, dtype=int), np.zeros(0)
+        k = min(_ATTACH_K, n)
+        d, ids = self._tree.query(p, k=k)
+        ids, d = np.atleast_1d(ids), np.atleast_1d(d)
+        for attempt in range(2):
+            if self.fovea is not None:
+                near = np.all(np.abs(self.nodes[ids] - p) <= self.fovea / 2 + 1e-9, axis=1)
+                ids, d = ids[near], d[near]
+            ok = self.cspace.line_of_sight(np.broadcast_to(p, (len(ids), 2)), self.nodes[ids])
+            if ok.any() or attempt == 1 or k == n:
+                return ids[ok], d[ok]
+            # None of the nearest is visible: a wall may hide them; try every node.
+            ids = np.arange(n)
+            d = np.linalg.norm(self.nodes - p, axis=1)
+            order = np.argsort(d, kind="stable")
+            ids, d = ids[order], d[order]
+        return ids[:0], d[:0]
+
+    def _snap(self, p: np.ndarray) -> np.ndarray:
+        """A free point for ``p``: itself, or the nearest free pixel centre when ``p`` lies in
+        the clearance band along a wall (the ball cannot be centred there, but may start there).
+        """
+        return p if self.cspace.is_free(p) else self.cspace.nearest_free(p)
+
+    def plan(self, start_xy, goal_xy, shortcut: bool = False) -> np.ndarray:
+        """Shortest path through the graph from ``start_xy`` to ``goal_xy``.
+
+        Args:
+            start_xy: ``(2,)`` world start, metres.
+            goal_xy: ``(2,)`` world goal, metres.
+            shortcut: drop waypoints the path can skip in a straight line of sight.
+
+        Returns:
+            ``(K, 2)`` world points, ``start_xy`` first and ``goal_xy`` last. A start (goal) in
+            the clearance band along a wall is followed (preceded) by the nearest free point.
+
+        Raises:
+            ValueError: start or goal outside the board or inside a wall or a hole.
+            NoPath: the goal cannot be reached through the graph.
+        """
+        s0 = self.check_point(start_xy, "start")
+        g0 = self.check_point(goal_xy, "goal")
+        s, g = self._snap(s0), self._snap(g0)
+        if self.cspace.component(s) != self.cspace.component(g):
+            raise NoPath(f"goal {tuple(g0)} lies in another free region than start {tuple(s0)}")
+        if self.cspace.line_of_sight(s, g):
+            core = np.stack([s, g])
+        else:
+            core = self._graph_path(s, g)
+        path = np.vstack([s0[None], core, g0[None]])
+        keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 1e-12, axis=1)]
+        path = path[keep]
+        return self.shortcut(path) if shortcut else path
+
+    def _graph_path(self, s: np.ndarray, g: np.ndarray) -> np.ndarray:
+        si, sd = self.visible_nodes(s)
+        gi, gd = self.visible_nodes(g)
+        if len(si) == 0:
+            raise NoPath(f"start {tuple(s)} sees no node of the {self.name} graph")
+        if len(gi) == 0:
+            raise NoPath(f"goal {tuple(g)} sees no node of the {self.name} graph")
+        if self.search == "astar":
+            from planners.astar import astar_search
+
+            ids = astar_search(self._adjacency(), self.nodes, si, sd, gi, gd)
+        else:
+            ids = self._dijkstra(si, sd, gi, gd)
+        if ids is None:
+            raise NoPath(f"the {self.name} graph does not join start {tuple(s)} to goal {tuple(g)}")
+        return np.vstack([s[None], self.nodes[ids], g[None]])
+
+    def _dijkstra(self, si, sd, gi, gd) -> list[int] | None:
+        # A virtual source node (index N) joined to the visible nodes by their distances.
+        n = len(self.nodes)
+        adj = self._adjacency().tocoo()
+        w = np.maximum(sd, 1e-12)
+        aug = coo_matrix(
+            (np.r_[adj.data, w], (np.r_[adj.row, np.full(len(si), n)], np.r_[adj.col, si])),
+            shape=(n + 1, n + 1)).tocsr()
+        dist, pred = dijkstra(aug, directed=True, indices=n, return_predecessors=True)
+        total = dist[gi] + gd
+        best = int(np.argmin(total))
+        if not np.isfinite(total[best]):
+            return None
+        ids = [int(gi[best])]
+        while pred[ids[-1]] >= 0 and pred[ids[-1]] != n:
+            ids.append(int(pred[ids[-1]]))
+        return ids[::-1]
+
+    def shortcut(self, path) -> np.ndarray:
+        """Greedy line-of-sight shortcutting: from each kept point jump to the farthest later
+        point in view. ``(K, 2)`` -> ``(K', 2)``, same ends."""
+        path = np.asarray(path, dtype=float)
+        if len(path) <= 2:
+            return path
+        out = [0]
+        i = 0
+        while i < len(path) - 1:
+            later = np.arange(i + 2, len(path))
+            ok = self.cspace.line_of_sight(np.broadcast_to(path[i], (len(later), 2)),
+                                           path[later]) if len(later) else np.zeros(0, bool)
+            i = int(later[np.nonzero(ok)[0][-1]]) if ok.any() else i + 1
+            out.append(i)
+        return path[out]
+
+    # ------------------------------------------------------------------ persistence
+    def to_dict(self) -> dict:
+        """A JSON-ready dict (the layout and C-space parameters included)."""
+        cs = self.cspace
+        return {
+            "format": "labyrinth-waypoint-graph/1", "name": self.name,
+            "nodes": self.nodes.tolist(), "edges": self.edges.tolist(), "kinds": self.kinds,
+            "stats": self.stats, "regions": [r.tolist() for r in self.regions],
+            "fovea": self.fovea, "search": self.search,
+            "cspace": {"clearance": cs.clearance, "px_per_cell": cs.px_per_cell,
+                       "maze": cs.maze.to_ascii(), "maze_name": cs.maze.name},
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the graph as JSON."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_dict()), encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str = "<dict>") -> WaypointGraph:
+        try:
+            c = d["cspace"]
+            maze = Maze.from_ascii(c["maze"], name=c.get("maze_name", "maze"), source=source)
+            cspace = CSpace(maze, c["clearance"], c["px_per_cell"])
+            return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
+                       d["regions"], d["fovea"], d["search"])
+        except KeyError as exc:
+            raise ValueError(f"{source}: not a waypoint graph (missing key {exc})") from None
+
+    @classmethod
+    def load(cls, path: str | Path) -> WaypointGraph:
+        """Read a graph written by :meth:`save`."""
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"{path}: unreadable graph file ({exc})") from None
+        return cls.from_dict(d, source=str(path))

@@ -1,0 +1,67 @@
+"""Sampling baselines: probabilistic roadmaps and rapidly exploring random trees.
+
+Reference, section 2.7.2 (PRM: uniform samples joined when they see each other; many points in
+a tunnel, few in clutter) and 2.7.4 (RRT: a tree grown towards random points with a maximum step;
+loop-free by construction). Samples are drawn uniformly over the free pixels of the C-space,
+anywhere inside a pixel, so every sample is a place the ball centre may be.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from planners.cspace import CSpace
+from planners.graph import WaypointGraph
+
+
+def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
+    """``(n, 2)`` world points uniform over the free pixels (inside each pixel, 0.05 px off its
+    edges so a point never sits on a pixel border)."""
+    free = np.argwhere(cspace.free_px)
+    pick = free[rng.integers(len(free), size=n)]
+    return cspace.to_world(pick + rng.uniform(0.05, 0.95, size=(n, 2)))
+
+
+def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: int = 10,
+              radius_cells: float | None = None) -> WaypointGraph:
+    """PRM: ``samples`` uniform points, each joined to its ``k`` nearest neighbours (and, with
+    ``radius_cells``, to every point that close) when they see each other."""
+    pts = sample_free(cspace, rng, int(samples))
+    tree = cKDTree(pts)
+    kk = min(int(k) + 1, len(pts))
+    _, nn = tree.query(pts, k=kk)
+    nn = np.asarray(nn).reshape(len(pts), -1)
+    pairs = np.stack([np.repeat(np.arange(len(pts)), kk), nn.ravel()], axis=1)
+    if radius_cells is not None:
+        extra = tree.query_pairs(radius_cells * cspace.maze.cell_size, output_type="ndarray")
+        pairs = np.vstack([pairs, extra])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    ok = cspace.line_of_sight(pts[pairs[:, 0]], pts[pairs[:, 1]])
+    return WaypointGraph(cspace, pts, pairs[ok], ["sample"] * len(pts), "prm",
+                         stats={"samples": int(samples), "k": int(k)})
+
+
+def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
+              step_cells: float = 2.0) -> WaypointGraph:
+    """RRT from a random root: each iteration draws a free point, steps at most ``step_cells``
+    from the nearest tree node towards it, and keeps the new node when the step is in sight."""
+    step = step_cells * cspace.maze.cell_size
+    n_it = int(iterations)
+    nodes = np.empty((n_it + 1, 2))
+    nodes[0] = sample_free(cspace, rng, 1)[0]
+    parent = np.full(n_it + 1, -1, dtype=np.int64)
+    targets = sample_free(cspace, rng, n_it)
+    n = 1
+    for q in targets:
+        d = np.linalg.norm(nodes[:n] - q, axis=1)
+        i = int(np.argmin(d))
+        new = q if d[i] <= step else nodes[i] + (q - nodes[i]) * (step / d[i])
+        if cspace.line_of_sight(nodes[i], new):
+            nodes[n] = new
+            parent[n] = i
+            n += 1
+    edges = np.stack([parent[1:n], np.arange(1, n)], axis=1)
+    return WaypointGraph(cspace, nodes[:n], edges, ["sample"] * n, "rrt",
+                         stats={"iterations": n_it, "tree_nodes": int(n)})

@@ -1,0 +1,29 @@
+"""Learning: our DDPG with hindsight experience replay, its training loop and checkpoints.
+
+Importing the package registers the sanity task ``PointMassGoal-v0`` (:mod:`rl.pointmass`).
+"""
+
+import gymnasium as gym
+
+from rl.ddpg import DDPG, CheckpointError, polyak_update
+from rl.normalizer import Normalizer
+from rl.pointmass import PointMassGoalEnv
+from rl.replay import Batch, HerReplayBuffer
+from rl.train import TrainConfig, TrainResult, make_agent_and_buffer, train
+
+if "PointMassGoal-v0" not in gym.registry:
+    gym.register(id="PointMassGoal-v0", entry_point="rl.pointmass:PointMassGoalEnv")
+
+__all__ = [
+    "DDPG",
+    "Batch",
+    "CheckpointError",
+    "HerReplayBuffer",
+    "Normalizer",
+    "PointMassGoalEnv",
+    "TrainConfig",
+    "TrainResult",
+    "make_agent_and_buffer",
+    "polyak_update",
+    "train",
+]

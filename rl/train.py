@@ -1,0 +1,380 @@
+"""Training loop of goal-conditioned DDPG + HER on a gymnasium goal env.
+
+The schedule follows the reference (section 4.2.4) and the usual DDPG + HER practice: ``epochs``
+of ``cycles``; each cycle collects ``n_episodes_per_cycle`` exploratory episodes into the replay
+buffer, then takes ``n_batches`` gradient steps and moves the target networks (once per cycle by
+default, or after every batch). Each epoch ends with an evaluation of the deterministic policy,
+TensorBoard scalars and checkpoints (``last.pt`` with the replay buffer beside it as
+``last.replay.npz``, and ``best.pt`` by evaluation success).
+
+Scalars are logged against the total number of training env steps: ``eval/success_rate``,
+``eval/episode_length``, ``charts/episode_length`` (mean training episode length of the epoch),
+``charts/episodes_per_epoch``, ``charts/SPS`` (training env steps per wall-clock second,
+updates included), ``losses/actor`` and ``losses/critic`` (epoch means).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch.utils.tensorboard import SummaryWriter
+from tqdm.auto import tqdm
+
+from rl.ddpg import DDPG
+from rl.replay import CheckpointError, HerReplayBuffer
+
+log = logging.getLogger(__name__)
+
+LAST, BEST, LAST_REPLAY = "last.pt", "best.pt", "last.replay.npz"
+# Fields that may differ between a run and its resumption without changing what is learnt.
+_RESUME_FREE = {"n_epochs", "progress", "num_threads"}
+
+
+@dataclass
+class TrainConfig:
+    """Schedule of a training run (plain fields).
+
+    Attributes:
+        n_epochs: epochs; each ends with an evaluation and checkpoints.
+        n_cycles: cycles per epoch.
+        n_episodes_per_cycle: exploratory episodes collected per cycle.
+        n_batches: gradient steps per cycle.
+        batch_size: transitions per gradient step.
+        n_eval_episodes: deterministic episodes per evaluation.
+        target_update: ``"cycle"`` (targets move once after the cycle's batches) or ``"batch"``
+            (after every gradient step).
+        seed: seed of the env's first reset (the eval env gets ``seed + 1``); None for entropy.
+        num_threads: torch CPU threads during training (restored afterwards); None keeps the
+            current setting.
+        progress: show a tqdm progress bar.
+    """
+
+    n_epochs: int = 20
+    n_cycles: int = 10
+    n_episodes_per_cycle: int = 2
+    n_batches: int = 40
+    batch_size: int = 256
+    n_eval_episodes: int = 10
+    target_update: str = "cycle"
+    seed: int | None = 0
+    num_threads: int | None = 1
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.target_update not in ("cycle", "batch"):
+            raise ValueError(f"target_update must be cycle or batch, got {self.target_update!r}")
+        for name in ("n_epochs", "n_cycles", "n_episodes_per_cycle", "batch_size"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"TrainConfig.{name} must be positive, got {getattr(self, name)}")
+        if self.n_batches < 0 or self.n_eval_episodes < 0:
+            raise ValueError("TrainConfig.n_batches and n_eval_episodes must be >= 0")
+
+
+@dataclass
+class TrainResult:
+    """Outcome of :func:`train`.
+
+    Attributes:
+        success_history: evaluation success rate in ``[0, 1]`` after each epoch (all epochs of
+            the run, including those before a resume).
+        best_success: highest value of ``success_history`` (-1 when there was no epoch).
+        total_env_steps: training env steps taken.
+        total_episodes: training episodes collected.
+        last_checkpoint: path of ``last.pt`` (None without a checkpoint_dir).
+        best_checkpoint: path of ``best.pt`` (None without a checkpoint_dir).
+    """
+
+    success_history: list[float] = field(default_factory=list)
+    best_success: float = -1.0
+    total_env_steps: int = 0
+    total_episodes: int = 0
+    last_checkpoint: Path | None = None
+    best_checkpoint: Path | None = None
+
+
+def env_dims(env: gym.Env) -> tuple[int, int, int]:
+    """``(obs_dim, goal_dim, action_dim)`` of a goal env with dict observations."""
+    space = env.observation_space
+    return (
+        int(space["observation"].shape[0]),
+        int(space["desired_goal"].shape[0]),
+        int(env.action_space.shape[0]),
+    )
+
+
+def make_agent_and_buffer(
+    env: gym.Env,
+    seed: int | None,
+    *,
+    capacity: int,
+    max_episode_steps: int | None = None,
+    agent_kwargs: dict[str, Any] | None = None,
+    buffer_kwargs: dict[str, Any] | None = None,
+) -> tuple[DDPG, HerReplayBuffer]:
+    """An agent and a replay buffer sized for ``env``, with generators derived from ``seed``.
+
+    Args:
+        env: the goal env (dims and ``compute_reward`` are read from it).
+        seed: root seed; the agent and the buffer get independent child generators.
+        capacity: buffer capacity in episodes (transitions / max_episode_steps).
+        max_episode_steps: episode limit; defaults to the env's time limit
+            (``env.spec.max_episode_steps``, else ``env.unwrapped.max_episode_steps`` or
+            ``env.unwrapped.max_steps``).
+        agent_kwargs: keyword arguments of :class:`rl.ddpg.DDPG`.
+        buffer_kwargs: keyword arguments of :class:`rl.replay.HerReplayBuffer` (strategy, k, ...).
+    """
+    if max_episode_steps is None:
+        max_episode_steps = getattr(env.spec, "max_episode_steps", None) if env.spec else None
+    for name in ("max_episode_steps", "max_steps"):
+        if max_episode_steps is None:
+            max_episode_steps = getattr(env.unwrapped, name, None)
+    if max_episode_steps is None:
+        raise ValueError("the env has no time limit; pass max_episode_steps")
+    obs_dim, goal_dim, action_dim = env_dims(env)
+    agent_seq, buffer_seq = np.random.SeedSequence(seed).spawn(2)
+    agent = DDPG(obs_dim, goal_dim, action_dim, rng=np.random.default_rng(agent_seq),
+                 **(agent_kwargs or {}))
+    buffer = HerReplayBuffer(capacity, int(max_episode_steps), obs_dim, goal_dim, action_dim,
+                             env.unwrapped.compute_reward, rng=np.random.default_rng(buffer_seq),
+                             **(buffer_kwargs or {}))
+    return agent, buffer
+
+
+def rollout(
+    env: gym.Env, agent: DDPG, deterministic: bool, max_steps: int
+) -> dict[str, np.ndarray]:
+    """Runs one episode (reset without a seed) until it terminates or is truncated.
+
+    Returns:
+        ``obs (L+1, obs_dim)``, ``achieved_goal (L+1, goal_dim)``, ``desired_goal (L, goal_dim)``,
+        ``action (L, action_dim)``, ``reward (L,)``, ``terminated (L,)`` and ``success`` (the
+        last step's ``info["is_success"]``, a 0-d bool array).
+
+    Raises:
+        ValueError: the episode runs longer than ``max_steps``.
+    """
+    obs, _ = env.reset()
+    o, ag, g, a, r, term = [obs["observation"]], [obs["achieved_goal"]], [], [], [], []
+    info: dict = {}
+    while True:
+        action = agent.act(obs["observation"], obs["desired_goal"], deterministic=deterministic)
+        g.append(obs["desired_goal"])
+        obs, reward, terminated, truncated, info = env.step(action)
+        o.append(obs["observation"])
+        ag.append(obs["achieved_goal"])
+        a.append(action)
+        r.append(reward)
+        term.append(terminated)
+        if terminated or truncated:
+            break
+        if len(a) >= max_steps:
+            raise ValueError(
+                f"episode exceeded max_episode_steps={max_steps} without ending; give the env a "
+                f"time limit of at most that many steps"
+            )
+    return {
+        "obs": np.asarray(o, dtype=np.float32),
+        "achieved_goal": np.asarray(ag, dtype=np.float32),
+        "desired_goal": np.asarray(g, dtype=np.float32),
+        "action": np.asarray(a, dtype=np.float32),
+        "reward": np.asarray(r, dtype=np.float32),
+        "terminated": np.asarray(term, dtype=bool),
+        "success": np.asarray(bool(info.get("is_success", False))),
+    }
+
+
+def evaluate(env: gym.Env, agent: DDPG, n_episodes: int, max_steps: int) -> tuple[float, float]:
+    """Success rate (last step's ``is_success``) and mean length of deterministic episodes."""
+    if n_episodes == 0:
+        return float("nan"), float("nan")
+    episodes = [rollout(env, agent, True, max_steps) for _ in range(n_episodes)]
+    success = float(np.mean([bool(ep["success"]) for ep in episodes]))
+    return success, float(np.mean([len(ep["action"]) for ep in episodes]))
+
+
+def _hyperparameter_text(config: TrainConfig, agent: DDPG, buffer: HerReplayBuffer) -> str:
+    rows = [f"|train.{k}|{v}|" for k, v in dataclasses.asdict(config).items()]
+    rows += [f"|agent.{k}|{v}|" for k, v in agent.config().items()]
+    rows += [f"|buffer.{k}|{v}|" for k, v in buffer.config().items()]
+    return "|param|value|\n|-|-|\n" + "\n".join(rows)
+
+
+def _rng_of(env: gym.Env) -> np.random.Generator:
+    return env.unwrapped.np_random
+
+
+def train(
+    env: gym.Env | Callable[[], gym.Env],
+    agent: DDPG,
+    buffer: HerReplayBuffer,
+    config: TrainConfig,
+    *,
+    eval_env: gym.Env | None = None,
+    log_dir: str | Path | None = None,
+    checkpoint_dir: str | Path | None = None,
+    resume: str | Path | None = None,
+) -> TrainResult:
+    """Trains ``agent`` on ``env`` with hindsight replay from ``buffer``.
+
+    Args:
+        env: the goal env, or a function that makes it.
+        agent: the DDPG agent (its dims must match the env).
+        buffer: the replay buffer; its ``max_episode_steps`` bounds episode length.
+        config: the schedule.
+        eval_env: env for evaluation; the training env when None.
+        log_dir: TensorBoard directory; no logging when None.
+        checkpoint_dir: where ``last.pt``, ``last.replay.npz`` and ``best.pt`` go; none when None.
+        resume: a ``last.pt`` to continue from. Agent, buffer, env random streams and progress
+            are restored, so the run continues as if it had not stopped (same seed, same config).
+
+    Returns:
+        The per-epoch evaluation history and counters.
+    """
+    if not isinstance(env, gym.Env):
+        env = env()
+    if env_dims(env) != (agent.obs_dim, agent.goal_dim, agent.action_dim):
+        raise ValueError(f"env dims {env_dims(env)} do not match the agent's "
+                         f"{(agent.obs_dim, agent.goal_dim, agent.action_dim)}")
+    eval_env = eval_env if eval_env is not None else env
+    T = buffer.max_episode_steps
+    seed = config.seed
+    env.reset(seed=seed)
+    if eval_env is not env:
+        eval_env.reset(seed=seed + 1 if seed is not None else None)
+
+    result = TrainResult()
+    start_epoch = 0
+    ckpt_dir = Path(checkpoint_dir) if checkpoint_dir is not None else None
+    if ckpt_dir is not None:
+        ckpt_dir.mkdir(parents=True, exist_ok=True)
+        result.last_checkpoint, result.best_checkpoint = ckpt_dir / LAST, ckpt_dir / BEST
+    if resume is not None:
+        start_epoch = _resume(Path(resume), agent, buffer, env, eval_env, config, result)
+
+    writer = None
+    if log_dir is not None:
+        # On resume, drop scalars a killed run logged after its checkpoint (later steps).
+        purge = result.total_env_steps + 1 if resume is not None else None
+        writer = SummaryWriter(str(log_dir), purge_step=purge)
+        if resume is None:
+            writer.add_text("hyperparameters", _hyperparameter_text(config, agent, buffer))
+    previous_threads = torch.get_num_threads()
+    if config.num_threads is not None:
+        torch.set_num_threads(config.num_threads)
+    bar = tqdm(total=config.n_epochs * config.n_cycles, initial=start_epoch * config.n_cycles,
+               disable=not config.progress, desc="train", unit="cycle")
+    try:
+        for epoch in range(start_epoch, config.n_epochs):
+            start, steps_before = time.perf_counter(), result.total_env_steps
+            losses: list[dict[str, float]] = []
+            lengths: list[int] = []
+            for _ in range(config.n_cycles):
+                for _ in range(config.n_episodes_per_cycle):
+                    ep = rollout(env, agent, False, T)
+                    buffer.store_episode(ep["obs"], ep["achieved_goal"], ep["desired_goal"],
+                                         ep["action"], ep["reward"], ep["terminated"])
+                    agent.update_normalizers(
+                        ep["obs"], np.concatenate([ep["achieved_goal"], ep["desired_goal"]])
+                    )
+                    lengths.append(len(ep["action"]))
+                    result.total_env_steps += len(ep["action"])
+                    result.total_episodes += 1
+                for _ in range(config.n_batches):
+                    losses.append(agent.update(buffer.sample(config.batch_size)))
+                    if config.target_update == "batch":
+                        agent.update_targets()
+                if config.target_update == "cycle":
+                    agent.update_targets()
+                bar.update(1)
+            sps = (result.total_env_steps - steps_before) / max(time.perf_counter() - start, 1e-9)
+            success, eval_length = evaluate(eval_env, agent, config.n_eval_episodes, T)
+            result.success_history.append(success)
+            bar.set_postfix(success=f"{success:.2f}")
+            log.info("epoch %d: eval success %.3f, episode length %.1f", epoch, success,
+                     np.mean(lengths))
+            if writer is not None:
+                step = result.total_env_steps
+                scalars = {
+                    "eval/success_rate": success,
+                    "eval/episode_length": eval_length,
+                    "charts/episode_length": float(np.mean(lengths)),
+                    "charts/episodes_per_epoch": len(lengths),
+                    "charts/SPS": sps,
+                }
+                if losses:
+                    scalars["losses/actor"] = float(np.mean([x["actor"] for x in losses]))
+                    scalars["losses/critic"] = float(np.mean([x["critic"] for x in losses]))
+                for key, value in scalars.items():
+                    writer.add_scalar(key, value, step)
+                writer.flush()
+            is_best = success > result.best_success
+            result.best_success = max(result.best_success, success)
+            if ckpt_dir is not None:
+                _checkpoint(ckpt_dir, agent, buffer, env, eval_env, config, result, epoch + 1,
+                            is_best)
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()
+        torch.set_num_threads(previous_threads)
+    return result
+
+
+def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env,
+                eval_env: gym.Env, config: TrainConfig, result: TrainResult, epochs_done: int,
+                is_best: bool) -> None:
+    """Writes the replay buffer, then ``last.pt`` (which names the buffer version), then best."""
+    extra = {
+        "epochs_done": epochs_done,
+        "total_env_steps": result.total_env_steps,
+        "total_episodes": result.total_episodes,
+        "success_history": list(result.success_history),
+        "best_success": result.best_success,
+        "env_rng_state": _rng_of(env).bit_generator.state,
+        "eval_env_rng_state": _rng_of(eval_env).bit_generator.state,
+        "train_config": dataclasses.asdict(config),
+        "replay_file": LAST_REPLAY,
+        "replay_n_stored_total": buffer.n_stored_total,
+    }
+    buffer.save(ckpt_dir / LAST_REPLAY)
+    agent.save(ckpt_dir / LAST, extra=extra)
+    if is_best:
+        agent.save(ckpt_dir / BEST, extra={**extra, "replay_file": None})
+
+
+def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval_env: gym.Env,
+            config: TrainConfig, result: TrainResult) -> int:
+    """Restores a run from ``path``; returns the number of epochs already done."""
+    extra = agent.load(path)
+    if not extra.get("replay_file"):
+        raise CheckpointError(f"checkpoint {path}: has no replay buffer to resume from "
+                              f"(resume from a {LAST}, not a {BEST})")
+    replay = path.parent / extra["replay_file"]
+    buffer.load(replay)
+    if buffer.n_stored_total != extra["replay_n_stored_total"]:
+        raise CheckpointError(
+            f"replay buffer {replay}: holds {buffer.n_stored_total} stored episodes but checkpoint "
+            f"{path} expects {extra['replay_n_stored_total']} (written by another epoch)"
+        )
+    for key, value in extra["train_config"].items():
+        if key not in _RESUME_FREE and getattr(config, key) != value:
+            log.warning("resume %s: %s=%r differs from the checkpoint's %r", path, key,
+                        getattr(config, key), value)
+    _rng_of(env).bit_generator.state = extra["env_rng_state"]
+    if eval_env is not env:
+        _rng_of(eval_env).bit_generator.state = extra["eval_env_rng_state"]
+    result.success_history = list(extra["success_history"])
+    result.best_success = float(extra["best_success"])
+    result.total_env_steps = int(extra["total_env_steps"])
+    result.total_episodes = int(extra["total_episodes"])
+    log.info("resumed %s after %d epochs", path, extra["epochs_done"])
+    return int(extra["epochs_done"])

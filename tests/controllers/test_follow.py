@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+
+import planners
+from controllers import PlanFollower, make_controller
+from maze import Maze
+from maze.env import LabyrinthEnv
+from tests.controllers.helpers import N_COMMANDS
+
+
+@pytest.fixture(scope="module")
+def classic():
+    m = Maze.named("classic")
+    env = LabyrinthEnv(m, max_steps=3000)
+    yield m, env, planners.build("convex", m, clearance=0.00735, seed=0)
+    env.close()
+
+
+def run(env, follower, steps, obs=None, info=None):
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(follower.act(obs, info))
+        if term or trunc:
+            break
+    return obs, info
+
+
+def test_follows_the_plan_to_the_goal(classic):
+    m, env, graph = classic
+    f = PlanFollower(maze=m, planner=graph, low=make_controller("mpc", env=env,
+                                                                n_commands=N_COMMANDS))
+    obs, _ = env.reset(seed=0)
+    f.reset(obs)
+    np.testing.assert_allclose(f.path[0], obs["achieved_goal"], atol=1e-6)
+    np.testing.assert_allclose(f.path[-1], obs["desired_goal"], atol=1e-6)
+    assert len(f.path) > 5  # classic's start and goal are far apart, around corners
+    first = f.waypoint.copy()
+    obs, info = run(env, f, 3000, obs)
+    assert info["is_success"] and not info["fell"]
+    assert f.replans == 0
+    # The waypoints were fed in order: the ball passed near each planned point.
+    ex = f.executed
+    gaps = np.linalg.norm(ex[:, None, :] - f.path[None, 1:-1, :], axis=2).min(axis=0)
+    assert gaps.max() < 0.012
+    assert not np.allclose(first, f.waypoint)
+
+
+def test_replans_after_the_ball_is_knocked_off_its_path(classic):
+    m, env, graph = classic
+    f = PlanFollower(maze=m, planner=graph, low=make_controller("mpc", env=env,
+                                                                n_commands=N_COMMANDS))
+    obs, _ = env.reset(seed=0)
+    f.reset(obs)
+    obs, info = run(env, f, 100, obs)
+    old = f.path.copy()
+    # Knock the ball into a corridor out of sight of its waypoint (row 7, col 12: east side).
+    elsewhere = m.cell_to_world((7, 12))
+    assert not m.segment_clear(elsewhere, f.waypoint, 0.003)
+    env.board.reset(elsewhere, goal_xy=env.goal)
+    obs, info = run(env, f, 3000, obs, info)
+    assert f.replans >= 1
+    assert f.replan_reasons[0] == "lost sight"
+    # Replanned from where the ball was then: a point of its track near the knock.
+    start = f.paths[1][0]
+    assert np.linalg.norm(f.executed - start, axis=1).min() < 1e-6
+    assert np.linalg.norm(start - elsewhere) < 0.03
+    assert not np.array_equal(f.path, old)
+    assert info["is_success"]
+
+
+def test_flat_baseline_drives_straight_at_the_goal(open_env):
+    c = make_controller("mpc", env=open_env, n_commands=N_COMMANDS)
+    f = PlanFollower(maze=open_env.maze, planner=None, low=c)
+    obs, _ = open_env.reset(seed=0, options={"start": (-0.06, -0.05), "goal": (0.07, 0.06)})
+    f.reset(obs)
+    assert f.path.shape == (2, 2)
+    obs, info = run(open_env, f, 400, obs)
+    assert info["is_success"] and f.replans == 0
+
+
+def test_unreachable_goal_raises_no_path_at_reset():
+    m = Maze.from_ascii("#######\n#S.#..#\n#..#.G#\n#######\n")
+    env = LabyrinthEnv(m)
+    try:
+        f = PlanFollower(maze=m, planner="astar", low=make_controller("direction", env=env))
+        obs, _ = env.reset(seed=0)
+        with pytest.raises(planners.NoPath):
+            f.reset(obs)
+    finally:
+        env.close()
+
+
+def test_unknown_planner_lists_the_known_ones():
+    with pytest.raises(ValueError, match="unknown planner 'dfs'") as err:
+        PlanFollower(maze=Maze.named("open"), planner="dfs", low=make_controller("direction"))
+    assert "convex" in str(err.value)

@@ -1,0 +1,111 @@
+import json
+from pathlib import Path
+
+import pytest
+from hydra.errors import MissingConfigException
+
+import planners
+from controllers import MissingCheckpoint, available
+from experiments.run import run
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+CONTROLLER_CONFIGS = sorted(p.stem for p in (CONFIGS / "controller").glob("*.yaml"))
+PLANNER_CONFIGS = sorted(p.stem for p in (CONFIGS / "planner").glob("*.yaml"))
+TINY = ["episodes=1", "max_steps=120", "progress=false"]
+FAST_MODEL = "controller.n_commands=300"  # a coarse model, learnt in a second or two
+
+
+def overrides_for(controller: str) -> list[str]:
+    extra = [FAST_MODEL] if controller in ("knn", "pid", "mpc") else []
+    return [f"controller={controller}", *extra, *TINY]
+
+
+def check_outputs(out: Path, result: dict, episodes: int) -> None:
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["summary"] == json.loads(json.dumps(result["summary"]))
+    assert len(metrics["episodes"]) == episodes
+    for ep in metrics["episodes"]:
+        for key in ("success", "time_to_goal_s", "path_length_m", "wall_hits", "replans",
+                    "falls", "arrival_speed_mps", "reason"):
+            assert key in ep
+    assert (out / "trajectory.png").stat().st_size > 1000
+    assert list((out / "tb").glob("events.out.tfevents.*"))
+
+
+def test_every_controller_config_is_known():
+    assert set(CONTROLLER_CONFIGS) == set(available())
+
+
+@pytest.mark.parametrize("controller", CONTROLLER_CONFIGS)
+def test_runs_every_controller_behind_a_planner(compose_cfg, tmp_path, controller):
+    cfg = compose_cfg(overrides=[*overrides_for(controller), "maze=rooms", "+planner=convex"])
+    if controller == "ddpg" and not Path(cfg.controller.checkpoint).is_file():
+        with pytest.raises(MissingCheckpoint, match="experiments.train task=local"):
+            run(cfg, out_dir=tmp_path, verbose=False)
+        return
+    result = run(cfg, out_dir=tmp_path, verbose=False)
+    check_outputs(tmp_path, result, 1)
+    ep = result["episodes"][0]
+    assert ep["waypoints"] > 2 and result["planner"]["name"] == "convex"
+    assert ep["path_length_m"] > 0.01  # the ball moved in 1.2 s
+    assert ep["success"] or ep["reason"] == "time limit"
+
+
+@pytest.mark.parametrize("planner", PLANNER_CONFIGS)
+def test_runs_every_planner_config(compose_cfg, tmp_path, planner):
+    cfg = compose_cfg(overrides=[*overrides_for("mpc"), "maze=rooms", f"+planner={planner}"])
+    result = run(cfg, out_dir=tmp_path, verbose=False)
+    check_outputs(tmp_path, result, 1)
+    assert result["planner"]["name"] == planner and result["planner"]["nodes"] > 0
+
+
+def test_default_run_reaches_the_goal_and_writes_a_video(compose_cfg, tmp_path, capsys):
+    cfg = compose_cfg(overrides=["+planner=convex", "episodes=2", FAST_MODEL, "video=true",
+                                 "video_size=64", "progress=false"])
+    assert cfg.maze.name == "classic" and cfg.sim.ball == "steel"
+    result = run(cfg, out_dir=tmp_path)
+    check_outputs(tmp_path, result, 2)
+    assert result["summary"]["success_rate"] == 1.0
+    assert (tmp_path / "episode.mp4").stat().st_size > 1000
+    printed = capsys.readouterr().out
+    assert "success 100%" in printed and str(tmp_path / "trajectory.png") in printed
+
+
+def test_flat_baseline_and_random_start_goal(compose_cfg, tmp_path):
+    cfg = compose_cfg(overrides=[*overrides_for("mpc"), "maze=open", "episodes=2",
+                                 "random_start_goal=true"])
+    result = run(cfg, out_dir=tmp_path, verbose=False)
+    starts = [tuple(e["start"]) for e in result["episodes"]]
+    assert starts[0] != starts[1]
+    assert result["planner"] is None
+    assert all(e["waypoints"] == 2 for e in result["episodes"])  # straight at the goal
+
+
+def test_unknown_controller_is_refused(compose_cfg, tmp_path):
+    with pytest.raises(MissingConfigException, match="mpc"):  # Hydra lists the options
+        compose_cfg(overrides=["controller=lqg"])
+    cfg = compose_cfg(overrides=["controller.name=lqg", *TINY])
+    with pytest.raises(ValueError, match="unknown controller 'lqg'; known: direction"):
+        run(cfg, out_dir=tmp_path, verbose=False)
+
+
+def test_unknown_planner_is_refused(compose_cfg, tmp_path):
+    cfg = compose_cfg(overrides=["+planner=convex", "planner.name=dfs", "controller=direction",
+                                 *TINY])
+    with pytest.raises(ValueError, match="unknown planner 'dfs'") as err:
+        run(cfg, out_dir=tmp_path, verbose=False)
+    for name in planners.available():
+        assert name in str(err.value)
+
+
+def test_unreachable_goal_is_a_failed_episode_and_the_run_goes_on(compose_cfg, tmp_path):
+    layout = tmp_path / "split.txt"
+    layout.write_text("#########\n#S..#...#\n#...#..G#\n#########\n")
+    cfg = compose_cfg(overrides=["maze=file", f"maze.path={layout}", "+planner=astar",
+                                 "controller=direction", "episodes=2", *TINY[1:]])
+    out = tmp_path / "out"
+    result = run(cfg, out_dir=out, verbose=False)
+    check_outputs(out, result, 2)
+    for ep in result["episodes"]:
+        assert not ep["success"] and ep["reason"].startswith("no plan")
+    assert result["summary"]["success_rate"] == 0.0

@@ -1,0 +1,199 @@
+"""The Gymnasium goal envs on the real PyBullet board."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import maze  # noqa: F401  (registers the ids)
+from maze import LayoutError, Maze
+from maze.env import HISTORY
+
+
+@pytest.fixture
+def open_env():
+    env = gym.make("Labyrinth-v0", maze="open")
+    yield env
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["Labyrinth-v0", "LabyrinthLocal-v0"])
+def test_check_env_passes(env_id):
+    env = gym.make(env_id, maze="classic")
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_observation_layout(open_env):
+    obs, info = open_env.reset(seed=1)
+    vec = obs["observation"]
+    assert vec.dtype == np.float32 and vec.shape == (4 * HISTORY,)
+    for key in ("achieved_goal", "desired_goal"):
+        assert obs[key].dtype == np.float32 and obs[key].shape == (2,)
+    for _ in range(20):
+        obs, *_ = open_env.step(np.array([1.0, 0.5], np.float32))
+    vec = obs["observation"]
+    pos = vec[: 2 * HISTORY].reshape(HISTORY, 2)
+    tilt = vec[2 * HISTORY : 4 * HISTORY].reshape(HISTORY, 2)
+    np.testing.assert_allclose(pos[-1], obs["achieved_goal"])
+    np.testing.assert_allclose(tilt[-1], open_env.unwrapped.board.tilt(), atol=1e-6)
+    assert np.all(np.diff(pos[:, 0]) > 0), "positions are ordered oldest first"
+    with_map = gym.make("Labyrinth-v0", maze="classic", include_map=True)
+    o, _ = with_map.reset(seed=0)
+    m = with_map.unwrapped.maze
+    assert o["observation"].shape == (4 * HISTORY + m.walls.size,)
+    np.testing.assert_array_equal(o["observation"][4 * HISTORY :].reshape(m.shape), m.free)
+    with_map.close()
+
+
+def test_same_seed_same_observations():
+    def rollout():
+        env = gym.make("LabyrinthLocal-v0", maze="classic")
+        obs, _ = env.reset(seed=42)
+        rng = np.random.default_rng(0)
+        out = [obs["observation"]]
+        for _ in range(60):
+            obs, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+            out.append(obs["observation"])
+            if term or trunc:
+                obs, _ = env.reset()
+                out.append(obs["observation"])
+        env.close()
+        return np.array(out)
+
+    np.testing.assert_array_equal(rollout(), rollout())
+
+
+def test_compute_reward_batched_equals_scalar():
+    env = gym.make("Labyrinth-v0", maze="open", collision_penalty=0.5).unwrapped
+    rng = np.random.default_rng(3)
+    ach = rng.uniform(-0.1, 0.1, (64, 2))
+    des = ach + rng.normal(0, 0.01, (64, 2))
+    infos = np.array([{"collisions_step": int(k)} for k in rng.integers(0, 3, 64)])
+    batched = env.compute_reward(ach, des, infos)
+    scalar = np.array([env.compute_reward(a, d, i) for a, d, i in zip(ach, des, infos)])
+    assert batched.shape == (64,)
+    np.testing.assert_array_equal(batched, scalar)
+    assert set(np.unique(env.compute_reward(ach, des, None))) <= {-1.0, 0.0}
+    assert (env.compute_reward(ach, ach, None) == 0).all()
+    env.close()
+
+
+@pytest.mark.parametrize("action, axis", [((1.0, 0.0), 0), ((0.0, 1.0), 1)])
+def test_action_direction(open_env, action, axis):
+    obs, _ = open_env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.1, 0.1)})
+    start = obs["achieved_goal"].copy()
+    for _ in range(40):
+        obs, *_ = open_env.step(np.array(action, np.float32))
+    moved = obs["achieved_goal"] - start
+    assert moved[axis] > 0.01
+    assert abs(moved[1 - axis]) < 0.2 * moved[axis]
+
+
+def test_success_terminates_with_zero_reward(open_env):
+    open_env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.003, 0.0)})
+    _, reward, terminated, truncated, info = open_env.step(np.zeros(2, np.float32))
+    assert info["is_success"] and terminated and not truncated and reward == 0.0
+
+
+def test_truncation_and_sparse_reward():
+    env = gym.make("Labyrinth-v0", maze="open", max_steps=7)
+    env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.08, 0.08)})
+    rewards = []
+    for i in range(7):
+        _, r, term, trunc, info = env.step(np.zeros(2, np.float32))
+        rewards.append(r)
+        assert not term
+        assert trunc == (i == 6)
+    assert rewards == [-1.0] * 7 and not info["is_success"]
+    env.close()
+
+
+def test_success_speed_requires_a_slow_arrival():
+    env = gym.make("Labyrinth-v0", maze="open", success_speed=0.01, goal_tolerance=0.02).unwrapped
+    env.reset(seed=0, options={"start": (-0.05, 0.0), "goal": (0.0, 0.0)})
+    passed_fast = False
+    for _ in range(100):
+        _, _, term, _, info = env.step(np.array([1.0, 0.0], np.float32))
+        if info["distance"] <= 0.02 and info["speed"] > 0.01:
+            passed_fast = True
+            assert not info["is_success"]
+        if term:
+            break
+    assert passed_fast
+    env.close()
+
+
+def test_collisions_are_counted_and_penalised():
+    env = gym.make("Labyrinth-v0", maze="open", collision_penalty=1.0)
+    env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (-0.1, -0.1)})
+    total, worst = 0, 0.0
+    for _ in range(150):
+        _, r, term, trunc, info = env.step(np.array([1.0, 0.0], np.float32))
+        worst = min(worst, r)
+        if term or trunc:
+            break
+    total = info["collisions"]
+    assert total >= 1 and worst <= -2.0
+    env.close()
+
+
+def test_hole_terminates_episode():
+    m = Maze.named("holes")
+    env = gym.make("Labyrinth-v0", maze=m)
+    hole = m.cell_to_world(np.argwhere(m.holes)[0])
+    # Place the ball next to the hole and tilt towards it along the open side.
+    for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        nb = hole + np.array(d) * m.cell_size
+        if m.is_free_point(nb):
+            break
+    env.reset(seed=0, options={"start": nb, "goal": m.cell_to_world(m.goal)})
+    action = -np.array(d, np.float32)
+    for _ in range(200):
+        _, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            break
+    assert term and info["hole"] and not info["is_success"]
+    env.close()
+
+
+def test_local_goals_are_near_and_in_sight():
+    env = gym.make("LabyrinthLocal-v0", maze="classic").unwrapped
+    r = env.clearance
+    for seed in range(30):
+        obs, _ = env.reset(seed=seed)
+        a, g = obs["achieved_goal"].astype(float), obs["desired_goal"].astype(float)
+        d = np.linalg.norm(g - a)
+        assert d <= env.max_goal_dist + 1e-6
+        assert env.maze.segment_clear(a, g, r - 1e-4)
+    env.close()
+
+
+def test_random_start_goal_from_seeded_generator():
+    env = gym.make("Labyrinth-v0", maze="open")
+    a = env.reset(seed=5)[0]
+    b = env.reset(seed=5)[0]
+    c = env.reset(seed=6)[0]
+    np.testing.assert_array_equal(a["desired_goal"], b["desired_goal"])
+    assert not np.array_equal(a["desired_goal"], c["desired_goal"])
+    env.close()
+
+
+def test_bad_input_refused(open_env):
+    open_env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN"):
+        open_env.step(np.array([np.nan, 0.0], np.float32))
+    with pytest.raises(ValueError, match="2 entries"):
+        open_env.step(np.zeros(3, np.float32))
+    classic = gym.make("Labyrinth-v0", maze="classic")
+    with pytest.raises(LayoutError, match="start .* on a wall"):
+        classic.reset(options={"start": (classic.unwrapped.maze.cell_to_world((0, 0)))})
+    with pytest.raises(LayoutError, match="goal .* outside the board"):
+        classic.reset(options={"goal": (5.0, 5.0)})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        classic.reset(options={"speed": 1})
+    classic.close()
+    with pytest.raises(ValueError, match="max_tilt_deg"):
+        gym.make("Labyrinth-v0", maze="open", max_tilt_deg=30)
+    with pytest.raises(LayoutError, match="unknown layout 'nowhere'"):
+        gym.make("Labyrinth-v0", maze="nowhere")
