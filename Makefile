@@ -24,7 +24,8 @@ bench: $(STAMP)
 	$(PY) -m experiments.bench sim
 
 tensorboard: $(STAMP)
-	$(VENV)/bin/tensorboard --logdir outputs --logdir_spec "" 2>/dev/null || $(VENV)/bin/tensorboard --logdir .
+	mkdir -p outputs multirun
+	$(VENV)/bin/tensorboard --logdir_spec runs:outputs,sweeps:multirun
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache

@@ -9,12 +9,14 @@ defaults:
   - sim: steel           # configs/sim/: ball preset and actuator (steel, glass, wood, balloon)
   # planner: absent on purpose; `+planner=<name>` adds one (configs/planner/)
   - _self_
+  - experiment: null     # configs/experiment/: a sweep's deltas, e.g. `-m experiment=planners`
 
 episodes: 3              # episodes run
 seed: 0                  # seeds env resets, planner and controller sampling
 max_steps: 3000          # episode limit, steps of 10 ms (30 s of simulated time)
 goal_tolerance: 0.01     # m: success radius around the goal
 random_start_goal: false # true: draw start and goal per episode even where the layout fixes them
+start_jitter: 0.002      # m: the ball lands up to this far from the start cell's centre (per axis)
 video: false             # true: write episode.mp4 of the first episode
 video_size: 256          # px, square frames
 progress: true           # tqdm progress bar over episodes
@@ -30,5 +32,8 @@ follow:                  # controllers.PlanFollower parameters
 hydra:
   run:
     dir: outputs/run/${now:%Y-%m-%d_%H-%M-%S}
+  callbacks:
+    record_failure:      # a run that raises leaves error.txt for experiments.report
+      _target_: experiments.callbacks.RecordFailure
   job:
     chdir: false

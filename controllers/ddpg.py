@@ -15,6 +15,7 @@ import numpy as np
 from controllers.base import Controller, Physics
 
 DEFAULT_CHECKPOINT = "checkpoints/ddpg_local.pt"
+ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
 TRAIN_COMMAND = "python -m experiments.train task=local"
 
 
@@ -25,10 +26,17 @@ class MissingCheckpoint(FileNotFoundError):
 class DdpgController(Controller):
     """Act with a trained DDPG actor (deterministic, no exploration noise).
 
+    A policy trained with an action repeat (``task.action_repeat`` of ``experiments.train``)
+    chose a tilt every few env steps; it is run the same way here: the action is held for
+    ``action_repeat`` steps, and chosen afresh earlier when the target changes.
+
     Args:
         physics: the board's physics (only ``max_tilt`` and ``dt`` matter: the policy acts in
             action units directly).
-        checkpoint: path of a ``rl.DDPG`` checkpoint (``.pt``).
+        checkpoint: path of a ``rl.DDPG`` checkpoint (``.pt``). A relative path that does not
+            exist from the working directory is also looked up from the project root.
+        action_repeat: env steps each action is held; None takes the checkpoint's
+            ``extra["action_repeat"]`` (1 when absent).
 
     Raises:
         MissingCheckpoint: no file at ``checkpoint``; the message says how to train one.
@@ -37,9 +45,12 @@ class DdpgController(Controller):
 
     name = "ddpg"
 
-    def __init__(self, physics: Physics, checkpoint: str = DEFAULT_CHECKPOINT) -> None:
+    def __init__(self, physics: Physics, checkpoint: str = DEFAULT_CHECKPOINT,
+                 action_repeat: int | None = None) -> None:
         super().__init__(physics)
         path = Path(checkpoint)
+        if not path.is_file() and not path.is_absolute() and (ROOT / path).is_file():
+            path = ROOT / path
         if not path.is_file():
             raise MissingCheckpoint(
                 f"ddpg controller: no policy checkpoint at {path}; train one with "
@@ -49,11 +60,31 @@ class DdpgController(Controller):
 
         self.checkpoint = path
         self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
+        if action_repeat is None:
+            extra = DDPG.read_checkpoint(path).get("extra", {})
+            action_repeat = extra.get("action_repeat") or 1
+        if int(action_repeat) != action_repeat or action_repeat < 1:
+            raise ValueError(f"ddpg controller: action_repeat must be a positive integer, got "
+                             f"{action_repeat!r}")
+        self.action_repeat = int(action_repeat)
+        self._held: np.ndarray | None = None
+        self._held_goal: np.ndarray | None = None
+        self._age = 0
+
+    def reset(self, obs: dict) -> None:
+        super().reset(obs)
+        self._held, self._held_goal, self._age = None, None, 0
 
     def act(self, obs: dict, target_xy) -> np.ndarray:
-        vec = np.asarray(obs["observation"], dtype=np.float32)
-        if vec.shape[0] > self.agent.obs_dim:
-            vec = vec[: self.agent.obs_dim]  # a policy trained without the map
         goal = self.target(target_xy).astype(np.float32)
-        action = self.agent.act(vec, goal, deterministic=True)
-        return np.clip(action, -1.0, 1.0).astype(np.float32)
+        fresh = (self._held is None or self._age >= self.action_repeat
+                 or not np.array_equal(goal, self._held_goal))
+        if fresh:
+            vec = np.asarray(obs["observation"], dtype=np.float32)
+            if vec.shape[0] > self.agent.obs_dim:
+                vec = vec[: self.agent.obs_dim]  # a policy trained without the map
+            action = self.agent.act(vec, goal, deterministic=True)
+            self._held = np.clip(action, -1.0, 1.0).astype(np.float32)
+            self._held_goal, self._age = goal, 0
+        self._age += 1
+        return self._held.copy()

@@ -1,10 +1,10 @@
 """Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--out DIR]``.
 
 Every planner on the built-in layouts and 20 generated ones (backtracker, braid and rooms of
-11-25 cells): graph size, build time (absolute and as a ratio to the astar baseline built in the
-same run), pair success, path ratios against the any-angle optimum, coverage, edge validity and
-foveal steps; then the targets, each PASS or MISS. Also draws every planner on ``classic``
-side by side.
+11-25 cells): graph size, build time (C-space included; best of three builds for planners under
+0.25 s; absolute and as a ratio to the astar baseline built in the same run), pair success,
+path ratios against the any-angle optimum, coverage, edge validity and foveal steps; then the
+targets, each PASS or MISS. Also draws every planner on ``classic`` side by side.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import planners
 from maze import Maze, generate
 from maze.render import draw_graph, new_figure, save_figure
 from planners.cspace import CSpace
-from planners.evaluate import Reference
+from planners.evaluate import Reference, sample_pairs
 
 SIZES = (11, 13, 15, 17, 19, 21, 23, 25)
 KINDS = ("backtracker", "braid", "rooms")
@@ -34,12 +34,23 @@ def layouts(n_generated: int = 20) -> list[Maze]:
     return out
 
 
-def prm_needed(maze: Maze, n_pairs: int, ref: Reference, cap: int = 12_800) -> int | None:
-    """Smallest sample count (doubling from 50) at which prm joins every pair; None if > cap."""
+def joins_all(graph, starts: np.ndarray, goals: np.ndarray) -> bool:
+    """Whether ``graph.plan`` joins every pair (stops at the first failure)."""
+    for s, g in zip(starts, goals, strict=True):
+        try:
+            graph.plan(s, g)
+        except planners.NoPath:
+            return False
+    return True
+
+
+def prm_needed(maze: Maze, n_pairs: int, cap: int = 25_600) -> int | None:
+    """Smallest sample count (doubling from 50) at which prm joins every evaluation pair (the
+    pairs ``evaluate`` draws with seed 1); None if more than ``cap``."""
+    starts, goals = sample_pairs(CSpace(maze), n_pairs, np.random.default_rng(1))
     n = 50
     while n <= cap:
-        g = planners.build("prm", maze, seed=0, samples=n)
-        if planners.evaluate(g, maze, n_pairs=n_pairs, seed=1, reference=ref)["pair_success"] == 1:
+        if joins_all(planners.build("prm", maze, seed=0, samples=n), starts, goals):
             return n
         n *= 2
     return None
@@ -66,8 +77,12 @@ def main(argv: list[str] | None = None) -> int:
             g = planners.build(n, m, seed=0)
             r = planners.evaluate(g, m, n_pairs=args.pairs, seed=1, reference=ref)
             r["size"] = m.shape
+            # build time: best of 3 for the quick planners (other processes share the cores)
+            if r["build_time_s"] < 0.25:
+                r["build_time_s"] = min([r["build_time_s"]] + [
+                    planners.build(n, m, seed=0).stats["build_time_s"] for _ in range(2)])
             rows[n].append(r)
-        needed[m.name] = prm_needed(m, args.pairs, ref)
+        needed[m.name] = prm_needed(m, args.pairs)
     astar_ms = {r["maze"]: r["build_time_s"] * 1e3 for r in rows["astar"]}
 
     print(f"\n{len(mazes)} layouts ({len(Maze.names())} built-in + {args.generated} generated), "
@@ -79,7 +94,9 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(head))
     for n in names:
         rs = rows[n]
-        get = lambda k: np.array([r[k] for r in rs], dtype=float)  # noqa: E731
+        def get(k, rs=rs):
+            return np.array([r[k] for r in rs], dtype=float)
+
         ms = get("build_time_s") * 1e3
         rel = np.mean([r["build_time_s"] * 1e3 / max(astar_ms[r["maze"]], 1e-6) for r in rs])
         ratio, short = get("path_ratio"), get("path_ratio_shortcut")
@@ -97,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     for i, m in enumerate(mazes):
         c, a = rows["convex"][i], rows["attraction"][i]
         big = m.shape == (25, 25)
-        extra = (f"  convex {c['build_time_s'] * 1e3:.1f} ms ({c['build_time_s'] * 1e3 / astar_ms[m.name]:.0f}x)"
-                 f"  attraction {a['build_time_s'] * 1e3:.1f} ms" if big else "")
+        c_ms, a_ms = c["build_time_s"] * 1e3, a["build_time_s"] * 1e3
+        extra = (f"  build convex {c_ms:.1f} ms ({c_ms / astar_ms[m.name]:.0f}x astar)"
+                 f"  attraction {a_ms:.1f} ms ({a_ms / astar_ms[m.name]:.0f}x)" if big else "")
         cur = rows["curiosity"][i].get("foveal_steps")
         print(f"  {m.name:<24} {c['nodes']:>4} / {a['nodes']:>4} / {_fmt(needed[m.name], 'd'):>5}"
               f"  ratio {c['path_ratio']:.2f}/{a['path_ratio']:.2f}"

@@ -75,9 +75,20 @@ def build_graph(cfg: DictConfig, maze, ball_radius: float):
     return planners.build(name, maze, clearance=clearance, seed=int(cfg.seed), **params)
 
 
-def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: bool) -> dict | None:
+def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: bool,
+                     start_jitter: float = 0.0) -> dict | None:
+    """Start and goal of one episode (world metres), or None for the env's own choice.
+
+    On a layout with a fixed start and goal the ball is placed on the start cell's centre moved
+    by up to ``start_jitter`` metres on each axis, as a hand places it, so that episodes differ.
+    """
     if not random_start_goal and maze.start is not None and maze.goal is not None:
-        return None
+        start = maze.cell_to_world(maze.start)
+        if start_jitter > 0:
+            moved = start + rng.uniform(-start_jitter, start_jitter, size=2)
+            if maze.clearance_at(moved) >= env.unwrapped.board.ball.radius:
+                start = moved
+        return {"start": start, "goal": maze.cell_to_world(maze.goal)}
     free = maze.cell_to_world(maze.free_cells())
     i, j = rng.choice(len(free), size=2, replace=False)
     return {"start": free[i], "goal": free[j]}
@@ -240,7 +251,8 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
         bar = tqdm(range(int(cfg.episodes)), desc=f"{maze.name}/{ctl_name}",
                    disable=not cfg.get("progress", True), leave=False)
         for i in bar:
-            options = _episode_options(env, maze, rng, bool(cfg.random_start_goal))
+            options = _episode_options(env, maze, rng, bool(cfg.random_start_goal),
+                                       float(cfg.get("start_jitter", 0.0)))
             want_video = bool(cfg.get("video")) and i == 0
             rec, ep_frames = run_episode(env, follower, options, seed + i, video=want_video)
             rec["episode"] = i

@@ -497,13 +497,19 @@ class Board:
 
     def ball_velocity(self) -> np.ndarray:
         """``(2,)`` ball velocity relative to the board, in the board frame, m/s."""
-        v = self._vel_world
+        vx, vy, vz = self._vel_world
+        px, py, pz = self._pos_world
         qx, qy = -self._tilt[1], self._tilt[0]
-        wx, wy = -self._tilt_rate[1], self._tilt_rate[0]
+        cx, sx, cy, sy = math.cos(qx), math.sin(qx), math.cos(qy), math.sin(qy)
         # Board angular velocity in the world: outer joint about x, inner about the turned y.
-        w = np.array([wx, wy * math.cos(qx), wy * math.sin(qx)])
-        rel = np.asarray(v) - np.cross(w, self._pos_world)
-        return self._rotation(qx, qy).T.dot(rel)[:2]
+        wx, wy = -self._tilt_rate[1], self._tilt_rate[0]
+        wy, wz = wy * cx, wy * sx
+        # Velocity relative to the plate (v - w x p), then world -> board with Ry(qy)^T Rx(qx)^T
+        # (written out: numpy's cross and 3x3 products cost more than the physics step).
+        rx = vx - (wy * pz - wz * py)
+        ry = vy - (wz * px - wx * pz)
+        rz = vz - (wx * py - wy * px)
+        return np.array((cy * rx + sx * sy * ry - cx * sy * rz, cx * ry + sx * rz))
 
     def tilt(self) -> np.ndarray:
         """``(2,)`` actual tilt, rad."""

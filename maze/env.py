@@ -24,6 +24,7 @@ minus ``collision_penalty`` for each wall contact that began in the step.
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -108,6 +109,9 @@ class LabyrinthEnv(gym.Env):
             low = np.concatenate([low, np.zeros_like(self._map)])
             high = np.concatenate([high, np.ones_like(self._map)])
         self._obs_low, self._obs_high = low.astype(np.float32), high.astype(np.float32)
+        self._obs_buf = np.zeros_like(self._obs_low)
+        if self.include_map:
+            self._obs_buf[4 * HISTORY :] = self._map
         goal_box = spaces.Box(-half, half, dtype=np.float32)
         self.observation_space = spaces.Dict(
             {
@@ -138,6 +142,7 @@ class LabyrinthEnv(gym.Env):
         start = self._checked_point(start, "start") if start is not None else self._draw_start()
         goal = self._checked_point(goal, "goal") if goal is not None else self._draw_goal(start)
         self.start, self.goal = start, goal
+        self._goal32 = goal.astype(np.float32)
         self.board.reset(start, goal_xy=goal)
         self._steps = 0
         self._collisions = 0
@@ -161,7 +166,8 @@ class LabyrinthEnv(gym.Env):
         self._tilt_hist[-1] = self.board.tilt()
         obs = self._obs()
         info = self._info(events)
-        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        reward = -1.0 if info["distance"] > self.goal_tolerance else 0.0  # = compute_reward
+        reward -= self.collision_penalty * events.new_contacts
         terminated = bool(info["is_success"] or events.fell or events.in_hole)
         truncated = self._steps >= self.max_steps and not terminated
         return obs, reward, terminated, truncated, info
@@ -208,24 +214,24 @@ class LabyrinthEnv(gym.Env):
 
     # ------------------------------------------------------------------ internals
     def _obs(self) -> dict[str, np.ndarray]:
-        parts = [self._pos_hist.ravel(), self._tilt_hist.ravel()]
-        if self.include_map:
-            parts.append(self._map)
-        vec = np.clip(np.concatenate(parts), self._obs_low, self._obs_high)
-        ball = np.clip(self._pos_hist[-1], self.observation_space["achieved_goal"].low,
-                       self.observation_space["achieved_goal"].high)
+        vec = self._obs_buf
+        vec[: 2 * HISTORY] = self._pos_hist.ravel()
+        vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
+        np.clip(vec, self._obs_low, self._obs_high, out=vec)
         return {
-            "observation": vec.astype(np.float32),
-            "achieved_goal": ball.astype(np.float32),
-            "desired_goal": self.goal.astype(np.float32),
+            "observation": vec.copy(),
+            "achieved_goal": vec[2 * HISTORY - 2 : 2 * HISTORY].copy(),
+            "desired_goal": self._goal32.copy(),
         }
 
     def _info(self, events) -> dict[str, Any]:
         vel = self.board.ball_velocity()
-        dist = float(self.goal_distance(self._pos_hist[-1], self.goal))
+        speed = math.hypot(vel[0], vel[1])
+        ball = self._pos_hist[-1]
+        dist = math.hypot(float(ball[0]) - self.goal[0], float(ball[1]) - self.goal[1])
         success = dist <= self.goal_tolerance
         if success and self.success_speed is not None:
-            success = float(np.linalg.norm(vel)) <= self.success_speed
+            success = speed <= self.success_speed
         fell = bool(events.fell) if events is not None else False
         hole = bool(events.in_hole) if events is not None else False
         return {
@@ -236,7 +242,7 @@ class LabyrinthEnv(gym.Env):
             "fell": fell,
             "hole": hole,
             "ball_velocity": np.asarray(vel, dtype=np.float32),
-            "speed": float(np.linalg.norm(vel)),
+            "speed": speed,
             "distance": dist,
             "steps": self._steps,
         }
@@ -333,7 +339,7 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         """A random point at a hop's distance in clear line of sight of ``start``, or None."""
         angles = self.np_random.uniform(0, 2 * np.pi, size=200)
         dists = self.np_random.uniform(self.min_goal_dist, self.max_goal_dist, size=200)
-        for angle, dist in zip(angles, dists):
+        for angle, dist in zip(angles, dists, strict=True):
             goal = start + dist * np.array([np.cos(angle), np.sin(angle)])
             if self.maze.segment_clear(start, goal, self.clearance):
                 return goal

@@ -77,7 +77,9 @@ class Maze:
         walls = walls.astype(bool).copy()
         holes = holes.astype(bool).copy() & ~walls
         if not np.isfinite(self.cell_size) or self.cell_size <= 0:
-            raise LayoutError(f"cell_size must be a positive number of metres, got {self.cell_size}")
+            raise LayoutError(
+                f"cell_size must be a positive number of metres, got {self.cell_size}"
+            )
         free = ~walls & ~holes
         if not free.any():
             raise LayoutError(f"layout {self.name!r} has no free cell")
@@ -302,7 +304,9 @@ class Maze:
                 where = ", ".join(
                     f"line {rows[r][0]} column {c + 1}" for r, c in found[:3].tolist()
                 )
-                raise LayoutError(f"{source}: {len(found)} {what}s ({ch!r}) at {where}; one allowed")
+                raise LayoutError(
+                    f"{source}: {len(found)} {what}s ({ch!r}) at {where}; one allowed"
+                )
             marks[what] = tuple(int(v) for v in found[0]) if len(found) else None
         try:
             return cls(
@@ -313,7 +317,7 @@ class Maze:
 
     @classmethod
     def from_file(cls, path: str | Path, cell_size: float | None = None) -> Maze:
-        """Load a layout from ``.txt`` (ascii), ``.npy`` (bool / 0-1 walls) or ``.png`` (dark = wall).
+        """Load a layout: ``.txt`` (ascii), ``.npy`` (bool / 0-1 walls) or ``.png`` (dark = wall).
 
         Args:
             path: the file.

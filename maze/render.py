@@ -104,7 +104,9 @@ def draw_edges(ax: Axes, nodes, edges, color="0.35", lw=0.8, zorder=2, alpha=0.8
     return ax
 
 
-def new_figure(n: int = 1, size: float = 4.0, ncols: int | None = None) -> tuple[Figure, list[Axes]]:
+def new_figure(
+    n: int = 1, size: float = 4.0, ncols: int | None = None
+) -> tuple[Figure, list[Axes]]:
     """A figure with ``n`` square panels (in up to ``ncols`` columns)."""
     ncols = min(n, ncols or n)
     nrows = -(-n // ncols)

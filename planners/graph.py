@@ -75,6 +75,7 @@ class WaypointGraph:
         self.search = search
         self._tree = cKDTree(self.nodes) if len(self.nodes) else None
         self._adj = None
+        self._coo = None
 
     # ------------------------------------------------------------------ basics
     @property
@@ -202,7 +203,9 @@ class WaypointGraph:
     def _dijkstra(self, si, sd, gi, gd) -> list[int] | None:
         # A virtual source node (index N) joined to the visible nodes by their distances.
         n = len(self.nodes)
-        adj = self._adjacency().tocoo()
+        if self._coo is None:
+            self._coo = self._adjacency().tocoo()
+        adj = self._coo
         w = np.maximum(sd, 1e-12)
         aug = coo_matrix(
             (np.r_[adj.data, w], (np.r_[adj.row, np.full(len(si), n)], np.r_[adj.col, si])),

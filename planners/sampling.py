@@ -14,6 +14,8 @@ from scipy.spatial import cKDTree
 from planners.cspace import CSpace
 from planners.graph import WaypointGraph
 
+_FRACTIONS = np.array([1.0, 0.5, 0.25])
+
 
 def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
     """``(n, 2)`` world points uniform over the free pixels (inside each pixel, 0.05 px off its
@@ -45,8 +47,8 @@ def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: i
 
 def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
               step_cells: float = 2.0) -> WaypointGraph:
-    """RRT from a random root: each iteration draws a free point, steps at most ``step_cells``
-    from the nearest tree node towards it, and keeps the new node when the step is in sight."""
+    """RRT from a random root: each iteration draws a free point and steps at most
+    ``step_cells`` from the nearest tree node towards it, as far as line of sight allows."""
     step = step_cells * cspace.maze.cell_size
     n_it = int(iterations)
     nodes = np.empty((n_it + 1, 2))
@@ -57,9 +59,15 @@ def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
     for q in targets:
         d = np.linalg.norm(nodes[:n] - q, axis=1)
         i = int(np.argmin(d))
-        new = q if d[i] <= step else nodes[i] + (q - nodes[i]) * (step / d[i])
-        if cspace.line_of_sight(nodes[i], new):
-            nodes[n] = new
+        reach = min(step, d[i])
+        if reach <= 0:
+            continue
+        # Extend as far as sight allows (the full step, or a half or a quarter of it): in a
+        # corridor maze the nearest node usually faces a wall.
+        cands = nodes[i] + (q - nodes[i])[None] * (reach / d[i] * _FRACTIONS[:, None])
+        ok = cspace.line_of_sight(np.broadcast_to(nodes[i], cands.shape), cands)
+        if ok.any():
+            nodes[n] = cands[int(np.argmax(ok))]
             parent[n] = i
             n += 1
     edges = np.stack([parent[1:n], np.arange(1, n)], axis=1)

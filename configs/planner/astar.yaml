@@ -1,2 +1,3 @@
-# planners.build('astar', maze, **params): parameters of the astar planner
+# A* over every free cell, 8-connected, octile heuristic (reference 2.7.1)
+# planners.build(name, maze, **the other keys)
 name: astar

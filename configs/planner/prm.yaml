@@ -1,5 +1,6 @@
-# planners.build('prm', maze, **params): parameters of the prm planner
+# probabilistic roadmap (reference 2.7.2)
+# planners.build(name, maze, **the other keys)
 name: prm
-samples: 400
-k: 10
-radius_cells: null
+samples: 400   # uniform samples over the free space
+k: 10   # nearest neighbours tried per sample
+radius_cells: null   # also join samples this close (maze cells); null: k-nearest only

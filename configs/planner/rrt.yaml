@@ -1,4 +1,5 @@
-# planners.build('rrt', maze, **params): parameters of the rrt planner
+# rapidly exploring random tree (reference 2.7.4)
+# planners.build(name, maze, **the other keys)
 name: rrt
-iterations: 1500
-step_cells: 2.0
+iterations: 1500   # sampling iterations (tree grows by at most one node each)
+step_cells: 2.0   # maximum step, maze cells

@@ -71,7 +71,9 @@ def test_compute_reward_batched_equals_scalar():
     des = ach + rng.normal(0, 0.01, (64, 2))
     infos = np.array([{"collisions_step": int(k)} for k in rng.integers(0, 3, 64)])
     batched = env.compute_reward(ach, des, infos)
-    scalar = np.array([env.compute_reward(a, d, i) for a, d, i in zip(ach, des, infos)])
+    scalar = np.array(
+        [env.compute_reward(a, d, i) for a, d, i in zip(ach, des, infos, strict=True)]
+    )
     assert batched.shape == (64,)
     np.testing.assert_array_equal(batched, scalar)
     assert set(np.unique(env.compute_reward(ach, des, None))) <= {-1.0, 0.0}

@@ -31,8 +31,7 @@ def test_wall_forces_detour():
     ...#.
     """)
     path, cost = astar_grid(g, (2, 2), (4, 0))
-    # (2,2) -> (3,2) -> (4,1) -> (4,0): down, diagonal squeezes between (3,1)# and (4,2)? no:
-    # (3,1) is a wall, so the diagonal is refused; down, down, left, left
+    # down, down, left, left: the diagonal (3,2) -> (4,1) would cut the corner of wall (3,1)
     assert cost == pytest.approx(4.0)
     assert path[0].tolist() == [2, 2] and path[-1].tolist() == [4, 0]
 
@@ -88,4 +87,4 @@ def test_optimal_against_dijkstra(seed):
     path, cost = astar_grid(free, s, t)
     assert cost == pytest.approx(best)
     steps = np.abs(np.diff(path, axis=0))
-    assert steps.max() <= 1 and free[path[:, 0], path[:, 1]].all()
+    assert (steps <= 1).all() and free[path[:, 0], path[:, 1]].all()

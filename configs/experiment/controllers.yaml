@@ -1,0 +1,21 @@
+# @package _global_
+# Every controller behind one planner (convex), on the built-in layouts, three seeds:
+#   python -m experiments.run -m experiment=controllers
+# ddpg needs its checkpoint (python -m experiments.train task=local); add it with
+#   python -m experiments.run -m experiment=controllers hydra.sweeper.params.controller=direction,knn,pid,mpc,ddpg
+defaults:
+  - /planner: convex
+  - override /hydra/launcher: local
+
+episodes: 8
+random_start_goal: true
+progress: false
+
+hydra:
+  sweep:
+    dir: multirun/controllers/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      controller: direction,knn,pid,mpc
+      maze: classic,rooms,spiral,holes,large
+      seed: 0,1,2

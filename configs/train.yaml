@@ -1,0 +1,24 @@
+# Training of our DDPG + HER (reference, section 4.2.4).
+#   python -m experiments.train task=local                  # the low-level skill (short hops)
+#   python -m experiments.train task=flat                   # whole maze, one policy (flat baseline)
+#   python -m experiments.train task=local rl=ddpg_reference   # the reference's HER ("next", k=1)
+#   python -m experiments.train task=local task.budget.n_epochs=40 seed=1
+#   python -m experiments.train task=local resume=outputs/train/local/<time>/checkpoints/last.pt
+# Curves of a run: python -m experiments.report_training outputs/train/local/<time>
+defaults:
+  - task: local          # configs/task/: local (LabyrinthLocal-v0 hops), flat (Labyrinth-v0)
+  - rl: ddpg             # configs/rl/: network sizes, learning rates, exploration, replay, HER
+  - _self_
+
+seed: 0                  # seeds the envs, the agent (networks, noise) and the replay sampling
+num_threads: 1           # torch CPU threads while training (1 is fastest for these small nets)
+progress: true           # tqdm progress bar over cycles
+final_eval_episodes: 200 # deterministic episodes of the best policy after training (result.json)
+resume: null             # a run's checkpoints/last.pt: continue that run where it stopped
+export: null             # a .pt path: also write a small copy of the best policy there (+ .json)
+
+hydra:
+  run:
+    dir: outputs/train/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

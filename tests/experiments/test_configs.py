@@ -1,0 +1,107 @@
+"""The config tree: experiment files, launcher configs, and the errors of bad names."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import MissingConfigException
+from hydra.utils import get_class
+
+import controllers
+import planners
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
+LAUNCHERS = sorted(p.stem for p in (CONFIGS / "hydra" / "launcher").glob("*.yaml"))
+
+
+@pytest.fixture
+def compose_full():
+    """``compose_full(overrides)`` -> the run config with its ``hydra`` node."""
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(version_base="1.3", config_dir=str(CONFIGS)):
+        yield lambda overrides=(): compose("run", overrides=list(overrides),
+                                           return_hydra_config=True)
+    GlobalHydra.instance().clear()
+
+
+def test_the_experiments_of_the_readme_exist():
+    assert {"planners", "controllers", "flat_vs_hierarchical", "ball_presets"} <= set(EXPERIMENTS)
+    assert {"local", "slurm", "ray"} <= set(LAUNCHERS)
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_files_are_global_deltas_with_a_sweep(compose_full, name):
+    first = (CONFIGS / "experiment" / f"{name}.yaml").read_text().splitlines()[0]
+    assert first.strip() == "# @package _global_"
+    cfg = compose_full([f"experiment={name}"])
+    params = cfg.hydra.sweeper.params
+    assert params and all("," in str(v) for v in params.values())  # each key really sweeps
+    assert cfg.hydra.launcher.n_jobs == 2  # parallel on the local machine by default
+    assert name in cfg.hydra.sweep.dir
+
+
+def test_planners_experiment_sweeps_every_planner_behind_one_controller(compose_full):
+    cfg = compose_full(["experiment=planners"])
+    swept = str(cfg.hydra.sweeper.params["+planner"]).split(",")
+    assert sorted(swept) == planners.available()
+    assert "controller" not in cfg.hydra.sweeper.params and cfg.controller.name == "mpc"
+
+
+def test_controllers_experiment_sweeps_every_controller_but_the_untrained_one(compose_full):
+    cfg = compose_full(["experiment=controllers"])
+    swept = set(str(cfg.hydra.sweeper.params["controller"]).split(","))
+    # ddpg needs a trained checkpoint; the README shows the override that adds it.
+    assert swept == set(controllers.available()) - {"ddpg"}
+    assert cfg.planner.name == "convex"
+
+
+def test_flat_vs_hierarchical_drops_the_planner_for_the_flat_agent(compose_full):
+    flat = compose_full(["experiment=flat_vs_hierarchical", "agent=flat"])
+    assert flat.planner is None
+    two = compose_full(["experiment=flat_vs_hierarchical", "agent=two_level"])
+    assert two.planner.name == "convex"
+
+
+def test_ball_presets_sweeps_every_sim_preset(compose_full):
+    cfg = compose_full(["experiment=ball_presets"])
+    presets = {p.stem for p in (CONFIGS / "sim").glob("*.yaml")}
+    assert set(str(cfg.hydra.sweeper.params["sim"]).split(",")) == presets
+
+
+def test_unknown_experiment_is_refused_with_the_known_ones(compose_full):
+    with pytest.raises(MissingConfigException, match="experiment/nope") as err:
+        compose_full(["experiment=nope"])
+    for name in EXPERIMENTS:
+        assert name in str(err.value)
+
+
+def test_local_launcher_is_joblib_with_two_processes(compose_full):
+    cfg = compose_full(["hydra/launcher=local"])
+    assert get_class(cfg.hydra.launcher._target_).__name__ == "JoblibLauncher"
+    assert cfg.hydra.launcher.n_jobs == 2 and cfg.hydra.launcher.backend == "loky"
+
+
+def test_slurm_launcher_composes_over_an_experiment(compose_full):
+    cfg = compose_full(["experiment=planners", "hydra/launcher=slurm",
+                        "hydra.launcher.partition=cpu"])
+    launcher = cfg.hydra.launcher
+    assert get_class(launcher._target_).__name__ == "SlurmLauncher"
+    assert launcher.partition == "cpu" and launcher.cpus_per_task == 1
+    assert str(launcher.submitit_folder).startswith(str(cfg.hydra.sweep.dir))
+    assert "n_jobs" not in launcher  # the experiment's local launcher is replaced, not merged
+
+
+def test_ray_launcher_composes_without_the_plugin(compose_full):
+    cfg = compose_full(["experiment=controllers", "hydra/launcher=ray",
+                        "hydra.launcher.ray.init.address=auto"])
+    launcher = cfg.hydra.launcher
+    assert launcher._target_ == "hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher"
+    assert launcher.ray.init.address == "auto" and launcher.ray.remote.num_cpus == 1
+    if importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None:
+        with pytest.raises(ImportError):  # launching, not composing, needs the plugin
+            get_class(launcher._target_)

@@ -1,0 +1,134 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra.errors import ConfigCompositionException
+
+from experiments.train import ConfigError, MultiLayoutEnv, build_env, export_policy, run_training
+from rl import DDPG
+
+ROOT = Path(__file__).resolve().parents[2]
+# A tiny budget on two small layouts: one epoch of one cycle of one episode.
+TINY = [
+    "task=local", "task.layouts=[open,classic]", "task.generated=[]",
+    "task.budget.n_epochs=1", "task.budget.n_cycles=1", "task.budget.n_episodes_per_cycle=1",
+    "task.budget.n_batches=2", "task.budget.n_eval_episodes=2", "final_eval_episodes=2",
+    "rl.agent.hidden_sizes=[32,32]", "rl.replay.capacity=8", "rl.schedule.batch_size=16",
+    "progress=false",
+]
+
+
+def scalar_tags(tb_dir: Path) -> set[str]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for path in tb_dir.glob("events.out.tfevents.*"):
+        acc = EventAccumulator(str(path))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    return tags
+
+
+def test_tiny_run_writes_events_checkpoints_and_result(compose_cfg, tmp_path):
+    cfg = compose_cfg("train", TINY)
+    info = run_training(cfg, tmp_path, command="test")
+    assert {"eval/success_rate", "charts/episode_length", "charts/episodes_per_epoch",
+            "charts/SPS", "losses/actor", "losses/critic"} <= scalar_tags(tmp_path / "tb")
+    for name in ("last.pt", "best.pt", "last.replay.npz"):
+        assert (tmp_path / "checkpoints" / name).is_file()
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["total_episodes"] == 1 == len(saved["success_per_epoch"])
+    assert saved["total_agent_steps"] == info["total_agent_steps"] > 0
+    assert saved["final_evaluation"]["episodes"] == 2
+    assert saved["agent"]["hidden_sizes"] == [32, 32]
+
+
+def test_resume_continues_as_an_uninterrupted_run(compose_cfg, tmp_path):
+    two = [*TINY, "task.budget.n_epochs=2"]
+    straight = run_training(compose_cfg("train", two), tmp_path / "straight")
+    run_training(compose_cfg("train", TINY), tmp_path / "killed")
+    last = tmp_path / "killed" / "checkpoints" / "last.pt"
+    resumed = run_training(compose_cfg("train", [*two, f"resume={last}"]), tmp_path / "resumed")
+    assert resumed["total_episodes"] == 2 == straight["total_episodes"]
+    assert resumed["total_agent_steps"] == straight["total_agent_steps"]
+    assert resumed["success_per_epoch"] == straight["success_per_epoch"]
+    a = DDPG.from_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
+    b = DDPG.from_checkpoint(tmp_path / "resumed" / "checkpoints" / "last.pt")
+    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
+        assert torch.equal(p, q)
+
+
+def test_unknown_option_is_refused_by_hydra(compose_cfg):
+    with pytest.raises(ConfigCompositionException, match="n_epoch"):
+        compose_cfg("train", ["task.budget.n_epoch=3"])
+
+
+def test_added_unknown_option_is_refused_before_training(compose_cfg, tmp_path):
+    cfg = compose_cfg("train", [*TINY, "+rl.agent.learning_rate=0.1"])
+    with pytest.raises(ConfigError, match="learning_rate.*known: action_l2"):
+        run_training(cfg, tmp_path)
+    assert not (tmp_path / "tb").exists()
+
+
+def test_command_line_refuses_an_unknown_option():
+    proc = subprocess.run([sys.executable, "-m", "experiments.train", "task=local", "epochs=3"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0
+    assert "Could not override 'epochs'" in proc.stderr
+
+
+def test_every_task_and_rl_option_composes_and_builds_its_env(compose_cfg):
+    for task in sorted(p.stem for p in (ROOT / "configs" / "task").glob("*.yaml")):
+        for rl in sorted(p.stem for p in (ROOT / "configs" / "rl").glob("*.yaml")):
+            cfg = compose_cfg("train", [f"task={task}", f"rl={rl}"])
+            assert cfg.rl.replay.strategy in ("future", "next", "final", "none")
+        env = build_env(cfg.task)
+        try:
+            assert env.observation_space["observation"].shape == (16,)
+            assert env.unwrapped.max_steps == cfg.task.max_episode_steps
+        finally:
+            env.close()
+
+
+def test_reference_rl_config_uses_next_with_k_1(compose_cfg):
+    cfg = compose_cfg("train", ["rl=ddpg_reference"])
+    assert (cfg.rl.replay.strategy, cfg.rl.replay.k) == ("next", 1)
+    assert cfg.rl.agent.action_l2 == compose_cfg("train", []).rl.agent.action_l2
+
+
+def test_info_dependent_rewards_are_refused(compose_cfg):
+    cfg = compose_cfg("train", [*TINY, "+task.env.collision_penalty=0.1"])
+    with pytest.raises(ConfigError, match="collision_penalty"):
+        build_env(cfg.task)
+
+
+def test_multi_layout_env_is_seeded_and_visits_every_layout(compose_cfg):
+    cfg = compose_cfg("train", TINY)
+    sequences = []
+    for _ in range(2):
+        env = build_env(cfg.task)
+        assert isinstance(env, MultiLayoutEnv)
+        env.reset(seed=3)
+        seq = [(env.index, tuple(env.reset()[0]["desired_goal"])) for _ in range(12)]
+        env.close()
+        sequences.append(seq)
+    assert sequences[0] == sequences[1]
+    assert {i for i, _ in sequences[0]} == {0, 1}
+
+
+def test_export_is_smaller_and_acts_like_the_best_checkpoint(compose_cfg, tmp_path):
+    cfg = compose_cfg("train", TINY)
+    info = run_training(cfg, tmp_path / "run")
+    best = tmp_path / "run" / "checkpoints" / "best.pt"
+    out = export_policy(best, tmp_path / "policy.pt", info)
+    assert out.stat().st_size < 0.6 * best.stat().st_size
+    assert json.loads(out.with_suffix(".json").read_text())["task"] == "local"
+    a, b = DDPG.from_checkpoint(best), DDPG.from_checkpoint(out)
+    obs = np.random.default_rng(0).normal(0, 0.05, size=(5, 16)).astype(np.float32)
+    goal = np.random.default_rng(1).normal(0, 0.05, size=(5, 2)).astype(np.float32)
+    np.testing.assert_array_equal(a.act(obs, goal, deterministic=True),
+                                  b.act(obs, goal, deterministic=True))

@@ -1,0 +1,132 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import planners
+from maze import Maze
+from planners import NoPath
+
+from .conftest import layouts, random_free_points
+
+# Sampling planners get enough samples for the small layouts the properties draw.
+PARAMS = {"prm": {"samples": 3000, "k": 12}, "rrt": {"iterations": 5000, "step_cells": 2.0}}
+FAST = ["astar", "attraction", "convex", "curiosity", "prm", "quadtree", "rrt"]
+SLOW = ["floodfill", "los"]
+
+
+def build(name, m, seed=0):
+    return planners.build(name, m, seed=seed, **PARAMS.get(name, {}))
+
+
+def check_graph(g, m, n_pairs, seed):
+    cs = g.cspace
+    e = g.edges
+    if g.name != "astar":  # astar's grid moves are valid by construction, checked anyway below
+        assert cs.line_of_sight(g.nodes[e[:, 0]], g.nodes[e[:, 1]]).all()
+    assert cs.is_free(g.nodes).all()
+    rng = np.random.default_rng(seed)
+    a, b = random_free_points(cs, rng, n_pairs), random_free_points(cs, rng, n_pairs)
+    same = cs.component(a) == cs.component(b)
+    for p, q, joined in zip(a, b, same, strict=True):
+        if not joined:
+            with pytest.raises(NoPath):
+                g.plan(p, q)
+            continue
+        if g.name == "rrt" and not (len(g.visible_nodes(p)[0]) and len(g.visible_nodes(q)[0])):
+            # a tree is connected by construction; a sparse one may leave a corner out of view
+            continue
+        path = g.plan(p, q)
+        assert cs.line_of_sight(path[:-1], path[1:]).all()
+
+
+def test_available_and_registry():
+    names = planners.available()
+    assert names == sorted(names)
+    assert {"astar", "attraction", "convex", "curiosity", "floodfill", "los", "prm", "quadtree",
+            "rrt"} <= set(names)
+
+
+@pytest.mark.parametrize("name", FAST)
+@settings(max_examples=15, deadline=None)
+@given(m=layouts)
+def test_graph_joins_what_free_space_joins(name, m):
+    g = build(name, m)
+    check_graph(g, m, n_pairs=15, seed=1)
+
+
+def test_rrt_with_enough_iterations_joins_every_pair():
+    m = Maze.named("spiral")
+    g = planners.build("rrt", m, seed=0, iterations=8000)
+    r = planners.evaluate(g, m, n_pairs=60, seed=4)
+    assert r["pair_success"] == 1.0 and r["coverage"] == 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SLOW)
+@settings(max_examples=5, deadline=None)
+@given(m=layouts)
+def test_other_convexities_join_what_free_space_joins(name, m):
+    check_graph(build(name, m), m, n_pairs=10, seed=2)
+
+
+@pytest.mark.parametrize("name", FAST + SLOW)
+def test_same_seed_same_graph(name):
+    m = Maze.named("spiral")
+    a, b = build(name, m, seed=3), build(name, m, seed=3)
+    np.testing.assert_array_equal(a.nodes, b.nodes)
+    np.testing.assert_array_equal(a.edges, b.edges)
+
+
+def test_different_seed_different_samples():
+    m = Maze.named("classic")
+    assert not np.array_equal(build("prm", m, 0).nodes, build("prm", m, 1).nodes)
+
+
+def test_convex_on_an_empty_box_is_one_region():
+    m = Maze.named("open")
+    for name in ("convex", "floodfill"):
+        g = planners.build(name, m)
+        assert g.stats["regions"] == 1 and len(g.nodes) == 1
+        np.testing.assert_allclose(g.nodes[0], [0.0, 0.0], atol=m.cell_size / 10)
+        assert len(g.regions[0]) == g.cspace.free_px.sum()
+
+
+def test_attraction_points_differ_from_centres():
+    m = Maze.named("classic")
+    c, a = planners.build("convex", m), planners.build("attraction", m)
+    assert c.stats["regions"] == a.stats["regions"]
+    assert "attraction" in a.kinds and "centre" not in a.kinds
+    assert a.kinds.count("gateway") == c.kinds.count("gateway") == a.stats["gateways"]
+    lean = planners.build("attraction", m, keep_gateways=False)
+    assert lean.kinds.count("gateway") < a.kinds.count("gateway")  # seen-through ones dropped
+    check_graph(lean, m, n_pairs=20, seed=5)
+
+
+def test_curiosity_counts_foveal_steps_and_respects_the_fovea():
+    m = Maze.named("classic")
+    g = planners.build("curiosity", m)
+    assert g.stats["foveal_steps"] >= g.stats["fixations"] == len(g.nodes)
+    assert g.fovea == pytest.approx(51 * g.cspace.px)
+    # every edge is a saccade inside the fovea
+    d = np.abs(g.nodes[g.edges[:, 0]] - g.nodes[g.edges[:, 1]]).max(axis=1)
+    assert d.max() <= g.fovea / 2 + 1e-9
+    bigger = planners.build("curiosity", m, fovea_cells=9.0)
+    assert bigger.stats["foveal_steps"] < g.stats["foveal_steps"]
+
+
+def test_unknown_planner_lists_known_ones():
+    with pytest.raises(ValueError, match="unknown planner 'nope'.*astar.*convex"):
+        planners.build("nope", Maze.named("open"))
+
+
+@pytest.mark.parametrize("name, params, word", [
+    ("prm", {"samples": 0}, "samples"),
+    ("prm", {"k": 1000}, "k"),
+    ("curiosity", {"fovea_cells": -3}, "fovea_cells"),
+    ("attraction", {"top": 2.0}, "top"),
+    ("rrt", {"step_cells": "far"}, "step_cells"),
+    ("convex", {"bogus": 1}, "bogus"),
+])
+def test_bad_parameters_named(name, params, word):
+    with pytest.raises(ValueError, match=word):
+        planners.build(name, Maze.named("open"), **params)
