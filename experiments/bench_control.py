@@ -1,4 +1,5 @@
-"""Benchmark of the low level: ``python -m experiments.bench control [--generated N]``.
+"""Benchmark of the low level: ``python -m experiments.bench control [--generated N]
+[--controllers a,b,...]``.
 
 On ``classic``, ``rooms``, ``spiral`` and ``N`` seeded generated layouts (default 20), one episode
 each from the layout's start to its goal:
@@ -9,7 +10,10 @@ each from the layout's start to its goal:
 
 and checks the targets: the planned best controller succeeds in at least 90 % of the layouts with
 no falls, and ``mpc`` beats ``pid`` on median time to goal and on wall hits (ratios measured in
-this run).
+this run). ``--controllers`` picks the controllers (e.g. ``ddpg`` for the learnt policy, or
+``mpc,ddpg``); the 90 % and no-falls targets then apply to ``mpc`` and to every controller
+outside the default four, and the ``mpc`` / ``pid`` comparison and the flat baseline run only
+when those controllers are in the list.
 """
 
 from __future__ import annotations
@@ -60,10 +64,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--generated", type=int, default=20, help="generated layouts")
     parser.add_argument("--max-steps", type=int, default=3000, help="episode limit, steps")
     parser.add_argument("--planner", default="convex")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS),
+                        help="comma-separated controller names (default: %(default)s)")
     args = parser.parse_args(argv)
+    from controllers import available
+
+    chosen = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
+    unknown = [c for c in chosen if c not in available()]
+    if unknown or not chosen:
+        parser.error(f"unknown controller(s) {unknown}; known: {', '.join(available())}")
 
     mazes = layouts(args.generated)
-    setups = [(c, args.planner) for c in CONTROLLERS] + [(BEST, None)]
+    setups = [(c, args.planner) for c in chosen] + ([(BEST, None)] if BEST in chosen else [])
     results: dict[tuple, list[dict]] = {s: [] for s in setups}
     wall = dict.fromkeys(setups, 0.0)
     controllers: dict[str, object] = {}
@@ -71,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     for m in mazes:
         env = gym.make("Labyrinth-v0", maze=m, max_steps=args.max_steps)
         physics = Physics.of_env(env)
-        for name in CONTROLLERS:
+        for name in chosen:
             if name not in controllers:  # one physics for all layouts: learn once
                 controllers[name] = make_controller(name, physics=physics)
         clearance = physics.radius + 0.001
@@ -111,26 +123,30 @@ def main(argv: list[str] | None = None) -> int:
     if failed:
         print("failures: " + "; ".join(failed))
 
-    best = rows[CONTROLLERS.index(BEST)]
-    pid = rows[CONTROLLERS.index("pid")]
-    flat = rows[-1]
-    checks = [
-        (f"{BEST} + {args.planner}: success >= 90 %", best["success"] >= 0.9,
-         f"{best['success']:.0%}"),
-        (f"{BEST} + {args.planner}: no falls", best["falls"] == 0, f"{best['falls']} falls"),
-    ]
-    if best["time"] is not None and pid["time"] is not None:
-        ratio = best["time"] / pid["time"]
-        checks.append((f"{BEST} faster than pid (median time ratio < 1)", ratio < 1.0,
-                       f"{ratio:.2f} ({best['time']:.2f} s / {pid['time']:.2f} s)"))
-    else:
-        checks.append((f"{BEST} faster than pid", False, "no successful episodes to compare"))
-    checks.append((f"{BEST} fewer wall hits than pid", best["hits"] < pid["hits"],
-                   f"{best['hits']} vs {pid['hits']}"))
+    targets = [c for c in chosen if c == BEST or (c not in CONTROLLERS)] or [chosen[0]]
+    checks = []
+    for name in targets:
+        row = rows[chosen.index(name)]
+        checks += [
+            (f"{name} + {args.planner}: success >= 90 %", row["success"] >= 0.9,
+             f"{row['success']:.0%}"),
+            (f"{name} + {args.planner}: no falls", row["falls"] == 0, f"{row['falls']} falls"),
+        ]
+    if BEST in chosen and "pid" in chosen:
+        best, pid = rows[chosen.index(BEST)], rows[chosen.index("pid")]
+        if best["time"] is not None and pid["time"] is not None:
+            ratio = best["time"] / pid["time"]
+            checks.append((f"{BEST} faster than pid (median time ratio < 1)", ratio < 1.0,
+                           f"{ratio:.2f} ({best['time']:.2f} s / {pid['time']:.2f} s)"))
+        else:
+            checks.append((f"{BEST} faster than pid", False, "no successful episodes to compare"))
+        checks.append((f"{BEST} fewer wall hits than pid", best["hits"] < pid["hits"],
+                       f"{best['hits']} vs {pid['hits']}"))
     print()
     for label, ok, detail in checks:
         print(f"{'PASS' if ok else 'MISS'}  {label}: {detail}")
-    print(f"info  {BEST} without a planner (flat baseline): success {flat['success']:.0%}")
+    if BEST in chosen:
+        print(f"info  {BEST} without a planner (flat baseline): success {rows[-1]['success']:.0%}")
     print(f"total {time.perf_counter() - t_start:.0f} s")
     return 0 if all(ok for _, ok, _ in checks) else 1
 

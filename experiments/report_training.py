@@ -1,8 +1,8 @@
 """Training curves: ``python -m experiments.report_training <run_dir> [--out DIR]``.
 
 Reads the TensorBoard events of a training run (``experiments.train``; events anywhere under
-``run_dir``) and writes PNG plots against training env steps, as in the reference's figures 4.12
-to 4.14:
+``run_dir``) and writes PNG plots against training steps (agent actions), as in the reference's
+figures 4.12 to 4.14:
 
 - ``success_rate.png``: ``eval/success_rate`` per epoch;
 - ``episode_length.png``: ``charts/episode_length`` (training) and ``eval/episode_length``, and
@@ -87,7 +87,7 @@ def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
                 target.set_ylabel("episodes per epoch")
             target.plot(steps, values, marker="o", ms=3, lw=1.2, label=tag,
                         color=f"C{tags.index(tag)}")
-        ax.set_xlabel("training env steps")
+        ax.set_xlabel("training steps (agent actions)")
         ax.set_ylabel(ylabel)
         if name == "success_rate":
             ax.set_ylim(-0.02, 1.02)
@@ -96,7 +96,9 @@ def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
         if twin is not None:
             extra = twin.get_legend_handles_labels()
             handles = (handles[0] + extra[0], handles[1] + extra[1])
-        ax.legend(*handles, fontsize=7, loc="best")
+            ax.set_zorder(twin.get_zorder() + 1)  # the legend above the second axis' lines
+            ax.patch.set_visible(False)
+        ax.legend(*handles, fontsize=7, loc="best", framealpha=0.9)
         ax.set_title(f"{title} {name.replace('_', ' ')}".strip(), fontsize=9)
         fig.tight_layout()
         path = out / f"{name}.png"
@@ -120,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     written = plot(scalars, args.out or args.run_dir, title=Path(args.run_dir).name)
     if "eval/success_rate" in scalars:
         steps, values = scalars["eval/success_rate"]
-        print(f"{'epoch':>5} {'env_steps':>10} {'success':>8}")
+        print(f"{'epoch':>5} {'steps':>10} {'success':>8}")
         for i, (s, v) in enumerate(zip(steps, values, strict=True)):
             print(f"{i + 1:5d} {s:10d} {v:8.2f}")
     for path in written:

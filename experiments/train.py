@@ -4,16 +4,19 @@ Trains our goal-conditioned DDPG with hindsight replay (:mod:`rl`; reference, se
 task of ``configs/task/``:
 
 - ``local``: the low-level skill, short hops in line of sight on ``LabyrinthLocal-v0``, over the
-  kinds of layout a plan follower meets (several layouts per run: each episode picks one);
+  kinds of layout a plan follower meets (several layouts per run: each episode picks one).
+  Training episodes chain a few hops (``chain_hops``) so that later hops start from a moving
+  ball; evaluation is the task itself, one hop from rest;
 - ``flat``: one policy for a whole maze, start to goal on ``Labyrinth-v0`` (the reference's flat
   baseline, which made no progress; section 5.1).
 
 Writes into the Hydra run directory (``outputs/train/<task>/<time>/``): TensorBoard events
 (``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with its replay buffer, and
 ``checkpoints/best.pt``) and ``result.json`` (config, per-epoch success, a final evaluation of the
-best policy, wall time). ``export=<file.pt>`` also writes a small, shippable copy of the best
-policy (networks and normalisers, no optimiser or replay state) with a ``.json`` beside it;
-``resume=<run_dir>/checkpoints/last.pt`` continues a killed run. Curves:
+best policy, wall time). Actions are held for ``task.action_repeat`` env steps (the agent's
+step; TensorBoard's x axis counts these agent steps). ``export=<file.pt>`` also writes a small,
+shippable copy of the best policy (networks and normalisers, no optimiser or replay state) with
+a ``.json`` beside it; ``resume=<run_dir>/checkpoints/last.pt`` continues a killed run. Curves:
 ``python -m experiments.report_training <run_dir>``.
 """
 
@@ -138,9 +141,78 @@ class ActionRepeat(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
+class ChainedHops(gym.Wrapper):
+    """Chains ``hops`` short hops into one episode of ``LabyrinthLocal-v0``.
+
+    When the ball reaches a goal that is not the episode's last, a new goal is drawn at a hop's
+    distance in clear line of sight of the ball and the episode goes on from the moving ball, as
+    a plan follower switches to its next waypoint. A policy trained from rest only never sees a
+    ball that arrives at speed; chained hops show it.
+
+    The wrapper owns the current goal: it writes it into ``desired_goal`` and recomputes reward
+    (the env's ``compute_reward``), ``is_success``, ``distance`` and termination for it; the env's
+    own goal is only the first one. Falls and holes still end the episode. Each hop has
+    ``hop_steps`` env steps (build the env with a limit of ``hops * hop_steps``).
+
+    Args:
+        env: an unwrapped ``maze.env.LabyrinthLocalEnv``.
+        hops: goals per episode.
+        hop_steps: env steps allowed per hop (truncation).
+    """
+
+    def __init__(self, env: gym.Env, hops: int, hop_steps: int) -> None:
+        super().__init__(env)
+        if int(hops) != hops or hops < 1:
+            raise ValueError(f"chain_hops must be a positive integer, got {hops}")
+        self.hops, self.hop_steps = int(hops), int(hop_steps)
+        self._hop, self._since = 0, 0
+        self.goal = np.zeros(2)
+
+    def reset(self, **kwargs):
+        self._hop, self._since = 0, 0
+        obs, info = self.env.reset(**kwargs)
+        self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
+        return obs, info
+
+    def _next_goal(self, ball: np.ndarray) -> np.ndarray | None:
+        base = self.env.unwrapped
+        rng = base.np_random
+        for _ in range(100):
+            angle = rng.uniform(0.0, 2.0 * np.pi)
+            dist = rng.uniform(base.min_goal_dist, base.max_goal_dist)
+            goal = ball + dist * np.array([np.cos(angle), np.sin(angle)])
+            if base.maze.segment_clear(ball, goal, base.clearance):
+                return goal
+        return None
+
+    def step(self, action):
+        base = self.env.unwrapped
+        obs, _, _, truncated, info = self.env.step(action)
+        self._since += 1
+        ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
+        goal32 = self.goal.astype(np.float32)
+        reward = float(base.compute_reward(obs["achieved_goal"], goal32, info))
+        distance = float(np.linalg.norm(ball - self.goal))
+        failed = bool(info["fell"] or info["hole"])
+        success = distance <= base.goal_tolerance and not failed
+        info = {**info, "is_success": success, "distance": distance}
+        terminated = failed or success
+        if success and self._hop < self.hops - 1:
+            goal = self._next_goal(ball)
+            if goal is not None:
+                self._hop, self._since, self.goal = self._hop + 1, 0, goal
+                terminated = False
+        obs = {**obs, "desired_goal": self.goal.astype(np.float32)}
+        if not terminated and self._since >= self.hop_steps:
+            truncated = True
+        return obs, reward, terminated, truncated and not terminated, info
+
+
 def agent_steps(task: DictConfig) -> int:
-    """Longest episode in agent steps: ``max_episode_steps`` env steps over the action repeat."""
-    return -(-int(task.max_episode_steps) // int(task.get("action_repeat") or 1))
+    """Longest training episode in agent steps: ``max_episode_steps`` env steps per hop, times
+    ``chain_hops``, over the action repeat."""
+    env_steps = int(task.max_episode_steps) * int(task.get("chain_hops") or 1)
+    return -(-env_steps // int(task.get("action_repeat") or 1))
 
 
 def build_layouts(task: DictConfig) -> list:
@@ -162,8 +234,13 @@ def build_layouts(task: DictConfig) -> list:
     return out
 
 
-def build_env(task: DictConfig) -> gym.Env:
-    """The task's training env: its env id with ``task.env`` kwargs, over the task's layouts."""
+def build_env(task: DictConfig, evaluation: bool = False) -> gym.Env:
+    """The task's env: its env id with ``task.env`` kwargs, over the task's layouts.
+
+    Args:
+        task: the ``task`` config.
+        evaluation: the evaluation env: single hops, no ``chain_hops`` (the task as defined).
+    """
     import maze as _maze  # noqa: F401  (registers the env ids)
 
     kwargs = _plain(task.get("env"))
@@ -172,8 +249,11 @@ def build_env(task: DictConfig) -> gym.Env:
         # needs the step's info would differ between stored and relabelled transitions.
         raise ConfigError("task.env: collision_penalty and success_speed are not supported for "
                           "training with hindsight relabelling (rewards come from goals only)")
-    kwargs["max_steps"] = int(task.max_episode_steps)
+    hops = 1 if evaluation else int(task.get("chain_hops") or 1)
+    kwargs["max_steps"] = int(task.max_episode_steps) * hops
     envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for m in build_layouts(task)]
+    if hops > 1:
+        envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
     env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=task.get("weights"))
     repeat = int(task.get("action_repeat") or 1)
     return ActionRepeat(env, repeat) if repeat > 1 else env
@@ -310,7 +390,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
     agent_kw = agent_kwargs(cfg.rl)
     capacity, replay_kw = buffer_kwargs(cfg.rl)
     T = agent_steps(cfg.task)
-    env, eval_env = build_env(cfg.task), build_env(cfg.task)
+    env, eval_env = build_env(cfg.task), build_env(cfg.task, evaluation=True)
     try:
         seed = int(cfg.seed) if cfg.seed is not None else None
         agent, buffer = make_agent_and_buffer(env, seed, capacity=capacity, max_episode_steps=T,

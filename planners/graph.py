@@ -220,9 +220,14 @@ class WaypointGraph:
             ids.append(int(pred[ids[-1]]))
         return ids[::-1]
 
-    def shortcut(self, path) -> np.ndarray:
-        """Greedy line-of-sight shortcutting: from each kept point jump to the farthest later
-        point in view. ``(K, 2)`` -> ``(K', 2)``, same ends."""
+    def shortcut(self, path, passes: int = 8) -> np.ndarray:
+        """Line-of-sight shortcutting, then string pulling. ``(K, 2)`` -> ``(K', 2)``, same ends.
+
+        First, greedily, from each kept point jump to the farthest later point in view. Then,
+        ``passes`` times, pull every inner point towards the middle of its two neighbours as
+        far as both of its segments stay in line of sight (bisection on the move): a path
+        through door middles tightens round the door posts, keeping the clearance.
+        """
         path = np.asarray(path, dtype=float)
         if len(path) <= 2:
             return path
@@ -234,7 +239,19 @@ class WaypointGraph:
                                            path[later]) if len(later) else np.zeros(0, bool)
             i = int(later[np.nonzero(ok)[0][-1]]) if ok.any() else i + 1
             out.append(i)
-        return path[out]
+        pts = path[out].copy()
+        los = self.cspace.line_of_sight
+        for _ in range(passes if len(pts) > 2 else 0):
+            for k in range(1, len(pts) - 1):
+                target = (pts[k - 1] + pts[k + 1]) / 2.0
+                # Candidate moves t in (0, 1], checked in one vectorised call per side.
+                t = np.linspace(1.0, 0.0, 9)[:-1]
+                cand = pts[k] + t[:, None] * (target - pts[k])
+                ok = los(np.broadcast_to(pts[k - 1], cand.shape), cand) & los(
+                    cand, np.broadcast_to(pts[k + 1], cand.shape))
+                if ok.any():
+                    pts[k] = cand[np.argmax(ok)]  # the largest move that keeps sight
+        return pts
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

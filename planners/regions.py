@@ -234,8 +234,13 @@ class Decomposition:
         for label in np.unique(own[border]):
             n, lab = cv2.connectedComponents((border & (own == label)).astype(np.uint8),
                                              connectivity=self.conn)
-            for i in range(1, n):
-                runs.append((int(label), np.argwhere(lab == i) + (a0, b0)))
+            # All runs' pixels in one pass, grouped by component (row-major order kept).
+            rr, cc = np.nonzero(lab)
+            ids = lab[rr, cc]
+            order = np.argsort(ids, kind="stable")
+            pix = np.stack([rr[order] + a0, cc[order] + b0], axis=1)
+            cuts = np.searchsorted(ids[order], np.arange(2, n))
+            runs.extend((int(label), run) for run in np.split(pix, cuts))
         return runs
 
     def _expand(self, k: int) -> list[int]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import pytest
+from hypothesis import settings
 
 from controllers.dynamics import CACHE_ENV
 
@@ -20,3 +21,9 @@ def dynamics_cache(tmp_path_factory):
         os.environ.pop(CACHE_ENV, None)
     else:
         os.environ[CACHE_ENV] = old
+
+
+# Property tests draw the same examples on every run (CI included): a failure is reproducible
+# and a pass means the same thing each time.
+settings.register_profile("repeatable", derandomize=True, deadline=None, print_blob=True)
+settings.load_profile("repeatable")

@@ -14,6 +14,8 @@ env:                     # maze.env.LabyrinthLocalEnv keyword arguments
   goal_tolerance: 0.01   # m
 max_episode_steps: 100   # env steps of 10 ms: 1 s of simulated time per hop
 action_repeat: 5         # env steps each action is held (a tilt held 10 ms barely moves the ball)
+chain_hops: 3            # training episodes chain this many hops: later ones start with the ball
+                         # moving, as when a plan follower switches waypoint (evaluation: 1 hop)
 budget:                  # rl.TrainConfig schedule: epochs x cycles x episodes (2000 episodes)
   n_epochs: 40
   n_cycles: 25

@@ -86,12 +86,15 @@ def test_every_task_and_rl_option_composes_and_builds_its_env(compose_cfg):
         for rl in sorted(p.stem for p in (ROOT / "configs" / "rl").glob("*.yaml")):
             cfg = compose_cfg("train", [f"task={task}", f"rl={rl}"])
             assert cfg.rl.replay.strategy in ("future", "next", "final", "none")
-        env = build_env(cfg.task)
+        train_env, eval_env = build_env(cfg.task), build_env(cfg.task, evaluation=True)
         try:
-            assert env.observation_space["observation"].shape == (16,)
-            assert env.unwrapped.max_steps == cfg.task.max_episode_steps
+            assert train_env.observation_space["observation"].shape == (16,)
+            hops = cfg.task.get("chain_hops") or 1
+            assert train_env.unwrapped.max_steps == cfg.task.max_episode_steps * hops
+            assert eval_env.unwrapped.max_steps == cfg.task.max_episode_steps
         finally:
-            env.close()
+            train_env.close()
+            eval_env.close()
 
 
 def test_reference_rl_config_uses_next_with_k_1(compose_cfg):
@@ -111,9 +114,9 @@ def test_multi_layout_env_is_seeded_and_visits_every_layout(compose_cfg):
     sequences = []
     for _ in range(2):
         env = build_env(cfg.task)
-        assert isinstance(env, MultiLayoutEnv)
+        assert isinstance(env.unwrapped, MultiLayoutEnv)
         env.reset(seed=3)
-        seq = [(env.index, tuple(env.reset()[0]["desired_goal"])) for _ in range(12)]
+        seq = [(env.unwrapped.index, tuple(env.reset()[0]["desired_goal"])) for _ in range(12)]
         env.close()
         sequences.append(seq)
     assert sequences[0] == sequences[1]
@@ -132,3 +135,41 @@ def test_export_is_smaller_and_acts_like_the_best_checkpoint(compose_cfg, tmp_pa
     goal = np.random.default_rng(1).normal(0, 0.05, size=(5, 2)).astype(np.float32)
     np.testing.assert_array_equal(a.act(obs, goal, deterministic=True),
                                   b.act(obs, goal, deterministic=True))
+
+
+def test_chained_hops_give_new_goals_to_a_moving_ball():
+    from experiments.train import ChainedHops
+    from maze.env import LabyrinthLocalEnv
+
+    env = ChainedHops(LabyrinthLocalEnv("open", max_steps=300), hops=3, hop_steps=100)
+    obs, _ = env.reset(seed=0)
+    goals, speeds_at_switch, terminated, truncated = [obs["desired_goal"].copy()], [], False, False
+    while not (terminated or truncated):
+        p, pp = obs["observation"][6:8], obs["observation"][4:6]
+        action = np.clip(30.0 * (obs["desired_goal"] - p) - 0.03 * (p - pp) / 0.01, -1, 1)
+        obs, reward, terminated, truncated, info = env.step(action)
+        if not np.array_equal(obs["desired_goal"], goals[-1]):
+            goals.append(obs["desired_goal"].copy())
+            speeds_at_switch.append(info["speed"])
+            assert reward == 0.0 and info["is_success"] and not terminated  # goes on
+        else:
+            assert reward == (0.0 if info["is_success"] else -1.0)
+            assert np.isclose(info["distance"], np.linalg.norm(obs["achieved_goal"] - goals[-1]),
+                              atol=1e-6)
+    env.close()
+    assert len(goals) == 3 and terminated and info["is_success"]
+    for a, b in zip(goals, goals[1:], strict=False):
+        assert 0.02 - 0.011 <= np.linalg.norm(b - a) <= 0.08 + 0.011  # a hop from the ball
+    assert min(speeds_at_switch) > 0.02  # the next hop starts from a moving ball
+
+
+def test_chained_hop_times_out_after_its_own_step_limit():
+    from experiments.train import ChainedHops
+    from maze.env import LabyrinthLocalEnv
+
+    env = ChainedHops(LabyrinthLocalEnv("open", max_steps=300), hops=3, hop_steps=40)
+    env.reset(seed=0)
+    for t in range(40):
+        *_, terminated, truncated, _ = env.step(np.zeros(2))  # the ball stays at rest
+        assert truncated == (t == 39) and not terminated
+    env.close()
