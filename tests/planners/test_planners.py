@@ -9,7 +9,10 @@ from planners import NoPath
 from .conftest import layouts, random_free_points
 
 # Sampling planners get enough samples for the small layouts the properties draw.
-PARAMS = {"prm": {"samples": 5000, "k": 12, "radius_cells": 0.5}, "rrt": {"iterations": 5000, "step_cells": 2.0}}
+PARAMS = {
+    "prm": {"samples": 5000, "k": 12, "radius_cells": 0.5},
+    "rrt": {"iterations": 5000, "step_cells": 2.0},
+}
 FAST = ["astar", "attraction", "convex", "curiosity", "prm", "quadtree", "rrt"]
 SLOW = ["floodfill", "los"]
 
