@@ -240,17 +240,23 @@ class WaypointGraph:
             i = int(later[np.nonzero(ok)[0][-1]]) if ok.any() else i + 1
             out.append(i)
         pts = path[out].copy()
-        los = self.cspace.line_of_sight
+        t = np.linspace(1.0, 0.0, 9)[:-1]  # candidate shares of the move, largest first
         for _ in range(passes if len(pts) > 2 else 0):
-            for k in range(1, len(pts) - 1):
-                target = (pts[k - 1] + pts[k + 1]) / 2.0
-                # Candidate moves t in (0, 1], checked in one vectorised call per side.
-                t = np.linspace(1.0, 0.0, 9)[:-1]
-                cand = pts[k] + t[:, None] * (target - pts[k])
-                ok = los(np.broadcast_to(pts[k - 1], cand.shape), cand) & los(
-                    cand, np.broadcast_to(pts[k + 1], cand.shape))
-                if ok.any():
-                    pts[k] = cand[np.argmax(ok)]  # the largest move that keeps sight
+            # Odd then even inner points: each half moves with its neighbours held still, so
+            # all of its candidates are checked in one vectorised call per side.
+            for first in (1, 2):
+                ks = np.arange(first, len(pts) - 1, 2)
+                if not len(ks):
+                    continue
+                target = (pts[ks - 1] + pts[ks + 1]) / 2.0
+                cand = pts[ks, None, :] + t[None, :, None] * (target - pts[ks])[:, None, :]
+                prev = np.broadcast_to(pts[ks - 1, None, :], cand.shape).reshape(-1, 2)
+                nxt = np.broadcast_to(pts[ks + 1, None, :], cand.shape).reshape(-1, 2)
+                flat = cand.reshape(-1, 2)
+                ok = (self.cspace.line_of_sight(prev, flat)
+                      & self.cspace.line_of_sight(flat, nxt)).reshape(len(ks), len(t))
+                moved = ok.any(axis=1)
+                pts[ks[moved]] = cand[moved, ok[moved].argmax(axis=1)]
         return pts
 
     # ------------------------------------------------------------------ persistence

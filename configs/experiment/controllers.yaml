@@ -1,8 +1,7 @@
 # @package _global_
 # Every controller behind one planner (convex), on the built-in layouts, three seeds:
 #   python -m experiments.run -m experiment=controllers
-# ddpg needs its checkpoint (python -m experiments.train task=local); add it with
-#   python -m experiments.run -m experiment=controllers hydra.sweeper.params.controller=direction,knn,pid,mpc,ddpg
+# ddpg uses the shipped checkpoints/ddpg_local.pt (python -m experiments.train task=local).
 defaults:
   - /planner: convex
   - override /hydra/launcher: local
@@ -16,6 +15,6 @@ hydra:
     dir: multirun/controllers/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      controller: direction,knn,pid,mpc
+      controller: direction,knn,pid,mpc,ddpg
       maze: classic,rooms,spiral,holes,large
       seed: 0,1,2
