@@ -52,11 +52,11 @@ def test_planners_experiment_sweeps_every_planner_behind_one_controller(compose_
     assert "controller" not in cfg.hydra.sweeper.params and cfg.controller.name == "mpc"
 
 
-def test_controllers_experiment_sweeps_every_controller_but_the_untrained_one(compose_full):
+def test_controllers_experiment_sweeps_every_controller(compose_full):
     cfg = compose_full(["experiment=controllers"])
     swept = set(str(cfg.hydra.sweeper.params["controller"]).split(","))
-    # ddpg needs a trained checkpoint; the README shows the override that adds it.
-    assert swept == set(controllers.available()) - {"ddpg"}
+    # ddpg included: its policy ships in checkpoints/ddpg_local.pt.
+    assert swept == set(controllers.available())
     assert cfg.planner.name == "convex"
 
 
