@@ -19,6 +19,12 @@ state also lists the goal; here it is ``desired_goal``, so a policy reads
 
 Reward is sparse: -1 per step until the ball is within ``goal_tolerance`` of the goal, 0 then,
 minus ``collision_penalty`` for each wall contact that began in the step.
+
+Any board works, grid or metric, at any resolution: starts and goals are drawn over the places
+where the ball fits (exact geometry, not cell centres), goals in the start's connected region,
+and the default episode limit grows with the layout (:func:`default_max_steps`). Truncation
+follows Gymnasium's conventions: with ``gym.make(..., max_episode_steps=N)`` the TimeLimit
+wrapper alone decides; otherwise the env truncates at its own ``max_steps``.
 """
 
 from __future__ import annotations
@@ -32,11 +38,33 @@ import numpy as np
 from gymnasium import spaces
 
 from maze.board import Board
+from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
 
 logger = logging.getLogger(__name__)
 
 HISTORY = 4  # positions and tilts kept in the observation (reference, section 4.2.4)
+PLACE_MARGIN = 2e-4  # m beyond the ball's radius from walls where a ball is put down
+BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
+PACE = 3.0  # s per metre of the longest route
+
+
+def default_max_steps(maze: Maze, ball_radius: float, dt: float) -> int:
+    """An episode limit that fits the layout: ``10 s + 3 s/m`` times the longest route a ball
+    centre may need (:meth:`maze.geometry.Geometry.route_length_bound`), in steps of ``dt``."""
+    length = maze.geometry.route_length_bound(ball_radius)
+    return int(math.ceil((BASE_TIME + PACE * length) / dt))
+
+
+def _positive(name: str, value, allow_zero: bool = False) -> float:
+    """A finite positive (or non-negative) number, or a ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        need = "a finite number >= 0" if allow_zero else "a finite number > 0"
+        raise ValueError(f"{name} must be {need}, got {value!r}")
+    return v
 
 
 class LabyrinthEnv(gym.Env):
@@ -65,46 +93,71 @@ class LabyrinthEnv(gym.Env):
         ball: str = "steel",
         actuator: str = "pid",
         max_tilt_deg: float = 5.0,
-        max_steps: int = 500,
+        max_steps: int | None = None,
         goal_tolerance: float = 0.01,
         success_speed: float | None = None,
         collision_penalty: float = 0.0,
         include_map: bool = False,
+        map_cell: float | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (256, 256),
         board_kwargs: dict | None = None,
     ) -> None:
         super().__init__()
+        self.board = None
         self.maze = load_maze(maze)
-        if not 0.0 < max_tilt_deg <= 10.0:
+        max_tilt_deg = _positive("max_tilt_deg", max_tilt_deg)
+        if max_tilt_deg > 10.0:
             raise ValueError(f"max_tilt_deg must be in (0, 10] degrees, got {max_tilt_deg}")
-        if int(max_steps) != max_steps or max_steps < 1:
-            raise ValueError(f"max_steps must be a positive integer, got {max_steps}")
-        if goal_tolerance <= 0:
-            raise ValueError(f"goal_tolerance must be positive metres, got {goal_tolerance}")
+        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(
+                max_steps, int | np.integer | float) or not float(max_steps).is_integer()
+                or max_steps < 1):
+            raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+        self.goal_tolerance = _positive("goal_tolerance", goal_tolerance)
+        self.success_speed = (None if success_speed is None
+                              else _positive("success_speed", success_speed))
+        self.collision_penalty = _positive("collision_penalty", collision_penalty, allow_zero=True)
+        if not isinstance(include_map, bool | np.bool_):
+            raise ValueError(f"include_map must be True or False, got {include_map!r}")
+        if map_cell is not None:
+            map_cell = _positive("map_cell", map_cell)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"unknown render_mode {render_mode!r}; use one of {self.metadata['render_modes']}"
             )
+        from maze.camera import check_size
+
+        try:
+            size = tuple(render_size)
+        except TypeError:
+            raise ValueError(f"render_size must be (width, height) in pixels, got "
+                             f"{render_size!r}") from None
+        if len(size) != 2:
+            raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
+        self.render_size = check_size(*size)
+        if board_kwargs is not None and not isinstance(board_kwargs, dict):
+            raise ValueError(f"board_kwargs must be a dict, got {board_kwargs!r}")
         self.max_tilt = float(np.deg2rad(max_tilt_deg))
-        self.max_steps = int(max_steps)
-        self.goal_tolerance = float(goal_tolerance)
-        self.success_speed = success_speed
-        self.collision_penalty = float(collision_penalty)
         self.include_map = bool(include_map)
         self.render_mode = render_mode
-        self.render_size = tuple(int(v) for v in render_size)
         self.board = Board(
             self.maze, ball=ball, actuator=actuator, gui=render_mode == "human",
-            **(board_kwargs or {}),
+            goal_radius=self.goal_tolerance, **(board_kwargs or {}),
         )
         self.dt = self.board.dt
+        radius = self.board.ball.radius
+        self.max_steps = (default_max_steps(self.maze, radius, self.dt) if max_steps is None
+                          else int(max_steps))
+        # Where a ball is put down: its radius plus a hair from walls, 1 mm outside holes.
+        self.place_clearance = radius + PLACE_MARGIN
+        self.place_hole_clearance = DEFAULT_HOLE_CLEARANCE
 
         half = np.array(self.maze.size_m, dtype=np.float32) / 2 + np.float32(0.05)
-        lim_tilt = np.float32(np.deg2rad(10.0) * 1.05)
+        lim_tilt = np.float32(self.board.max_angle * 1.05)
         low = np.concatenate([np.tile(-half, HISTORY), np.full(2 * HISTORY, -lim_tilt)])
         high = -low
-        self._map = self.maze.free.astype(np.float32).ravel()
+        self.map_cell = map_cell if map_cell is not None else default_map_cell(self.maze, radius)
+        self._map = free_map(self.maze, self.map_cell).ravel() if self.include_map else None
         if self.include_map:
             low = np.concatenate([low, np.zeros_like(self._map)])
             high = np.concatenate([high, np.ones_like(self._map)])
@@ -126,13 +179,19 @@ class LabyrinthEnv(gym.Env):
         self._tilt_hist = np.zeros((HISTORY, 2), dtype=np.float32)
         self.goal = np.zeros(2)
         self.start = np.zeros(2)
+        self._goal32 = self.goal.astype(np.float32)
         self._steps = 0
         self._collisions = 0
-        self._free_xy = self.maze.cell_to_world(self.maze.free_cells())
+        self._limit = self.max_steps
+        self._regions = None
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._check_open()
         super().reset(seed=seed)
+        # Gymnasium's convention: a TimeLimit of gym.make(max_episode_steps=...) decides alone.
+        spec_limit = getattr(self.spec, "max_episode_steps", None) if self.spec else None
+        self._limit = None if spec_limit is not None else self.max_steps
         options = dict(options or {})
         unknown = set(options) - {"start", "goal"}
         if unknown:
@@ -151,7 +210,11 @@ class LabyrinthEnv(gym.Env):
         return self._obs(), self._info(None)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        self._check_open()
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be 2 numbers (ax, ay), got {action!r}") from None
         if a.shape != (2,):
             raise ValueError(f"action must have 2 entries (ax, ay), got shape {np.shape(action)}")
         if not np.all(np.isfinite(a)):
@@ -169,10 +232,11 @@ class LabyrinthEnv(gym.Env):
         reward = -1.0 if info["distance"] > self.goal_tolerance else 0.0  # = compute_reward
         reward -= self.collision_penalty * events.new_contacts
         terminated = bool(info["is_success"] or events.fell or events.in_hole)
-        truncated = self._steps >= self.max_steps and not terminated
+        truncated = self._limit is not None and self._steps >= self._limit and not terminated
         return obs, reward, terminated, truncated, info
 
     def render(self):
+        self._check_open()
         if self.render_mode == "rgb_array":
             return self.board.camera_image(*self.render_size)
         return None
@@ -181,6 +245,11 @@ class LabyrinthEnv(gym.Env):
         if getattr(self, "board", None) is not None:
             self.board.close()
             self.board = None
+        self._closed = True
+
+    def _check_open(self) -> None:
+        if getattr(self, "_closed", False) or self.board is None:
+            raise RuntimeError("this env is closed; make a new one (gym.make) to go on")
 
     # ------------------------------------------------------------------ goals and rewards
     def goal_distance(self, achieved, desired) -> np.ndarray:
@@ -248,55 +317,127 @@ class LabyrinthEnv(gym.Env):
         }
 
     def _checked_point(self, xy, what: str) -> np.ndarray:
-        p = np.asarray(xy, dtype=float).reshape(-1)
+        try:
+            p = np.asarray(xy, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} must be a finite (x, y) point in metres, got {xy!r}"
+                             ) from None
         if p.shape != (2,) or not np.all(np.isfinite(p)):
             raise ValueError(f"{what} must be a finite (x, y) point in metres, got {xy!r}")
-        if not self.maze.contains(p):
+        g = self.maze.geometry
+        where = f"{what} ({p[0]:.4f}, {p[1]:.4f}) m"
+        if not bool(g.contains(p)):
             w, h = self.maze.size_m
-            raise LayoutError(
-                f"{what} {tuple(p)} is outside the board (x in +-{w / 2:g}, y in +-{h / 2:g} m)"
-            )
-        r, c = self.maze.world_to_cell(p)
-        if self.maze.walls[r, c]:
-            raise LayoutError(f"{what} {tuple(p)} is on a wall (cell {(int(r), int(c))})")
-        if self.maze.holes[r, c]:
-            raise LayoutError(f"{what} {tuple(p)} is on a hole (cell {(int(r), int(c))})")
+            raise LayoutError(f"{where} is outside the board (x in +-{w / 2:g}, y in "
+                              f"+-{h / 2:g} m)")
+        if int(g.hole_at(p)) >= 0:
+            raise LayoutError(f"{where} is over a hole")
+        d = float(g.wall_distance(p))
+        if d <= 0:
+            raise LayoutError(f"{where} is on a wall")
+        r = self.board.ball.radius
+        if what == "start" and d < r - 1e-9:
+            raise LayoutError(f"{where} leaves the ball no room: {d * 1000:.2f} mm from a wall, "
+                              f"the ball's radius is {r * 1000:.2f} mm")
         return p
 
-    def _random_free_point(self) -> np.ndarray:
-        return self._free_xy[self.np_random.integers(len(self._free_xy))].copy()
+    def _region_parts(self) -> list:
+        """The connected free regions where a ball can be put down, largest first."""
+        if self._regions is None:
+            self._regions = self.maze.geometry.regions(self.place_clearance,
+                                                       self.place_hole_clearance)
+            if not self._regions:
+                raise LayoutError(
+                    f"layout {self.maze.name!r} has no place for a ball of radius "
+                    f"{self.board.ball.radius * 1000:.2f} mm")
+            self._region_weights = np.array([r.area for r in self._regions])
+            self._region_weights /= self._region_weights.sum()
+        return self._regions
+
+    def _region_of(self, xy) -> int | None:
+        """Index of the free region holding ``xy`` (the nearest one within 1 mm), or None."""
+        import shapely
+
+        pt = shapely.Point(float(xy[0]), float(xy[1]))
+        d = [r.distance(pt) for r in self._region_parts()]
+        i = int(np.argmin(d))
+        return i if d[i] <= 1e-3 else None
+
+    def _random_free_point(self, region: int | None = None) -> np.ndarray:
+        """A point where the ball fits, uniform over the free area (or over one region)."""
+        parts = self._region_parts()
+        if region is None:
+            region = int(self.np_random.choice(len(parts), p=self._region_weights))
+        return self.maze.geometry.sample_in(self.np_random, parts[region], self.place_clearance,
+                                            self.place_hole_clearance)[0]
+
+    def _layout_point(self, xy) -> np.ndarray:
+        """A layout's own start or goal, moved to the nearest point where the ball fits (a grid
+        cell's centre may lie closer to a wall than the ball's radius)."""
+        p = self.maze.geometry.nearest_fit(xy, self.place_clearance, self.place_hole_clearance)
+        if p is None:
+            raise LayoutError(f"no place for the ball near {tuple(np.round(xy, 4))} on "
+                              f"{self.maze.name!r}")
+        return p
 
     def _draw_start(self) -> np.ndarray:
-        if self.maze.start is not None:
-            return self.maze.cell_to_world(self.maze.start)
+        if self.maze.start_xy is not None:
+            return self._layout_point(self.maze.start_xy)
         return self._random_free_point()
 
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
-        if self.maze.goal is not None:
-            return self.maze.cell_to_world(self.maze.goal)
+        if self.maze.goal_xy is not None:
+            return self._layout_point(self.maze.goal_xy)
+        region = self._region_of(start)
+        goal = start
         for _ in range(100):
-            goal = self._random_free_point()
+            goal = self._random_free_point(region)
             if np.linalg.norm(goal - start) > 2 * self.goal_tolerance:
                 return goal
         return goal
 
 
+def default_map_cell(maze: Maze, ball_radius: float) -> float:
+    """The map's cell for ``include_map``: a grid's own cell, but never finer than the ball's
+    radius (a metric board's map uses the ball's radius)."""
+    if maze.is_board:
+        return float(ball_radius)
+    return max(float(maze.cell_size), float(ball_radius))
+
+
+def free_map(maze: Maze, cell: float) -> np.ndarray:
+    """``(rows, cols)`` float32 share of each map cell's floor that is free (not wall, not hole).
+
+    Each map cell is judged at 4 x 4 points (exact geometry); a grid layout at its own cell size
+    gives exactly its free cells (1 free, 0 wall or hole).
+    """
+    g = maze.geometry
+    coarse = Raster.over(g.size, cell)
+    fine = Raster(cell / 4.0, (coarse.shape[0] * 4, coarse.shape[1] * 4), coarse.x0, coarse.y0)
+    pts = fine.centres()
+    free = (g.contains(pts) & (g.wall_distance(pts, edge=False) > 0) & (g.hole_at(pts) < 0))
+    rows, cols = coarse.shape
+    return free.reshape(rows, 4, cols, 4).mean(axis=(1, 3)).astype(np.float32)
+
+
 class LabyrinthLocalEnv(LabyrinthEnv):
     """Short hops in line of sight (``LabyrinthLocal-v0``): the low-level skill.
 
-    Each episode the ball starts at rest at a random free point and the goal is drawn within
-    ``[min_goal_dist, max_goal_dist]`` metres of it, on a straight segment the ball can roll along
-    without touching a wall (its clearance is the ball radius plus ``margin``). The layout's own
-    start and goal are ignored unless given in ``reset(options=...)``.
+    Each episode the ball starts at rest at a random point where it fits and the goal is drawn
+    within ``[min_goal_dist, max_goal_dist]`` metres of it, on a straight segment the ball can
+    roll along without touching a wall (its centre keeps the ball radius plus ``margin`` from
+    walls and ``margin`` outside holes). On a layout too cramped for the shortest hop the goal
+    is the farthest point in clear sight among the tries. The layout's own start and goal are
+    ignored unless given in ``reset(options=...)``.
 
     Args:
         maze: layout (default ``classic``: the corridors a plan follower meets).
         min_goal_dist: shortest hop, metres.
         max_goal_dist: longest hop, metres.
         margin: extra clearance of the hop beyond the ball radius, metres.
-        max_steps: episode length limit (default 100 steps = 1 s).
-        jitter: start points are cell centres moved by up to this share of a cell, where the
-            clearance allows.
+        max_steps: episode length limit (default 100 steps = 1 s, a hop's time, whatever the
+            layout's size).
+        jitter: accepted for older configs and ignored (starts are drawn over the free area).
         **kwargs: as :class:`LabyrinthEnv`.
     """
 
@@ -305,65 +446,82 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         maze: str | Maze = "classic",
         min_goal_dist: float = 0.02,
         max_goal_dist: float = 0.08,
-        margin: float = 0.001,
-        max_steps: int = 100,
-        jitter: float = 0.25,
+        margin: float = DEFAULT_MARGIN,
+        max_steps: int | None = 100,
+        jitter: float | None = None,
         **kwargs,
     ) -> None:
-        if not 0 < min_goal_dist <= max_goal_dist:
+        del jitter
+        lo = _positive("min_goal_dist", min_goal_dist)
+        hi = _positive("max_goal_dist", max_goal_dist)
+        if lo > hi:
             raise ValueError(
-                f"need 0 < min_goal_dist <= max_goal_dist, got {min_goal_dist}, {max_goal_dist}"
-            )
+                f"need min_goal_dist <= max_goal_dist, got {min_goal_dist}, {max_goal_dist}")
+        margin = _positive("margin", margin, allow_zero=True)
         super().__init__(maze=maze, max_steps=max_steps, **kwargs)
-        self.min_goal_dist = float(min_goal_dist)
-        self.max_goal_dist = float(max_goal_dist)
-        self.clearance = self.board.ball.radius + float(margin)
-        self.jitter = float(jitter)
-        ok = self.maze.clearance_at(self._free_xy) >= self.clearance
-        self._free_xy = self._free_xy[ok]
-        if not len(self._free_xy):
-            raise LayoutError(f"layout {self.maze.name!r} has no cell wide enough for the ball")
+        self.min_goal_dist, self.max_goal_dist = lo, hi
+        self.margin = margin
+        self.clearance = self.board.ball.radius + margin
+        self.hole_clearance = margin
+        self.place_clearance = max(self.place_clearance, self.clearance)
+        self.place_hole_clearance = max(self.place_hole_clearance, self.hole_clearance)
+        self._region_parts()  # fail now, not at the first reset, on a board with no room
 
     def _draw_start(self) -> np.ndarray:
-        base = self._random_free_point()
-        shift = self.np_random.uniform(-1, 1, size=2) * self.jitter * self.maze.cell_size
-        return base + shift if self.maze.clearance_at(base + shift) >= self.clearance else base
+        return self._random_free_point()
 
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
         goal = self._goal_in_sight(start)
         if goal is None:
-            raise LayoutError(f"no goal in line of sight of {tuple(start)} on {self.maze.name!r}")
+            raise LayoutError(f"no goal in line of sight of {tuple(np.round(start, 4))} on "
+                              f"{self.maze.name!r}")
         return goal
 
-    def _goal_in_sight(self, start: np.ndarray) -> np.ndarray | None:
-        """A random point at a hop's distance in clear line of sight of ``start``, or None."""
-        angles = self.np_random.uniform(0, 2 * np.pi, size=200)
-        dists = self.np_random.uniform(self.min_goal_dist, self.max_goal_dist, size=200)
-        for angle, dist in zip(angles, dists, strict=True):
-            goal = start + dist * np.array([np.cos(angle), np.sin(angle)])
-            if self.maze.segment_clear(start, goal, self.clearance):
-                return goal
-        return None
+    def _goal_in_sight(self, start: np.ndarray, tries: int = 64,
+                       allow_short: bool = False) -> np.ndarray | None:
+        """A random point at a hop's distance in clear line of sight of ``start``, or None.
+
+        With ``allow_short``, when no hop of at least ``min_goal_dist`` is clear the longest
+        clear one among the tries (at least twice the goal tolerance) is returned instead.
+        """
+        angles = self.np_random.uniform(0, 2 * np.pi, size=tries)
+        dists = self.np_random.uniform(self.min_goal_dist, self.max_goal_dist, size=tries)
+        dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        goals = start + dists[:, None] * dirs
+        g = self.maze.geometry
+        ok = g.segment_clear(np.broadcast_to(start, goals.shape), goals, self.clearance,
+                             self.hole_clearance)
+        if ok.any():
+            return goals[int(np.argmax(ok))].copy()
+        if not allow_short:
+            return None
+        # Cramped: shrink each try to the part in clear sight (bisection), keep the longest.
+        lo, hi = np.zeros(tries), dists.copy()
+        for _ in range(12):
+            mid = (lo + hi) / 2
+            clear = g.segment_clear(np.broadcast_to(start, goals.shape),
+                                    start + mid[:, None] * dirs, self.clearance,
+                                    self.hole_clearance)
+            lo, hi = np.where(clear, mid, lo), np.where(clear, hi, mid)
+        best = int(np.argmax(lo))
+        if lo[best] < 2 * self.goal_tolerance:
+            return None
+        return start + lo[best] * dirs[best]
 
     def _draw_start_and_goal(self) -> tuple[np.ndarray, np.ndarray]:
-        for _ in range(20):
+        for attempt in range(40):
             start = self._draw_start()
-            goal = self._goal_in_sight(start)
+            goal = self._goal_in_sight(start, allow_short=attempt >= 20)
             if goal is not None:
                 return start, goal
-        # Cramped layouts: hop between neighbouring cell centres, which always see each other.
-        for _ in range(1000):
-            start = self._random_free_point()
-            d = np.linalg.norm(self._free_xy - start, axis=1)
-            near = np.flatnonzero(np.isclose(d, self.maze.cell_size))
-            if len(near):
-                return start, self._free_xy[self.np_random.choice(near)].copy()
-        raise LayoutError(f"layout {self.maze.name!r} has no two free cells side by side")
+        raise LayoutError(f"layout {self.maze.name!r} has no free straight stretch of "
+                          f"{2 * self.goal_tolerance * 100:g} cm for a hop")
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         options = dict(options or {})
-        # The local task ignores the layout's own start and goal cells.
+        # The local task ignores the layout's own start and goal.
         if "start" not in options:
+            self._check_open()
             super(LabyrinthEnv, self).reset(seed=seed)
             seed = None
             if "goal" in options:

@@ -12,21 +12,31 @@ column) and ``+y`` up (decreasing row), in metres.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from maze.geometry import (
+    STEEL_BALL_RADIUS,
+    Geometry,
+    LayoutError,
+    Raster,
+    _as_point,
+    _fmt,
+)
+
 logger = logging.getLogger(__name__)
 
 WALL, FREE, START, GOAL, HOLE = "#", ".", "S", "G", "O"
 _CHARS = {WALL, FREE, START, GOAL, HOLE}
 DEFAULT_CELL_SIZE = 0.02  # metres; a 12x12 layout is then 24 cm wide, like a hand-held labyrinth
+BOARD_GRID_CELL = 0.001  # metres: cell of the grid view of a metric board (pictures, maps)
+BOARD_SUFFIXES = (".yaml", ".yml")
 
-
-class LayoutError(ValueError):
-    """A layout (text, array, image or file) that cannot be turned into a maze."""
+__all__ = ["DEFAULT_CELL_SIZE", "LayoutError", "Maze", "load_maze"]
 
 
 Cell = tuple[int, int]
@@ -41,13 +51,49 @@ def _as_cell(value, what: str) -> Cell | None:
     return int(arr[0]), int(arr[1])
 
 
+def _grid_array(value, what: str) -> np.ndarray:
+    """A 2-D bool grid from an array-like of 0/1 or booleans, with a clear error otherwise."""
+    try:
+        arr = np.asarray(value)
+    except ValueError:
+        lengths = [len(row) if hasattr(row, "__len__") else 1 for row in value]
+        raise LayoutError(f"{what} must be a rectangular 2-D array: its rows have different "
+                          f"lengths {lengths}") from None
+    if arr.ndim != 2 or arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise LayoutError(f"{what} must be a 2-D array, got shape {arr.shape}")
+    if arr.dtype == bool:
+        return arr.copy()
+    if arr.dtype.kind in "iuf":
+        bad = np.argwhere(~np.isin(arr, (0, 1)))
+    else:  # object, strings, ...: judge each value
+        def ok(v) -> bool:
+            return isinstance(v, bool | np.bool_) or (
+                isinstance(v, int | float | np.integer | np.floating) and v in (0, 1))
+
+        bad = np.argwhere(~np.vectorize(ok, otypes=[bool])(arr))
+    if len(bad):
+        r, c = (int(v) for v in bad[0])
+        v = arr[r, c]
+        v = v.item() if isinstance(v, np.generic) else v
+        raise LayoutError(f"{what} must be boolean or 0/1, found value {v!r} at row {r}, col {c}")
+    return arr.astype(bool)
+
+
 @dataclass(frozen=True, eq=False)
 class Maze:
-    """A board layout on a grid.
+    """A board: a grid layout, or a metric board with a grid view of it.
+
+    A grid layout is the overhead map of a block maze: walls, holes, a start and a goal on square
+    cells (any size; reference, section 3.1: "the structure of the maze is given as a one-hot
+    encoded array"). A metric board (:meth:`from_geometry`, a YAML board file) is given directly
+    in metres; its grid view (:attr:`walls`, :attr:`holes` at :attr:`cell_size`, 1 mm by
+    default) serves pictures and maps. Both expose the same world model, :attr:`geometry`, which
+    physics, env, planners and controllers read.
 
     Attributes:
-        walls: ``(H, W)`` bool, True where a wall block stands.
-        holes: ``(H, W)`` bool, True where the board has a hole the ball falls into.
+        walls: ``(H, W)`` bool, True where a wall block stands (the grid view of a board: cells
+            whose centre lies in a wall).
+        holes: ``(H, W)`` bool, True where the board has a hole (centre over a hole).
         start: ``(row, col)`` of the start cell, or None (the env then draws one).
         goal: ``(row, col)`` of the goal cell, or None (the env then draws one).
         cell_size: edge of a square cell, metres.
@@ -56,30 +102,32 @@ class Maze:
     """
 
     walls: np.ndarray
-    holes: np.ndarray
+    holes: np.ndarray | None = None
     start: Cell | None = None
     goal: Cell | None = None
     cell_size: float = DEFAULT_CELL_SIZE
     name: str = "maze"
     meta: dict = field(default_factory=dict)
+    # A metric board's own description (set by from_geometry; None for grid layouts).
+    board: Geometry | None = field(default=None, kw_only=True, repr=False)
+    board_start: np.ndarray | None = field(default=None, kw_only=True, repr=False)
+    board_goal: np.ndarray | None = field(default=None, kw_only=True, repr=False)
 
     def __post_init__(self) -> None:
-        walls = np.asarray(self.walls)
-        holes = np.zeros_like(walls, dtype=bool) if self.holes is None else np.asarray(self.holes)
-        if walls.ndim != 2 or walls.shape[0] < 1 or walls.shape[1] < 1:
-            raise LayoutError(f"walls must be a 2-D array, got shape {walls.shape}")
+        walls = _grid_array(self.walls, "walls")
+        holes = (np.zeros_like(walls) if self.holes is None
+                 else _grid_array(self.holes, "holes"))
         if holes.shape != walls.shape:
             raise LayoutError(f"holes shape {holes.shape} differs from walls shape {walls.shape}")
-        for arr, what in ((walls, "walls"), (holes, "holes")):
-            if arr.dtype != bool and not np.isin(arr, (0, 1)).all():
-                bad = arr[~np.isin(arr, (0, 1))].reshape(-1)[0].item()
-                raise LayoutError(f"{what} must be boolean or 0/1, found value {bad!r}")
-        walls = walls.astype(bool).copy()
-        holes = holes.astype(bool).copy() & ~walls
-        if not np.isfinite(self.cell_size) or self.cell_size <= 0:
-            raise LayoutError(
-                f"cell_size must be a positive number of metres, got {self.cell_size}"
-            )
+        holes = holes & ~walls
+        try:
+            cell_size = float(self.cell_size)
+        except (TypeError, ValueError):
+            raise LayoutError(f"cell_size must be a number of metres, got {self.cell_size!r}"
+                              ) from None
+        if not math.isfinite(cell_size) or cell_size <= 0:
+            raise LayoutError(f"cell_size must be a positive number of metres, got "
+                              f"{self.cell_size!r}")
         free = ~walls & ~holes
         if not free.any():
             raise LayoutError(f"layout {self.name!r} has no free cell")
@@ -87,7 +135,9 @@ class Maze:
         holes.setflags(write=False)
         object.__setattr__(self, "walls", walls)
         object.__setattr__(self, "holes", holes)
-        object.__setattr__(self, "cell_size", float(self.cell_size))
+        object.__setattr__(self, "cell_size", cell_size)
+        object.__setattr__(self, "name", str(self.name))
+        object.__setattr__(self, "meta", dict(self.meta or {}))
         for what in ("start", "goal"):
             cell = _as_cell(getattr(self, what), what)
             if cell is not None:
@@ -100,7 +150,47 @@ class Maze:
                     raise LayoutError(f"{what} {cell} is on a hole")
             object.__setattr__(self, what, cell)
 
-    # ------------------------------------------------------------------ geometry
+    # ------------------------------------------------------------------ the world model
+    @property
+    def is_board(self) -> bool:
+        """True for a metric board (:meth:`from_geometry`), False for a grid layout."""
+        return self.board is not None
+
+    @property
+    def geometry(self) -> Geometry:
+        """The board in metres (walls, holes, pits, course): the one world model.
+
+        A grid layout's walls are its merged wall cells as rectangles and its holes its hole
+        cells as square holes (``pits``); a metric board's are its own.
+        """
+        if self.board is not None:
+            return self.board
+        cache = self.__dict__.setdefault("_cache", {})
+        if "geometry" not in cache:
+            cache["geometry"] = Geometry.from_grid(self.walls, self.holes, self.cell_size,
+                                                   source=self.name)
+        return cache["geometry"]
+
+    @property
+    def start_xy(self) -> np.ndarray | None:
+        """``(2,)`` start point in world metres (a grid's start cell centre), or None."""
+        if self.board is not None:
+            return None if self.board_start is None else self.board_start.copy()
+        return None if self.start is None else self.cell_to_world(self.start)
+
+    @property
+    def goal_xy(self) -> np.ndarray | None:
+        """``(2,)`` goal point in world metres (a grid's goal cell centre), or None."""
+        if self.board is not None:
+            return None if self.board_goal is None else self.board_goal.copy()
+        return None if self.goal is None else self.cell_to_world(self.goal)
+
+    @property
+    def course(self) -> np.ndarray | None:
+        """``(M, 2)`` the layout's own course (ordered waypoints, metres), or None."""
+        return self.geometry.course
+
+    # ------------------------------------------------------------------ grid view
     @property
     def shape(self) -> tuple[int, int]:
         """Grid shape ``(H, W)`` in cells."""
@@ -108,7 +198,9 @@ class Maze:
 
     @property
     def size_m(self) -> tuple[float, float]:
-        """Board size ``(width, height)`` in metres."""
+        """Playing area ``(width, height)`` in metres."""
+        if self.board is not None:
+            return self.board.size
         h, w = self.shape
         return w * self.cell_size, h * self.cell_size
 
@@ -142,24 +234,48 @@ class Maze:
         return np.stack([row, col], axis=-1).astype(int)
 
     def contains(self, xy) -> np.ndarray | bool:
-        """Whether world point(s) lie on the board (inside its outer edge)."""
-        rc = self.world_to_cell(xy)
-        h, w = self.shape
-        inside = (rc[..., 0] >= 0) & (rc[..., 0] < h) & (rc[..., 1] >= 0) & (rc[..., 1] < w)
-        return bool(inside) if inside.ndim == 0 else inside
+        """Whether world point(s) lie in the playing area."""
+        inside = self.geometry.contains(xy)
+        return bool(inside) if np.ndim(inside) == 0 else inside
 
     def is_free_point(self, xy) -> bool:
-        """True when a world point lies on the board in a free cell."""
-        if not self.contains(xy):
-            return False
-        r, c = self.world_to_cell(xy)
-        return bool(self.free[r, c])
+        """True when a world point lies in the playing area, off every wall and hole."""
+        g = self.geometry
+        p = np.asarray(xy, dtype=float).reshape(2)
+        return bool(g.contains(p) and g.wall_distance(p) > 0 and g.hole_at(p) < 0)
+
+    # ------------------------------------------------------------------ exact queries
+    def clearance_at(self, xy, px_per_cell: int | None = None) -> np.ndarray:
+        """Exact distance (metres) from world point(s) to the nearest wall, hole or the frame;
+        0 inside an obstacle or off the board. (``px_per_cell`` is accepted for older callers
+        and ignored: the answer no longer depends on a raster.)"""
+        del px_per_cell
+        g = self.geometry
+        xy = np.asarray(xy, dtype=float)
+        d = np.minimum(g.wall_distance(xy), g.hole_distance(xy))
+        return np.where(g.hole_at(xy) >= 0, 0.0, d)
+
+    def segment_clear(self, a, b, clearance: float, hole_clearance: float | None = None,
+                      px_per_cell: int | None = None):
+        """Whether a ball centre can travel straight from ``a`` to ``b`` keeping ``clearance``
+        from walls and the frame and ``hole_clearance`` (default: ``clearance``) from holes.
+
+        Exact (:meth:`maze.geometry.Geometry.segment_clear`); vectorised over ``(N, 2)`` ends.
+        """
+        del px_per_cell
+        hc = clearance if hole_clearance is None else hole_clearance
+        return self.geometry.segment_clear(a, b, clearance, hc)
+
+    def fits(self, xy, clearance: float, hole_clearance: float = 0.0):
+        """Whether a ball centre at world point(s) keeps the clearances (exact)."""
+        ok = self.geometry.fits(xy, clearance, hole_clearance)
+        return bool(ok) if np.ndim(ok) == 0 else ok
 
     # ------------------------------------------------------------------ images
     def raster(self, px_per_cell: int = 8) -> np.ndarray:
-        """Overhead image of the board, ``(H * p, W * p)`` uint8.
+        """Overhead image of the grid view, ``(H * p, W * p)`` uint8.
 
-        255 is free floor, 128 a hole, 0 a wall: the map the planners look at.
+        255 is free floor, 128 a hole, 0 a wall.
         """
         p = int(px_per_cell)
         if p < 1:
@@ -170,51 +286,33 @@ class Maze:
         return np.kron(img, np.ones((p, p), dtype=np.uint8))
 
     def distance_map(self, px_per_cell: int = 10) -> np.ndarray:
-        """Distance from each raster pixel centre to the nearest wall, hole or board edge.
+        """Exact distance from each raster pixel centre to the nearest wall, hole or the frame.
 
         Returns:
             ``(H * p, W * p)`` float32 metres; 0 inside walls and holes. A point whose value is
             at least the ball radius can hold the ball's centre without touching a wall.
         """
-        import cv2
-
         key = ("distance_map", int(px_per_cell))
         cache = self.__dict__.setdefault("_cache", {})
         if key not in cache:
-            free = (self.raster(px_per_cell) == 255).astype(np.uint8)
-            free = np.pad(free, 1)  # the board edge blocks too
-            dist = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-            # distanceTransform measures to the nearest blocked pixel's centre; its edge is half a
-            # pixel nearer, so subtract that to stay conservative.
-            dist = np.maximum(dist - 0.5, 0.0).astype(np.float32)
-            dist *= np.float32(self.cell_size / px_per_cell)
+            h, w = self.shape
+            res = self.cell_size / int(px_per_cell)
+            raster = Raster(res, (h * int(px_per_cell), w * int(px_per_cell)),
+                            -w * self.cell_size / 2, h * self.cell_size / 2)
+            dist = self.clearance_at(raster.centres()).astype(np.float32)
             dist.setflags(write=False)
             cache[key] = dist
         return cache[key]
 
-    def clearance_at(self, xy, px_per_cell: int = 10) -> np.ndarray:
-        """Distance (metres) from world point(s) to the nearest wall, hole or edge; 0 off-board."""
-        xy = np.asarray(xy, dtype=float)
-        dist = self.distance_map(px_per_cell)
-        h, w = dist.shape
-        scale = px_per_cell / self.cell_size
-        col = np.floor(xy[..., 0] * scale + w / 2.0).astype(int)
-        row = np.floor(h / 2.0 - xy[..., 1] * scale).astype(int)
-        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        out = np.zeros(np.shape(row), dtype=np.float32)
-        out[inside] = dist[row[inside], col[inside]]
-        return out
-
-    def segment_clear(self, a, b, clearance: float, px_per_cell: int = 10) -> bool:
-        """True when a ball centre keeping ``clearance`` metres can travel straight from a to b."""
-        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        step = self.cell_size / px_per_cell / 2.0
-        n = max(2, int(np.ceil(np.linalg.norm(b - a) / step)) + 1)
-        pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-        return bool(np.all(self.clearance_at(pts, px_per_cell) >= clearance))
-
     def to_ascii(self) -> str:
-        """The layout as text in the format :meth:`from_ascii` reads (header included)."""
+        """The layout as text in the format :meth:`from_ascii` reads (header included).
+
+        Raises:
+            LayoutError: for a metric board (write it with :meth:`to_yaml`).
+        """
+        if self.is_board:
+            raise LayoutError(f"{self.name!r} is a metric board: it has no text form; use "
+                              f"to_yaml()")
         grid = np.full(self.shape, FREE, dtype="<U1")
         grid[self.walls] = WALL
         grid[self.holes] = HOLE
@@ -226,16 +324,186 @@ class Maze:
         header += [f"{k}: {v}" for k, v in self.meta.items() if k != "cell_size"]
         return "\n".join(header + ["".join(row) for row in grid]) + "\n"
 
+    def to_yaml(self) -> str:
+        """The board (grid or metric) as a YAML board file in metres (see :meth:`from_yaml`)."""
+        import yaml
+
+        g = self.geometry
+        d: dict = {"name": self.name, "size": [float(v) for v in g.size],
+                   "walls": g.walls.tolist()}
+        if len(g.holes):
+            d["holes"] = g.holes.tolist()
+        if len(g.pits):
+            d["pits"] = g.pits.tolist()
+        for key, p in (("start", self.start_xy), ("goal", self.goal_xy)):
+            if p is not None:
+                d[key] = [float(v) for v in p]
+        if g.course is not None:
+            d["course"] = g.course.tolist()
+        return yaml.safe_dump(d, sort_keys=False, default_flow_style=None)
+
     def with_start_goal(self, start: Cell | None, goal: Cell | None) -> Maze:
-        """A copy with another start and goal cell."""
+        """A copy with another start and goal cell (grid layouts)."""
+        if self.is_board:
+            return self.with_points(None if start is None else self.cell_to_world(start),
+                                    None if goal is None else self.cell_to_world(goal))
         return Maze(self.walls, self.holes, start, goal, self.cell_size, self.name, dict(self.meta))
 
+    def with_points(self, start_xy=None, goal_xy=None) -> Maze:
+        """A copy with another start and goal point (world metres; None: none)."""
+        if not self.is_board:
+            cells = [None if p is None else tuple(int(v) for v in self.world_to_cell(p))
+                     for p in (start_xy, goal_xy)]
+            return self.with_start_goal(*cells)
+        g = self.board
+        return Maze.from_geometry(g.size, g.walls, g.holes, start_xy, goal_xy, g.course,
+                                  self.name, pits=g.pits, grid_cell=self.cell_size,
+                                  source=g.source)
+
     def __repr__(self) -> str:
+        if self.is_board:
+            g = self.board
+            return (f"Maze({self.name!r}, board {g.size[0] * 1000:g} x {g.size[1] * 1000:g} mm, "
+                    f"{len(g.walls)} walls, {len(g.holes) + len(g.pits)} holes, "
+                    f"course={'none' if g.course is None else len(g.course)})")
         h, w = self.shape
         return (
-            f"Maze({self.name!r}, {h}x{w} cells of {self.cell_size * 100:g} cm, "
+            f"Maze({self.name!r}, {h}x{w} cells of {self.cell_size * 1000:g} mm, "
             f"start={self.start}, goal={self.goal}, holes={int(self.holes.sum())})"
         )
+
+    # ------------------------------------------------------------------ metric boards
+    @classmethod
+    def from_geometry(
+        cls,
+        size,
+        walls=(),
+        holes=(),
+        start=None,
+        goal=None,
+        course=None,
+        name: str | None = None,
+        *,
+        pits=None,
+        ball_radius: float = STEEL_BALL_RADIUS,
+        grid_cell: float = BOARD_GRID_CELL,
+        source: str = "<geometry>",
+        lines: dict | None = None,
+    ) -> Maze:
+        """A metric board: everything in metres, world frame, origin at the area's centre.
+
+        Args:
+            size: ``(width, height)`` of the playing area; its edge is the board's frame.
+            walls: ``(K, 4)`` axis-aligned wall rectangles ``(x_min, y_min, x_max, y_max)``.
+            holes: ``(N, 3)`` round holes ``(x, y, radius)``.
+            start: ``(x, y)`` start point, or None.
+            goal: ``(x, y)`` goal point, or None.
+            course: ``(M, 2)`` the ordered route a person would draw, or None.
+            name: a label.
+            pits: ``(P, 4)`` square holes (rectangles), as a grid's hole cells.
+            ball_radius: the ball a start and goal must fit (default the classic steel ball).
+            grid_cell: cell of the grid view (:attr:`walls`, :attr:`holes`), metres.
+            source: the file it came from, for messages.
+            lines: line numbers of the file's items, for messages (see :class:`Geometry`).
+
+        Raises:
+            LayoutError: naming the source, the field and the index of the offending item.
+        """
+        g = Geometry(size, walls, holes, pits, course, source=source, lines=lines)
+        points = {}
+        for what, value in (("start", start), ("goal", goal)):
+            p = _as_point(value, what, g._loc)
+            if p is not None:
+                problem = _fit_problem(g, p, float(ball_radius))
+                if problem:
+                    raise LayoutError(f"{g._loc(what)} ({_fmt(p[0])}, {_fmt(p[1])}) m {problem}")
+            points[what] = p
+        try:
+            grid_cell = float(grid_cell)
+        except (TypeError, ValueError):
+            raise LayoutError(f"grid_cell must be a number of metres, got {grid_cell!r}"
+                              ) from None
+        if not (math.isfinite(grid_cell) and grid_cell > 0):
+            raise LayoutError(f"grid_cell must be a positive number of metres, got {grid_cell}")
+        raster = Raster.over(g.size, grid_cell)
+        centres = raster.centres()
+        wall_grid = g.wall_distance(centres, edge=False) <= 0.0
+        hole_grid = g.hole_at(centres) >= 0
+        cells = {}
+        for what, p in points.items():
+            if p is not None:
+                rc = np.clip(raster.pixel_of(p), 0, np.array(raster.shape) - 1)
+                cells[what] = (int(rc[0]), int(rc[1])) if not (
+                    wall_grid[rc[0], rc[1]] or hole_grid[rc[0], rc[1]]) else None
+            else:
+                cells[what] = None
+        label = name if name is not None else (
+            Path(source).stem if source not in ("<geometry>", "") else "board")
+        return cls(wall_grid, hole_grid, cells["start"], cells["goal"], grid_cell, label, {},
+                   board=g, board_start=points["start"], board_goal=points["goal"])
+
+    @classmethod
+    def from_yaml(cls, text: str, source: str = "<yaml>", name: str | None = None) -> Maze:
+        """Parse a YAML board file.
+
+        Format (metres unless ``units: mm``)::
+
+            name: my-board            # optional
+            units: mm                 # optional: m (default) or mm
+            size: [276, 231]          # playing area, width x height
+            walls:                    # axis-aligned rectangles
+              - [x_min, y_min, x_max, y_max]
+            holes:                    # round holes
+              - [x, y, radius]
+            start: [x, y]             # optional
+            goal: [x, y]              # optional
+            course:                   # optional: the route a person would draw
+              - [x, y]
+
+        Raises:
+            LayoutError: naming the file, the line, the field and the index of the problem.
+        """
+        import yaml
+
+        try:
+            data = yaml.safe_load(text)
+            root = yaml.compose(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f", line {mark.line + 1}" if mark is not None else ""
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise LayoutError(f"{source}{where}: not valid YAML ({problem})") from None
+        if not isinstance(data, dict):
+            raise LayoutError(f"{source}: a board file is a mapping of fields (size, walls, "
+                              f"holes, start, goal, course), got {type(data).__name__}")
+        known = ("name", "units", "size", "walls", "holes", "pits", "start", "goal", "course")
+        unknown = [k for k in data if k not in known]
+        lines = _yaml_lines(root)
+        if unknown:
+            k = unknown[0]
+            raise LayoutError(f"{source}, line {lines.get(str(k), '?')}: unknown field {k!r}; "
+                              f"a board has {', '.join(known)}")
+        if "size" not in data:
+            raise LayoutError(f"{source}: the field 'size' (playing area, [width, height]) is "
+                              f"missing")
+        units = data.get("units", "m")
+        if units not in ("m", "mm"):
+            raise LayoutError(f"{source}, line {lines.get('units', '?')}: units must be 'm' or "
+                              f"'mm', got {units!r}")
+        scale = 0.001 if units == "mm" else 1.0
+        fields = {}
+        for key in ("size", "walls", "holes", "pits", "start", "goal", "course"):
+            if key in data and data[key] is not None:
+                fields[key] = _numbers(data[key], key, source, lines) * scale
+        label = data.get("name", name)
+        if label is not None and not isinstance(label, str | int | float):
+            raise LayoutError(f"{source}, line {lines.get('name', '?')}: name must be text, got "
+                              f"{label!r}")
+        return cls.from_geometry(
+            fields["size"], fields.get("walls"), fields.get("holes"), fields.get("start"),
+            fields.get("goal"), fields.get("course"),
+            str(label) if label is not None else None, pits=fields.get("pits"), source=source,
+            lines=lines)
 
     # ------------------------------------------------------------------ loaders
     @classmethod
@@ -249,7 +517,6 @@ class Maze:
         name: str = "array",
     ) -> Maze:
         """A maze from a bool / 0-1 wall array (and optionally a hole array)."""
-        walls = np.asarray(walls)
         return cls(walls, holes, start, goal, cell_size, name)
 
     @classmethod
@@ -317,7 +584,8 @@ class Maze:
 
     @classmethod
     def from_file(cls, path: str | Path, cell_size: float | None = None) -> Maze:
-        """Load a layout: ``.txt`` (ascii), ``.npy`` (bool / 0-1 walls) or ``.png`` (dark = wall).
+        """Load a layout: ``.txt`` (ascii), ``.npy`` (bool / 0-1 walls), ``.png`` (dark = wall)
+        or a metric board file ``.yaml`` / ``.yml`` (see :meth:`from_yaml`).
 
         Args:
             path: the file.
@@ -327,6 +595,14 @@ class Maze:
         if not path.is_file():
             raise LayoutError(f"{path}: no such layout file")
         suffix = path.suffix.lower()
+        if suffix in BOARD_SUFFIXES:
+            if cell_size is not None:
+                raise LayoutError(f"{path}: a board file is metric; cell_size does not apply")
+            try:
+                text = path.read_text(encoding="utf-8")
+            except UnicodeDecodeError as exc:
+                raise LayoutError(f"{path}: not a text file ({exc})") from None
+            return cls.from_yaml(text, source=str(path), name=path.stem)
         if suffix == ".txt":
             try:
                 text = path.read_text(encoding="utf-8")
@@ -348,7 +624,8 @@ class Maze:
                 raise LayoutError(f"{path}: {exc}") from None
         if suffix == ".png":
             return cls.from_image(path, cell_size=size)
-        raise LayoutError(f"{path}: unknown layout format {suffix!r} (use .txt, .npy or .png)")
+        raise LayoutError(f"{path}: unknown layout format {suffix!r} (use .txt, .npy, .png or "
+                          f".yaml)")
 
     @classmethod
     def from_image(cls, path: str | Path, cell_size: float = DEFAULT_CELL_SIZE) -> Maze:
@@ -377,30 +654,111 @@ class Maze:
 
     @classmethod
     def names(cls) -> list[str]:
-        """Names of the built-in layouts (``maze/layouts/*.txt``)."""
-        folder = resources.files("maze") / "layouts"
-        return sorted(p.name[:-4] for p in folder.iterdir() if p.name.endswith(".txt"))
+        """Names of the built-in layouts (``maze/layouts/*.txt``) and boards
+        (``maze/boards/*.yaml``)."""
+        return sorted(_builtin_files())
 
     @classmethod
     def named(cls, name: str) -> Maze:
-        """A built-in layout by name; see :meth:`names`."""
-        known = cls.names()
-        if name not in known:
-            raise LayoutError(f"unknown layout {name!r}; built-in layouts: {', '.join(known)}")
-        res = resources.files("maze") / "layouts" / f"{name}.txt"
-        return cls.from_ascii(res.read_text(encoding="utf-8"), name=name, source=f"{name}.txt")
+        """A built-in layout or board by name; see :meth:`names`."""
+        files = _builtin_files()
+        if name not in files:
+            raise LayoutError(f"unknown layout {name!r}; built-in layouts: "
+                              f"{', '.join(sorted(files))}")
+        res = files[name]
+        text = res.read_text(encoding="utf-8")
+        if res.name.endswith(".txt"):
+            return cls.from_ascii(text, name=name, source=res.name)
+        return cls.from_yaml(text, source=res.name, name=name)
+
+
+
+
+def _fit_problem(g: Geometry, p: np.ndarray, ball_radius: float) -> str | None:
+    """Why a ball of ``ball_radius`` cannot rest with its centre at ``p``, or None."""
+    if not bool(g.contains(p)):
+        hw, hh = g.half
+        return f"lies outside the playing area (x in +-{_fmt(hw)}, y in +-{_fmt(hh)} m)"
+    if int(g.hole_at(p)) >= 0:
+        return "lies over a hole"
+    d = float(g.wall_distance(p))
+    if d <= 0.0:
+        return "lies on a wall"
+    if d < ball_radius - 1e-9:
+        return (f"leaves the ball no room: {_fmt(d * 1000)} mm from a wall or the frame, the "
+                f"ball's radius is {_fmt(ball_radius * 1000)} mm")
+    return None
+
+
+def _yaml_lines(root) -> dict:
+    """Line numbers (1-based) of a board file's fields and of their list items."""
+    import yaml
+
+    lines: dict = {}
+    if not isinstance(root, yaml.MappingNode):
+        return lines
+    for key, value in root.value:
+        k = str(key.value)
+        lines[k] = key.start_mark.line + 1
+        if isinstance(value, yaml.SequenceNode):
+            for i, item in enumerate(value.value):
+                lines[(k, i)] = item.start_mark.line + 1
+    return lines
+
+
+def _numbers(value, key: str, source: str, lines: dict) -> np.ndarray:
+    """A board file's numeric field as a float array; a LayoutError naming the line otherwise."""
+
+    def check(v, index: int | None) -> None:
+        if isinstance(v, list | tuple):
+            for item in v:
+                check(item, index)
+            return
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            line = lines.get((key, index), lines.get(key, "?"))
+            item = key if index is None else f"{key}[{index}]"
+            raise LayoutError(f"{source}, line {line}: {item} holds {v!r}, which is not a number")
+
+    if isinstance(value, list) and value and isinstance(value[0], list):
+        for i, row in enumerate(value):
+            check(row, i)
+    else:
+        check(value, None)
+    try:
+        return np.asarray(value, dtype=float)
+    except ValueError:
+        rows = [len(r) if isinstance(r, list) else 1 for r in value]
+        raise LayoutError(f"{source}, line {lines.get(key, '?')}: the rows of {key} have "
+                          f"different lengths {rows}") from None
+
+
+def _builtin_files() -> dict:
+    """``{name: resource}`` of the built-in grid layouts and metric boards."""
+    out = {}
+    for folder, suffixes in (("layouts", (".txt",)), ("boards", BOARD_SUFFIXES)):
+        root = resources.files("maze") / folder
+        if not root.is_dir():
+            continue
+        for p in root.iterdir():
+            for suffix in suffixes:
+                if p.name.endswith(suffix):
+                    out[p.name[: -len(suffix)]] = p
+    return out
 
 
 def load_maze(spec: str | Path | Maze) -> Maze:
-    """A maze from a built-in name, a layout file path, or a Maze (returned as is)."""
+    """A maze from a built-in name, a layout or board file path, or a Maze (returned as is)."""
     if isinstance(spec, Maze):
         return spec
+    if not isinstance(spec, str | Path):
+        raise LayoutError(f"a maze must be a built-in name, a layout file path or a Maze, got "
+                          f"{type(spec).__name__} {spec!r}")
     spec_str = str(spec)
     if spec_str in Maze.names():
         return Maze.named(spec_str)
-    if Path(spec_str).suffix.lower() in (".txt", ".npy", ".png"):
+    if Path(spec_str).suffix.lower() in (".txt", ".npy", ".png", *BOARD_SUFFIXES):
         return Maze.from_file(spec_str)
     raise LayoutError(
         f"unknown layout {spec_str!r}: not a built-in name ({', '.join(Maze.names())}) "
-        "nor a .txt/.npy/.png file"
+        "nor a .txt/.npy/.png/.yaml file"
     )

@@ -8,6 +8,7 @@ the reference's figures 4.8-4.11.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -26,6 +27,7 @@ FLOOR_COLOR = "#e9dcc0"
 HOLE_COLOR = "#111111"
 START_COLOR = "#d62728"
 GOAL_COLOR = "#2ca02c"
+FRAME_SHARE = 0.012  # the drawn frame around the playing area, share of its larger side
 
 
 def draw_layout(
@@ -35,43 +37,93 @@ def draw_layout(
     goal_xy=None,
     title: str | None = None,
     hole_radius: float | None = None,
+    course: bool = True,
+    scale: bool = True,
 ) -> Axes:
-    """Draw walls, floor and holes of ``maze`` on ``ax`` in world metres; mark start and goal.
+    """Draw the board of ``maze`` on ``ax`` in world metres: floor, walls, frame, holes (discs, or
+    a grid's hole cells), the course if it has one, start and goal.
 
     Args:
         ax: matplotlib axes to draw on.
-        maze: the layout.
-        start_xy: ``(2,)`` start point in metres; default the layout's start cell, if any.
-        goal_xy: ``(2,)`` goal point in metres; default the layout's goal cell, if any.
+        maze: the layout or metric board (drawn from its geometry).
+        start_xy: ``(2,)`` start point in metres; default the layout's start, if any.
+        goal_xy: ``(2,)`` goal point in metres; default the layout's goal, if any.
         title: optional axes title.
-        hole_radius: hole disc radius in metres (default 0.4 cell).
+        hole_radius: accepted for older callers and ignored (holes have their own radii).
+        course: draw the layout's course (dotted) when it has one.
+        scale: draw a scale bar in metres under the board.
     """
-    w, h = maze.size_m
-    img = np.where(maze.walls, 0.0, 1.0)
-    cmap = matplotlib.colors.ListedColormap([WALL_COLOR, FLOOR_COLOR])
-    ax.imshow(
-        img, cmap=cmap, vmin=0, vmax=1, extent=(-w / 2, w / 2, -h / 2, h / 2),
-        interpolation="nearest", origin="upper", zorder=0,
-    )
-    r_hole = 0.4 * maze.cell_size if hole_radius is None else hole_radius
-    for xy in maze.cell_to_world(np.argwhere(maze.holes)):
-        ax.add_patch(plt.Circle(xy, r_hole, color=HOLE_COLOR, zorder=1))
-    if start_xy is None and maze.start is not None:
-        start_xy = maze.cell_to_world(maze.start)
-    if goal_xy is None and maze.goal is not None:
-        goal_xy = maze.cell_to_world(maze.goal)
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle, Rectangle
+
+    del hole_radius
+    g = maze.geometry
+    w, h = g.size
+    frame = FRAME_SHARE * max(w, h)
+    ax.add_patch(Rectangle((-w / 2 - frame, -h / 2 - frame), w + 2 * frame, h + 2 * frame,
+                           color=WALL_COLOR, zorder=0))
+    ax.add_patch(Rectangle((-w / 2, -h / 2), w, h, color=FLOOR_COLOR, zorder=0.1))
+    if len(g.walls):
+        rects = [Rectangle((x0, y0), x1 - x0, y1 - y0) for x0, y0, x1, y1 in g.walls]
+        ax.add_collection(PatchCollection(rects, facecolor=WALL_COLOR, edgecolor="none",
+                                          zorder=0.5))
+    holes = [Circle((x, y), r) for x, y, r in g.holes]
+    holes += [Rectangle((x0, y0), x1 - x0, y1 - y0) for x0, y0, x1, y1 in g.pits]
+    if holes:
+        ax.add_collection(PatchCollection(holes, facecolor=HOLE_COLOR, edgecolor="none",
+                                          zorder=1))
+    if course and g.course is not None:
+        ax.plot(g.course[:, 0], g.course[:, 1], ls=":", color="#6a3d9a", lw=1.2, zorder=2.5,
+                label=f"course ({len(g.course)} waypoints)")
+    if start_xy is None:
+        start_xy = maze.start_xy
+    if goal_xy is None:
+        goal_xy = maze.goal_xy
     if start_xy is not None:
         ax.plot(*start_xy, "o", color=START_COLOR, ms=9, mec="k", zorder=6, label="start")
     if goal_xy is not None:
         ax.plot(*goal_xy, "*", color=GOAL_COLOR, ms=15, mec="k", zorder=6, label="goal")
-    ax.set_xlim(-w / 2, w / 2)
-    ax.set_ylim(-h / 2, h / 2)
+    ax.set_xlim(-w / 2 - frame, w / 2 + frame)
+    ax.set_ylim(-h / 2 - frame, h / 2 + frame)
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+    if scale:
+        draw_scale(ax, max(w, h))
     if title:
         ax.set_title(title, fontsize=10)
     return ax
+
+
+def _nice_length(span: float) -> float:
+    """A round length (1, 2 or 5 times a power of ten) near a fifth of ``span``, metres."""
+    raw = span / 5.0
+    base = 10 ** math.floor(math.log10(raw))
+    return min((m * base for m in (1, 2, 5, 10)), key=lambda v: abs(v - raw))
+
+
+def draw_scale(ax: Axes, span: float) -> None:
+    """A scale bar of a round length in metres, just below the axes (it hides nothing)."""
+    length = _nice_length(span)
+    x0, x1 = ax.get_xlim()
+    frac = length / (x1 - x0)
+    text = f"{length * 100:g} cm" if length < 1 else f"{length:g} m"
+    ax.plot([0.0, frac], [-0.02, -0.02], transform=ax.transAxes, color="k", lw=2.5,
+            clip_on=False, solid_capstyle="butt")
+    ax.text(frac + 0.02, -0.02, text, transform=ax.transAxes, va="center", ha="left",
+            fontsize=7, clip_on=False)
+
+
+def legend_outside(ax: Axes, fontsize: int = 7, ncol: int | None = None) -> None:
+    """Put the axes' legend under the axes, where it hides no data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    ncol = ncol or min(len(handles), 3)
+    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.05), ncol=ncol,
+              fontsize=fontsize, frameon=False)
 
 
 def draw_points(ax: Axes, points, color="tab:blue", size=20.0, marker="o", label=None, zorder=4):
@@ -122,7 +174,7 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -267,7 +319,7 @@ def draw_graph(ax: Axes, graph, maze: Maze | None = None, path=None, show_region
     if path is not None and len(path):
         draw_polyline(ax, path, color=path_color, lw=2.0, zorder=5, label="plan")
     if legend:
-        ax.legend(loc="lower left", fontsize=6, framealpha=0.8)
+        legend_outside(ax)
     return ax
 
 

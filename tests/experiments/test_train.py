@@ -142,25 +142,33 @@ def test_chained_hops_give_new_goals_to_a_moving_ball():
     from maze.env import LabyrinthLocalEnv
 
     env = ChainedHops(LabyrinthLocalEnv("open", max_steps=300), hops=3, hop_steps=100)
-    obs, _ = env.reset(seed=0)
-    goals, speeds_at_switch, terminated, truncated = [obs["desired_goal"].copy()], [], False, False
-    while not (terminated or truncated):
-        p, pp = obs["observation"][6:8], obs["observation"][4:6]
-        action = np.clip(30.0 * (obs["desired_goal"] - p) - 0.03 * (p - pp) / 0.01, -1, 1)
-        obs, reward, terminated, truncated, info = env.step(action)
-        if not np.array_equal(obs["desired_goal"], goals[-1]):
-            goals.append(obs["desired_goal"].copy())
-            speeds_at_switch.append(info["speed"])
-            assert reward == 0.0 and info["is_success"] and not terminated  # goes on
-        else:
-            assert reward == (0.0 if info["is_success"] else -1.0)
-            assert np.isclose(info["distance"], np.linalg.norm(obs["achieved_goal"] - goals[-1]),
-                              atol=1e-6)
+    finished = []  # episodes whose three hops all succeeded: a crude PD controller fails some
+    for seed in range(8):
+        obs, _ = env.reset(seed=seed)
+        goals, speeds_at_switch, terminated, truncated = [obs["desired_goal"].copy()], [], False, \
+            False
+        while not (terminated or truncated):
+            p, pp = obs["observation"][6:8], obs["observation"][4:6]
+            action = np.clip(20.0 * (obs["desired_goal"] - p) - 0.1 * (p - pp) / 0.01, -1, 1)
+            obs, reward, terminated, truncated, info = env.step(action)
+            if not np.array_equal(obs["desired_goal"], goals[-1]):
+                goals.append(obs["desired_goal"].copy())
+                speeds_at_switch.append(info["speed"])
+                assert reward == 0.0 and info["is_success"] and not terminated  # goes on
+            else:
+                assert reward == (0.0 if info["is_success"] else -1.0)
+                assert np.isclose(info["distance"],
+                                  np.linalg.norm(obs["achieved_goal"] - goals[-1]), atol=1e-6)
+        assert len(goals) <= 3
+        if terminated and info["is_success"]:
+            assert len(goals) == 3  # success ends the episode only at the last hop
+            finished.append((goals, speeds_at_switch))
     env.close()
-    assert len(goals) == 3 and terminated and info["is_success"]
-    for a, b in zip(goals, goals[1:], strict=False):
-        assert 0.02 - 0.011 <= np.linalg.norm(b - a) <= 0.08 + 0.011  # a hop from the ball
-    assert min(speeds_at_switch) > 0.02  # the next hop starts from a moving ball
+    assert len(finished) >= 2
+    for goals, speeds_at_switch in finished:
+        for a, b in zip(goals, goals[1:], strict=False):
+            assert 0.02 - 0.011 <= np.linalg.norm(b - a) <= 0.08 + 0.011  # a hop from the ball
+        assert min(speeds_at_switch) > 0.02  # the next hop starts from a moving ball
 
 
 def test_chained_hop_times_out_after_its_own_step_limit():

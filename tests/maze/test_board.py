@@ -194,24 +194,29 @@ def test_no_escape_under_bang_bang_tilts(name):
                 assert b.ball_height() < b.ball.radius + b.wall_height / 2
 
 
-def test_ball_rolling_over_a_hole_falls_in_and_stays():
+def test_ball_rolling_over_a_hole_cell_falls_in_and_stays():
+    """On a grid a hole is its cell: the ball drops once its centre is over the cell."""
     m = Maze.named("holes")
     hole = np.argwhere(m.holes)[0]  # (1, 4): two free cells to its left on row 1
     assert m.free[hole[0], hole[1] - 2] and m.free[hole[0], hole[1] - 1]
-    hole_xy = m.cell_to_world(hole)
+    left_edge = m.cell_to_world(hole)[0] - m.cell_size / 2
     with Board(m) as b:
         b.reset(m.cell_to_world((hole[0], hole[1] - 2)))
         b.set_command((3 * DEG, 0.0))
-        events = [b.step() for _ in range(150)]
+        xs, events = [], []
+        for _ in range(150):
+            events.append(b.step())
+            xs.append(b.ball_position()[0])
         first = next(i for i, ev in enumerate(events) if ev.in_hole)
         assert all(ev.in_hole and not ev.fell for ev in events[first:])
-        # Captured only once the centre is over the hole's disc.
-        assert np.linalg.norm(b.ball_position() - hole_xy) < 1e-9
+        # Captured at the first step whose centre is past the cell's edge, not before.
+        assert xs[first - 1] <= left_edge < xs[first]
+        held = b.ball_position()
         assert b.ball_height() < 0
         b.set_command((-5 * DEG, 0.0))  # tilting away does not roll it back out
         for _ in range(50):
             assert b.step().in_hole
-        assert np.linalg.norm(b.ball_position() - hole_xy) < 1e-9
+        assert np.linalg.norm(b.ball_position() - held) < 1e-9
         # A reset releases it again.
         b.reset(m.cell_to_world((hole[0], hole[1] - 2)))
         assert not b.step().in_hole
@@ -327,29 +332,32 @@ def test_bad_commands_and_positions():
             b.set_command((float("nan"), 0.0))
         with pytest.raises(ValueError, match="command"):
             b.set_command((0.1,))
-        with pytest.raises(ValueError, match="not in a free cell"):
+        with pytest.raises(ValueError, match="is on a wall"):
             b.reset(m.cell_to_world((0, 0)))  # the border wall
-        with pytest.raises(ValueError, match="not in a free cell"):
+        with pytest.raises(ValueError, match="is over a hole"):
             b.reset(m.cell_to_world(np.argwhere(m.holes)[0]))
         with pytest.raises(ValueError, match="overlaps a wall"):
             b.reset(m.cell_to_world((1, 1)) - (0.008, 0.0))  # 2 mm from the left wall
-        with pytest.raises(ValueError, match="ball_xy"):
+        with pytest.raises(ValueError, match="ball_xy .* is outside the playing area"):
             b.reset((1.0, 0.0))  # off the board
 
 
 def test_every_wall_box_and_hole_disc_is_built():
-    """pybullet keeps only 16 shapes per shape array; the board must spread them over links."""
-    walls = np.zeros((12, 12), dtype=bool)
-    walls[0, :] = walls[-1, :] = walls[:, 0] = walls[:, -1] = True
-    walls[2:10:2, 2:10:2] = True  # 16 pillars + 4 border boxes: more than 16 per link
-    holes = np.zeros_like(walls)
-    holes[3:10:2, 1:11:1] = True  # 40 holes
-    holes &= ~walls
-    m = Maze.from_array(walls, holes)
+    """PyBullet's shape arrays keep only 16 shapes; the board's URDF compound keeps them all."""
+    walls = [(-0.1 + 0.012 * i, -0.09, -0.096 + 0.012 * i, -0.07) for i in range(17)]
+    walls += [(-0.1 + 0.012 * i, 0.07, -0.096 + 0.012 * i, 0.09) for i in range(17)]
+    holes = [(-0.1 + 0.01 * i, 0.0 + 0.02 * (i % 2), 0.004) for i in range(21)]
+    m = Maze.from_geometry((0.24, 0.2), walls, holes)
     with Board(m) as b:
         c = b.client
-        n_links = c.getNumJoints(b.board_id)
-        boxes = sum(len(c.getCollisionShapeData(b.board_id, i)) for i in range(n_links))
-        assert boxes == len(b.wall_boxes) + 1 > 16  # the walls and the plate
+        boxes = c.getCollisionShapeData(b.board_id, 2)  # the walls link
+        assert len(boxes) == len(walls) + 4 == len(b.wall_boxes)  # walls and the frame
         discs = [v for v in c.getVisualShapeData(b.board_id) if v[2] == c.GEOM_CYLINDER]
-        assert len(discs) == int(m.holes.sum()) > 16
+        assert len(discs) == len(holes)
+        # The 17th box still stops the ball rolling down onto it.
+        cx = (walls[16][0] + walls[16][2]) / 2
+        b.reset((cx, -0.05))
+        b.set_command((0.0, -5 * DEG))
+        for _ in range(150):
+            b.step()
+        assert b.ball_position()[1] > walls[16][3] + b.ball.radius - 1e-3

@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 from maze import Maze
-from maze.render import layout_png, write_video
+from maze.render import FRAME_SHARE, layout_png, write_video
 
 
 def _pixel_of(img, maze, xy):
-    """Pixel (row, col) of world point xy in a PNG that shows exactly the board."""
+    """Pixel (row, col) of world point xy in a PNG that shows exactly the board and its frame."""
     h, w = img.shape[:2]
-    W, H = maze.size_m
+    f = FRAME_SHARE * max(maze.size_m)
+    W, H = maze.size_m[0] + 2 * f, maze.size_m[1] + 2 * f
     return int((H / 2 - xy[1]) / H * h), int((xy[0] + W / 2) / W * w)
 
 
