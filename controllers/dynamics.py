@@ -140,15 +140,14 @@ def collect(physics: Physics, plan: SamplePlan) -> Samples:
     rng = np.random.default_rng(plan.seed)
     board = Board(maze, **physics.board_kwargs())
     try:
-        boxes = board.wall_boxes
+        geometry = maze.geometry
         radius = physics.radius
         w, h = maze.size_m
         inner = np.array([w / 2 - maze.cell_size, h / 2 - maze.cell_size])  # open: 1-cell rim
         lim = math.radians(min(plan.max_tilt_deg, math.degrees(physics.max_angle)))
 
-        def wall_gap(xy: np.ndarray) -> float:
-            d = np.maximum(np.abs(xy - boxes[:, :2]) - boxes[:, 2:], 0.0)
-            return float(np.sqrt((d**2).sum(axis=1)).min()) - radius
+        def wall_gap(xy: np.ndarray) -> np.ndarray:
+            return geometry.wall_distance(xy) - radius
 
         def restart() -> None:
             xy = rng.uniform(-1, 1, size=2) * (inner - radius - 0.01)
@@ -161,16 +160,14 @@ def collect(physics: Physics, plan: SamplePlan) -> Samples:
         command = rng.uniform(-lim, lim, size=(c, 2))
         restart()
         for i in range(c):
-            if wall_gap(board.ball_position()) < 0.03 or board.ball_height() < 0.5 * radius:
+            if float(wall_gap(board.ball_position())) < 0.03 or board.ball_height() < 0.5 * radius:
                 restart()
             board.set_command(command[i])
             pos[i, 0], tilt[i, 0] = board.ball_position(), board.tilt()
             for k in range(1, t_len + 1):
                 board.step()
                 pos[i, k], tilt[i, k] = board.ball_position(), board.tilt()
-            gaps = np.maximum(np.abs(pos[i][:, None, :] - boxes[None, :, :2]) - boxes[None, :, 2:],
-                              0.0)
-            gap = np.sqrt((gaps**2).sum(axis=2)).min(axis=1) - radius
+            gap = wall_gap(pos[i])
             # Once the ball has touched a wall its motion is no longer free rolling.
             touched = np.cumsum(gap < plan.margin) > 0
             clear[i] = ~touched

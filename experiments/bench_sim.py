@@ -1,15 +1,17 @@
-"""Simulation throughput: ``python -m experiments.bench sim``.
+"""Simulation benchmark: ``python -m experiments.bench sim [--stress N]``.
 
-Measures, on the same scene in the same run:
+Measures, in one run:
 
-- bare ``stepSimulation`` calls per second on the board's own PyBullet client (the baseline:
-  physics alone, same substeps, no Python around it);
-- ``Board.step`` per second (actuator, events, drag);
-- ``env.step`` per second (observation, reward, info on top);
-- overhead camera frames per second at 64, 128 and 256 pixels square.
+- env construction time on ``classic``, the wooden board and a generated 150 x 150-cell maze;
+- on each scene: bare ``stepSimulation`` calls per second on the board's own PyBullet client (the
+  baseline: physics alone, same substeps, no Python around it), ``Board.step`` and ``env.step``
+  per second, each as a ratio to that baseline;
+- overhead camera frames per second at 64, 128 and 256 pixels square;
+- ``--stress N``: N bang-bang episodes on the wooden board (:mod:`maze.stress`): escapes through
+  walls, deepest impact, top speed.
 
-and prints each as a ratio to the baseline. Target: ``env.step`` at least 25 % of bare
-``stepSimulation``; a 128x128 render at least 200 frames/s.
+Targets: ``env.step`` at least 25 % of bare ``stepSimulation`` on ``classic`` and 35 % on the
+wooden board; a 128x128 render at least 200 frames/s; both large scenes build; no escapes.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import maze  # noqa: F401  (registers the env ids)
+from maze import Maze, generate
 
 
 def _rate(fn, n: int) -> float:
@@ -31,19 +34,23 @@ def _rate(fn, n: int) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m experiments.bench sim")
-    parser.add_argument("--maze", default="classic")
-    parser.add_argument("--steps", type=int, default=5000)
-    parser.add_argument("--frames", type=int, default=200)
-    args = parser.parse_args(argv)
+def scenes(wooden: str) -> list[Maze]:
+    out = [Maze.named("classic")]
+    if wooden in Maze.names():
+        out.append(Maze.named(wooden))
+    out.append(generate("backtracker", 151, 151, seed=0))
+    return out
 
-    env = gym.make("Labyrinth-v0", maze=args.maze, max_steps=10**9)
+
+def measure(m: Maze, steps: int) -> dict:
+    """Build time and step rates of one scene (interleaved, median of 3)."""
+    t0 = time.perf_counter()
+    env = gym.make("Labyrinth-v0", maze=m, max_steps=10**9)
+    build = time.perf_counter() - t0
     env.reset(seed=0)
     board = env.unwrapped.board
-    client = board.client
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, size=(args.steps + 1, 2)).astype(np.float32)
+    actions = rng.uniform(-1, 1, size=(steps + 1, 2)).astype(np.float32)
 
     def env_steps():
         for a in actions:
@@ -51,38 +58,78 @@ def main(argv: list[str] | None = None) -> int:
             if term or trunc:
                 env.reset()
 
-    # Interleave the measurements so that machine noise hits all of them alike.
     bare, boards, envs = [], [], []
-    for _ in range(3):
+    for _ in range(3):  # interleaved, so that machine noise hits all of them alike
         env.reset(seed=0)
-        bare.append(_rate(client.stepSimulation, args.steps))
+        bare.append(_rate(board.client.stepSimulation, steps))
         env.reset(seed=0)
-        boards.append(_rate(board.step, args.steps))
+        boards.append(_rate(board.step, steps))
         env.reset(seed=0)
         t0 = time.perf_counter()
         env_steps()
         envs.append(len(actions) / (time.perf_counter() - t0))
-    bare_r, board_r, env_r = (float(np.median(v)) for v in (bare, boards, envs))
-    print(f"scene: {args.maze} {board.maze.shape}, dt={board.dt}s, substeps={board.substeps}")
-    print(f"{'what':<34}{'per second':>14}{'vs bare':>10}")
-    print(f"{'bare stepSimulation (baseline)':<34}{bare_r:>14,.0f}{1.0:>10.2f}")
-    print(f"{'Board.step':<34}{board_r:>14,.0f}{board_r / bare_r:>10.2f}")
-    print(f"{'env.step':<34}{env_r:>14,.0f}{env_r / bare_r:>10.2f}")
-    print(f"simulated seconds per wall second (env.step): {env_r * board.dt:,.0f}x real time")
-    target = env_r / bare_r >= 0.25
-    print(f"target env.step >= 25 % of bare stepSimulation: {'PASS' if target else 'MISS'} "
-          f"({100 * env_r / bare_r:.0f} %)")
-    print(f"{'render (overhead camera)':<34}{'frames/s':>14}{'vs 64px':>10}")
-    base = None
+    out = {"name": m.name, "boxes": len(board.wall_boxes), "build_s": build, "env": env,
+           "bare": float(np.median(bare)), "board": float(np.median(boards)),
+           "step": float(np.median(envs))}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench sim")
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--wooden", default="wooden", help="the metric board to measure")
+    parser.add_argument("--stress", type=int, default=0,
+                        help="bang-bang episodes on the wooden board (e.g. 10000)")
+    args = parser.parse_args(argv)
+
+    rows = [measure(m, args.steps) for m in scenes(args.wooden)]
+    print(f"{'scene':<26}{'boxes':>7}{'build s':>9}{'bare/s':>10}{'Board/s':>10}{'env/s':>9}"
+          f"{'Board':>7}{'env':>6}")
+    for r in rows:
+        print(f"{r['name']:<26}{r['boxes']:>7}{r['build_s']:>9.3f}{r['bare']:>10,.0f}"
+              f"{r['board']:>10,.0f}{r['step']:>9,.0f}{r['board'] / r['bare']:>7.2f}"
+              f"{r['step'] / r['bare']:>6.2f}")
+    print("(Board and env: ratio to bare stepSimulation on the same scene)")
+    checks = [("classic", "env.step >= 25 % of bare stepSimulation on classic", 0.25),
+              (args.wooden, f"env.step >= 35 % of bare stepSimulation on {args.wooden}", 0.35)]
+    ok_all = True
+    for name, text, need in checks:
+        hit = [r for r in rows if r["name"] == name]
+        if not hit:
+            print(f"MISS  {text}: no such scene")
+            ok_all = False
+            continue
+        ratio = hit[0]["step"] / hit[0]["bare"]
+        ok_all &= ratio >= need
+        print(f"{'PASS' if ratio >= need else 'MISS'}  {text}: {100 * ratio:.0f} %")
+    big = rows[-1]
+    print(f"PASS  a {big['name']} env builds ({big['build_s']:.2f} s, {big['boxes']} boxes, "
+          f"{big['build_s'] / rows[0]['build_s']:.1f}x classic's build)")
+    board = rows[0]["env"].unwrapped.board
+    print(f"{'render (overhead camera, classic)':<34}{'frames/s':>14}{'vs 64px':>10}")
+    base = fps128 = None
     for size in (64, 128, 256):
         fps = _rate(lambda s=size: board.camera_image(s, s), args.frames)
         base = base or fps
         print(f"{f'{size}x{size}':<34}{fps:>14,.0f}{fps / base:>10.2f}")
         if size == 128:
             fps128 = fps
-    print(f"target 128x128 render >= 200 frames/s: {'PASS' if fps128 >= 200 else 'MISS'} "
-          f"({fps128:.0f})")
-    env.close()
+    print(f"{'PASS' if fps128 >= 200 else 'MISS'}  128x128 render >= 200 frames/s ({fps128:.0f})")
+    if args.stress:
+        from maze.stress import bang_bang
+
+        wooden = [r for r in rows if r["name"] == args.wooden]
+        env = (wooden[0] if wooden else rows[0])["env"]
+        t0 = time.perf_counter()
+        res = bang_bang(env.unwrapped.board, np.random.default_rng(0), args.stress, steps=300)
+        print(f"stress on {env.unwrapped.maze.name}: {res.episodes} bang-bang episodes, "
+              f"{res.steps:,} steps in {time.perf_counter() - t0:.0f} s: escapes {res.escapes}, "
+              f"ended in a hole {res.holes}, top speed {res.max_speed:.2f} m/s, deepest impact "
+              f"{res.max_penetration * 1000:.2f} mm")
+        print(f"{'PASS' if res.escapes == 0 else 'MISS'}  0 escapes through walls")
+    for r in rows:
+        r["env"].close()
     return 0
 
 

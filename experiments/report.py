@@ -239,8 +239,11 @@ def read_run(d: Path, name: str) -> tuple[dict, list[dict]]:
     for e in m.get("episodes", []):
         shortest = math.nan
         if ref is not None:
-            shortest = float(ref.lengths(np.asarray([e["start"]], float),
-                                         np.asarray([e["goal"]], float))[0])
+            # A start or goal in the clearance band is measured from its nearest free point.
+            ends = [np.asarray(e[k], float) for k in ("start", "goal")]
+            snapped = [p if ref.cs.is_free(p) else ref.cs.nearest_free(p) for p in ends]
+            shortest = float(ref.lengths(snapped[0][None], snapped[1][None])[0]) + sum(
+                float(np.linalg.norm(p - q)) for p, q in zip(ends, snapped, strict=True))
         to_disc = shortest - tol
         ok = bool(e.get("success")) and np.isfinite(shortest) and to_disc > 0
         planned = e.get("planned_length_m")

@@ -79,19 +79,26 @@ def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: boo
                      start_jitter: float = 0.0) -> dict | None:
     """Start and goal of one episode (world metres), or None for the env's own choice.
 
-    On a layout with a fixed start and goal the ball is placed on the start cell's centre moved
-    by up to ``start_jitter`` metres on each axis, as a hand places it, so that episodes differ.
+    On a layout with a fixed start and goal the ball is placed at the start (the nearest point
+    where it fits) moved by up to ``start_jitter`` metres on each axis, as a hand places it, so
+    that episodes differ. Otherwise both are drawn with ``rng`` where the ball fits, the goal in
+    the start's region.
     """
-    if not random_start_goal and maze.start is not None and maze.goal is not None:
-        start = maze.cell_to_world(maze.start)
+    base = env.unwrapped
+    if not random_start_goal and maze.start_xy is not None and maze.goal_xy is not None:
+        start = base.fit_point(maze.start_xy)
         if start_jitter > 0:
             moved = start + rng.uniform(-start_jitter, start_jitter, size=2)
-            if maze.clearance_at(moved) >= env.unwrapped.board.ball.radius:
+            if maze.fits(moved, base.place_clearance, base.place_hole_clearance):
                 start = moved
-        return {"start": start, "goal": maze.cell_to_world(maze.goal)}
-    free = maze.cell_to_world(maze.free_cells())
-    i, j = rng.choice(len(free), size=2, replace=False)
-    return {"start": free[i], "goal": free[j]}
+        return {"start": start, "goal": base.fit_point(maze.goal_xy)}
+    start = base.free_point(rng)
+    goal = start
+    for _ in range(100):
+        goal = base.free_point(rng, near=start)
+        if np.linalg.norm(goal - start) > 2 * base.goal_tolerance:
+            break
+    return {"start": start, "goal": goal}
 
 
 def run_episode(env, follower, options: dict | None, seed: int,

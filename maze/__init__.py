@@ -14,12 +14,18 @@ __all__ = ["Maze", "LayoutError", "generate", "load_maze", "register_envs"]
 
 def register_envs() -> None:
     """Register ``Labyrinth-v0`` and ``LabyrinthLocal-v0`` with Gymnasium (idempotent)."""
+    from gymnasium.envs.registration import WrapperSpec
+
+    # gym.make(id, max_episode_steps=N) adds a TimeLimit; this wrapper, applied after it, lets
+    # that limit decide (see maze.env.DeferToTimeLimit).
+    defer = WrapperSpec(name="DeferToTimeLimit", entry_point="maze.env:DeferToTimeLimit",
+                        kwargs={})
     for env_id, entry in (
         ("Labyrinth-v0", "maze.env:LabyrinthEnv"),
         ("LabyrinthLocal-v0", "maze.env:LabyrinthLocalEnv"),
     ):
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry)
+            gym.register(id=env_id, entry_point=entry, additional_wrappers=(defer,))
 
 
 register_envs()

@@ -25,6 +25,7 @@ from maze.kinematics import rotation
 GRAVITY = 9.81
 _CONTACT_TOL = 1e-4  # m: a manifold point closer than this counts as touching
 _CONTACT_NEAR = 1e-3  # m: a point this close counts if the ball's momentum shows a push
+_TREE_ABOVE = 64  # boxes: beyond this a lookup tree beats a numpy pass over all of them
 
 
 @dataclass
@@ -63,6 +64,13 @@ class WallContacts:
         self.dt = float(dt)
         self.j_min = 0.1 * self.ball_mass * GRAVITY * self.dt  # N s: a tenth of the weight
         self.touching: frozenset = frozenset()
+        self._tree = None
+        if len(self.boxes) > _TREE_ABOVE:  # many boxes: an STR-tree finds the one touched
+            import shapely
+
+            b = self.boxes
+            self._tree = shapely.STRtree(shapely.box(b[:, 0] - b[:, 2], b[:, 1] - b[:, 3],
+                                                     b[:, 0] + b[:, 2], b[:, 1] + b[:, 3]))
 
     def reset(self) -> None:
         self.touching = frozenset()
@@ -71,6 +79,10 @@ class WallContacts:
         """Which wall box a contact point (world frame) lies on."""
         qx, qy = -tilt[1], tilt[0]
         xy = rotation(qx, qy).T.dot(world_point)[:2]
+        if self._tree is not None:
+            import shapely
+
+            return int(self._tree.query_nearest(shapely.Point(xy[0], xy[1]))[0])
         d = np.maximum(np.abs(xy - self.boxes[:, :2]) - self.boxes[:, 2:], 0.0)
         return int((d**2).sum(axis=1).argmin())
 

@@ -49,6 +49,26 @@ BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
 PACE = 3.0  # s per metre of the longest route
 
 
+class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Hands truncation to Gymnasium's ``TimeLimit`` when ``gym.make`` applied one.
+
+    ``gym.make(id, max_episode_steps=N)`` wraps the env in a ``TimeLimit`` of ``N`` steps, but
+    the env cannot see it; the registered ids add this wrapper after it (an ``EnvSpec``
+    additional wrapper), and it switches the env's own limit off when a ``TimeLimit`` sits
+    below it. It changes nothing else.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+        inner = env
+        while isinstance(inner, gym.Wrapper):
+            if isinstance(inner, gym.wrappers.TimeLimit):
+                env.unwrapped.defer_time_limit = True
+                break
+            inner = inner.env
+
+
 def default_max_steps(maze: Maze, ball_radius: float, dt: float) -> int:
     """An episode limit that fits the layout: ``10 s + 3 s/m`` times the longest route a ball
     centre may need (:meth:`maze.geometry.Geometry.route_length_bound`), in steps of ``dt``."""
@@ -183,6 +203,7 @@ class LabyrinthEnv(gym.Env):
         self._steps = 0
         self._collisions = 0
         self._limit = self.max_steps
+        self.defer_time_limit = False  # set by DeferToTimeLimit under gym.make's TimeLimit
         self._regions = None
 
     # ------------------------------------------------------------------ gym API
@@ -190,8 +211,7 @@ class LabyrinthEnv(gym.Env):
         self._check_open()
         super().reset(seed=seed)
         # Gymnasium's convention: a TimeLimit of gym.make(max_episode_steps=...) decides alone.
-        spec_limit = getattr(self.spec, "max_episode_steps", None) if self.spec else None
-        self._limit = None if spec_limit is not None else self.max_steps
+        self._limit = None if self.defer_time_limit else self.max_steps
         options = dict(options or {})
         unknown = set(options) - {"start", "goal"}
         if unknown:
@@ -363,35 +383,42 @@ class LabyrinthEnv(gym.Env):
         i = int(np.argmin(d))
         return i if d[i] <= 1e-3 else None
 
-    def _random_free_point(self, region: int | None = None) -> np.ndarray:
-        """A point where the ball fits, uniform over the free area (or over one region)."""
-        parts = self._region_parts()
-        if region is None:
-            region = int(self.np_random.choice(len(parts), p=self._region_weights))
-        return self.maze.geometry.sample_in(self.np_random, parts[region], self.place_clearance,
-                                            self.place_hole_clearance)[0]
+    def fit_point(self, xy) -> np.ndarray:
+        """The nearest point to ``xy`` (world metres) where the ball can be put down: ``xy``
+        itself where it fits (a grid cell's centre may lie closer to a wall than the ball's
+        radius on a fine grid).
 
-    def _layout_point(self, xy) -> np.ndarray:
-        """A layout's own start or goal, moved to the nearest point where the ball fits (a grid
-        cell's centre may lie closer to a wall than the ball's radius)."""
+        Raises:
+            LayoutError: no such point on the board.
+        """
         p = self.maze.geometry.nearest_fit(xy, self.place_clearance, self.place_hole_clearance)
         if p is None:
             raise LayoutError(f"no place for the ball near {tuple(np.round(xy, 4))} on "
                               f"{self.maze.name!r}")
         return p
 
+    def free_point(self, rng: np.random.Generator | None = None, near=None) -> np.ndarray:
+        """A point where the ball fits, uniform over the free area, drawn with ``rng`` (default
+        the env's own generator); with ``near``, in the same connected region as that point."""
+        region = None if near is None else self._region_of(near)
+        parts = self._region_parts()
+        gen = self.np_random if rng is None else rng
+        if region is None:
+            region = int(gen.choice(len(parts), p=self._region_weights))
+        return self.maze.geometry.sample_in(gen, parts[region], self.place_clearance,
+                                            self.place_hole_clearance)[0]
+
     def _draw_start(self) -> np.ndarray:
         if self.maze.start_xy is not None:
-            return self._layout_point(self.maze.start_xy)
-        return self._random_free_point()
+            return self.fit_point(self.maze.start_xy)
+        return self.free_point()
 
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
         if self.maze.goal_xy is not None:
-            return self._layout_point(self.maze.goal_xy)
-        region = self._region_of(start)
+            return self.fit_point(self.maze.goal_xy)
         goal = start
         for _ in range(100):
-            goal = self._random_free_point(region)
+            goal = self.free_point(near=start)
             if np.linalg.norm(goal - start) > 2 * self.goal_tolerance:
                 return goal
         return goal
@@ -468,7 +495,7 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         self._region_parts()  # fail now, not at the first reset, on a board with no room
 
     def _draw_start(self) -> np.ndarray:
-        return self._random_free_point()
+        return self.free_point()
 
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
         goal = self._goal_in_sight(start)

@@ -61,12 +61,14 @@ def draw_layout(
     w, h = g.size
     frame = FRAME_SHARE * max(w, h)
     ax.add_patch(Rectangle((-w / 2 - frame, -h / 2 - frame), w + 2 * frame, h + 2 * frame,
-                           color=WALL_COLOR, zorder=0))
-    ax.add_patch(Rectangle((-w / 2, -h / 2), w, h, color=FLOOR_COLOR, zorder=0.1))
+                           facecolor=WALL_COLOR, edgecolor="none", zorder=0))
+    ax.add_patch(Rectangle((-w / 2, -h / 2), w, h, facecolor=FLOOR_COLOR, edgecolor="none",
+                           zorder=0.1))
     if len(g.walls):
         rects = [Rectangle((x0, y0), x1 - x0, y1 - y0) for x0, y0, x1, y1 in g.walls]
-        ax.add_collection(PatchCollection(rects, facecolor=WALL_COLOR, edgecolor="none",
-                                          zorder=0.5))
+        # A hairline edge of the wall colour closes the anti-aliasing seams between boxes.
+        ax.add_collection(PatchCollection(rects, facecolor=WALL_COLOR, edgecolor=WALL_COLOR,
+                                          linewidths=0.3, zorder=0.5))
     holes = [Circle((x, y), r) for x, y, r in g.holes]
     holes += [Rectangle((x0, y0), x1 - x0, y1 - y0) for x0, y0, x1, y1 in g.pits]
     if holes:

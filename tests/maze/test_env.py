@@ -199,3 +199,77 @@ def test_bad_input_refused(open_env):
         gym.make("Labyrinth-v0", maze="open", max_tilt_deg=30)
     with pytest.raises(LayoutError, match="unknown layout 'nowhere'"):
         gym.make("Labyrinth-v0", maze="nowhere")
+
+
+def test_gym_time_limit_decides_when_given():
+    """max_episode_steps of gym.make decides, even beyond the env's own default limit."""
+    env = gym.make("Labyrinth-v0", maze="open", max_episode_steps=40, max_steps=7)
+    env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.08, 0.08)})
+    for i in range(40):
+        *_, term, trunc, info = env.step(np.zeros(2, np.float32))
+        assert not term and trunc == (i == 39)
+    env.close()
+    own = gym.make("Labyrinth-v0", maze="classic").unwrapped.max_steps
+    long = gym.make("Labyrinth-v0", maze="classic", max_episode_steps=own + 50)
+    long.reset(seed=0)  # the layout's start and goal; the ball stays at the start
+    steps, trunc = 0, False
+    while not trunc:
+        *_, term, trunc, _ = long.step(np.zeros(2, np.float32))
+        steps += 1
+        assert not term
+    assert steps == own + 50
+    long.close()
+
+
+def test_default_limit_grows_with_the_layout():
+    from maze import generate
+    from maze.env import LabyrinthEnv
+
+    limits = []
+    for m in (Maze.named("open"), Maze.named("classic"), Maze.named("large"),
+              generate("backtracker", 51, 51, seed=0)):
+        env = LabyrinthEnv(m)
+        limits.append(env.max_steps)
+        env.close()
+    assert limits == sorted(limits) and limits[0] > 1000 and limits[-1] > 4 * limits[1]
+    env = LabyrinthEnv("open", max_steps=9)
+    assert env.max_steps == 9
+    env.close()
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"goal_tolerance": float("nan")}, "goal_tolerance"),
+    ({"goal_tolerance": 0.0}, "goal_tolerance"),
+    ({"collision_penalty": float("nan")}, "collision_penalty"),
+    ({"collision_penalty": -1.0}, "collision_penalty"),
+    ({"success_speed": float("inf")}, "success_speed"),
+    ({"max_tilt_deg": float("nan")}, "max_tilt_deg"),
+    ({"max_steps": 0}, "max_steps"),
+    ({"max_steps": 2.5}, "max_steps"),
+    ({"render_size": (-5, 10)}, "width"),
+    ({"render_size": (0, 0)}, "width"),
+    ({"render_size": 64}, "render_size"),
+    ({"map_cell": -0.01}, "map_cell"),
+    ({"include_map": "yes"}, "include_map"),
+    ({"ball": "lead"}, "unknown ball preset"),
+])
+def test_numeric_arguments_are_checked(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("Labyrinth-v0", maze="open", **kwargs)
+
+
+def test_human_rendering_without_a_display_raises(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="display"):
+        gym.make("Labyrinth-v0", maze="open", render_mode="human")
+
+
+def test_closed_env_refuses_to_go_on():
+    env = gym.make("Labyrinth-v0", maze="open")
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.unwrapped.step(np.zeros(2, np.float32))
+    with pytest.raises(RuntimeError, match="closed"):
+        env.unwrapped.reset(seed=0)
