@@ -7,8 +7,9 @@ Every controller has ``reset(obs)`` and ``act(obs, target_xy) -> action`` in ``[
     f = PlanFollower(maze=m, planner="convex", low=c)
 
 Controllers (reference, section 4.2): ``direction`` (4.2.1), ``knn`` (4.2.2), ``pid`` (4.2.3),
-``mpc`` (an LQR on an identified model, the low-velocity arrival asked for in 5.3) and ``ddpg``
-(4.2.4, a trained policy).
+``mpc`` (an LQR on an identified model, the low-velocity arrival asked for in 5.3), ``cmpc`` (a
+constrained MPC that tracks the plan's moving reference, OSQP) and ``ddpg`` (4.2.4, a trained
+policy).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import inspect
 
 from controllers.base import Controller, Physics, State, read_state
+from controllers.cmpc import ConstrainedMpcController, Reference
 from controllers.ddpg import DdpgController, MissingCheckpoint
 from controllers.direction import DirectionController
 from controllers.follow import PlanFollower
@@ -27,6 +29,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
     "knn": KnnController,
     "pid": PidController,
     "mpc": MpcController,
+    "cmpc": ConstrainedMpcController,
     "ddpg": DdpgController,
 }
 
@@ -74,12 +77,16 @@ def make_controller(name: str, env=None, physics: Physics | None = None, **param
         )
     if physics is None:
         physics = Physics.of_env(env) if env is not None else Physics.default()
-    return cls(physics, **params)
+    controller = cls(physics, **params)
+    if env is not None and hasattr(controller, "set_geometry"):
+        controller.set_geometry(env.unwrapped.maze.geometry)  # walls and holes as constraints
+    return controller
 
 
 __all__ = [
     "CONTROLLERS",
     "ClusterLookup",
+    "ConstrainedMpcController",
     "Controller",
     "DdpgController",
     "DirectionController",
@@ -89,6 +96,7 @@ __all__ = [
     "Physics",
     "PidController",
     "PlanFollower",
+    "Reference",
     "State",
     "available",
     "make_controller",

@@ -15,6 +15,6 @@ hydra:
     dir: multirun/controllers/${now:%Y-%m-%d_%H-%M-%S}
   sweeper:
     params:
-      controller: direction,knn,pid,mpc,ddpg
+      controller: direction,knn,pid,mpc,cmpc,ddpg
       maze: classic,rooms,spiral,holes,large
       seed: 0,1,2
