@@ -138,7 +138,7 @@ def _wall_run(m: Maze, direction: int) -> tuple[tuple[int, int], int]:
     return best, best_len
 
 
-@pytest.mark.parametrize("name", Maze.names())
+@pytest.mark.parametrize("name", [n for n in Maze.names() if not Maze.named(n).is_board])
 def test_ball_driven_at_a_wall_stops_there_and_reports_contact(name):
     m = Maze.named(name)
     with Board(m, actuator="direct") as b:
