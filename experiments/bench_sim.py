@@ -34,18 +34,21 @@ def _rate(fn, n: int) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def scenes(wooden: str) -> list[Maze]:
-    out = [Maze.named("classic")]
+def scenes(wooden: str) -> list:
+    """``(name, make_layout)`` of the measured scenes."""
+    out = [("classic", lambda: Maze.named("classic"))]
     if wooden in Maze.names():
-        out.append(Maze.named(wooden))
-    out.append(generate("backtracker", 151, 151, seed=0))
+        out.append((wooden, lambda: Maze.named(wooden)))
+    out.append(("backtracker-151x151-s0", lambda: generate("backtracker", 151, 151, seed=0)))
     return out
 
 
-def measure(m: Maze, steps: int) -> dict:
-    """Build time and step rates of one scene (interleaved, median of 3)."""
+def measure(make_layout, steps: int) -> dict:
+    """Build time (layout and env, its default limit included) and step rates of one scene
+    (interleaved, median of 3)."""
     t0 = time.perf_counter()
-    env = gym.make("Labyrinth-v0", maze=m, max_steps=10**9)
+    m = make_layout()
+    env = gym.make("Labyrinth-v0", maze=m, max_episode_steps=10**9)
     build = time.perf_counter() - t0
     env.reset(seed=0)
     board = env.unwrapped.board
@@ -83,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="bang-bang episodes on the wooden board (e.g. 10000)")
     args = parser.parse_args(argv)
 
-    rows = [measure(m, args.steps) for m in scenes(args.wooden)]
+    rows = [measure(make, args.steps) for _, make in scenes(args.wooden)]
     print(f"{'scene':<26}{'boxes':>7}{'build s':>9}{'bare/s':>10}{'Board/s':>10}{'env/s':>9}"
           f"{'Board':>7}{'env':>6}")
     for r in rows:
@@ -117,15 +120,17 @@ def main(argv: list[str] | None = None) -> int:
             fps128 = fps
     print(f"{'PASS' if fps128 >= 200 else 'MISS'}  128x128 render >= 200 frames/s ({fps128:.0f})")
     if args.stress:
-        from maze.stress import bang_bang
+        from maze.board import Board
+        from maze.stress import bang_bang, walls_only
 
         wooden = [r for r in rows if r["name"] == args.wooden]
-        env = (wooden[0] if wooden else rows[0])["env"]
+        m = (wooden[0] if wooden else rows[0])["env"].unwrapped.maze
         t0 = time.perf_counter()
-        res = bang_bang(env.unwrapped.board, np.random.default_rng(0), args.stress, steps=300)
-        print(f"stress on {env.unwrapped.maze.name}: {res.episodes} bang-bang episodes, "
+        with Board(walls_only(m)) as board:
+            res = bang_bang(board, np.random.default_rng(0), args.stress, steps=300)
+        print(f"stress on {m.name} with its holes filled: {res.episodes} bang-bang episodes, "
               f"{res.steps:,} steps in {time.perf_counter() - t0:.0f} s: escapes {res.escapes}, "
-              f"ended in a hole {res.holes}, top speed {res.max_speed:.2f} m/s, deepest impact "
+              f"top speed {res.max_speed:.2f} m/s, deepest impact "
               f"{res.max_penetration * 1000:.2f} mm")
         print(f"{'PASS' if res.escapes == 0 else 'MISS'}  0 escapes through walls")
     for r in rows:

@@ -590,6 +590,33 @@ class Geometry:
             ok[r0:r1, c0:c1] &= ~blocked
         return ok
 
+    def masks(self, raster: Raster) -> tuple[np.ndarray, np.ndarray]:
+        """``raster.shape`` bools: pixels whose centre lies in a wall (edge included), and
+        pixels whose centre lies over a hole (strictly inside a disc or pit)."""
+        rows, cols = raster.shape
+        x = raster.x0 + (np.arange(cols) + 0.5) * raster.res
+        y = raster.y0 - (np.arange(rows) + 0.5) * raster.res
+        walls = np.zeros(raster.shape, dtype=bool)
+        holes = np.zeros(raster.shape, dtype=bool)
+        for mask, boxes, strict in ((walls, self.walls, False), (holes, self.pits, True)):
+            for x0, y0, x1, y1 in boxes:
+                r0, r1, c0, c1 = raster.window((x0, y0), (x1, y1))
+                if r0 >= r1 or c0 >= c1:
+                    continue
+                xs, ys = x[c0:c1], y[r0:r1]
+                if strict:
+                    inside = ((ys > y0) & (ys < y1))[:, None] & ((xs > x0) & (xs < x1))[None]
+                else:
+                    inside = ((ys >= y0) & (ys <= y1))[:, None] & ((xs >= x0) & (xs <= x1))[None]
+                mask[r0:r1, c0:c1] |= inside
+        for hx, hy, hr in self.holes:
+            r0, r1, c0, c1 = raster.window((hx - hr, hy - hr), (hx + hr, hy + hr))
+            if r0 >= r1 or c0 >= c1:
+                continue
+            d2 = (y[r0:r1, None] - hy) ** 2 + (x[None, c0:c1] - hx) ** 2
+            holes[r0:r1, c0:c1] |= d2 < hr * hr
+        return walls, holes
+
     def components(self, raster: Raster, clearance: float, hole_clearance: float = 0.0
                    ) -> tuple[np.ndarray, int]:
         """Connected free regions of the ball centre on ``raster``.

@@ -426,9 +426,7 @@ class Maze:
         if not (math.isfinite(grid_cell) and grid_cell > 0):
             raise LayoutError(f"grid_cell must be a positive number of metres, got {grid_cell}")
         raster = Raster.over(g.size, grid_cell)
-        centres = raster.centres()
-        wall_grid = g.wall_distance(centres, edge=False) <= 0.0
-        hole_grid = g.hole_at(centres) >= 0
+        wall_grid, hole_grid = g.masks(raster)
         cells = {}
         for what, p in points.items():
             if p is not None:

@@ -14,6 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from maze.board import Board
+from maze.layout import Maze
+
+
+def walls_only(m: Maze) -> Maze:
+    """The same board with its holes filled: a bang-bang ball then meets the walls for the
+    whole episode instead of dropping into the first hole it crosses."""
+    g = m.geometry
+    return Maze.from_geometry(g.size, g.walls, (), name=f"{m.name} (holes filled)")
 
 
 @dataclass

@@ -9,7 +9,7 @@ import pytest
 
 from maze import Maze
 from maze.board import Board
-from maze.stress import bang_bang
+from maze.stress import bang_bang, walls_only
 
 G = 9.81
 DEG = math.pi / 180.0
@@ -36,13 +36,31 @@ def board_maze() -> Maze:
     return _board_with_holes()
 
 
-def test_rolling_acceleration_on_a_metric_board(board_maze):
-    with Board(board_maze, actuator="direct") as b:
-        b.reset((-0.03, 0.0), tilt=(5 * DEG, 0.0))
+@pytest.fixture(scope="module")
+def wooden() -> Maze:
+    return Maze.named("wooden")
+
+
+def _free_run(m: Maze, length: float) -> np.ndarray:
+    """A start from which the ball can roll ``length`` metres towards +x without meeting a wall
+    or a hole (exact segment check), on the course of ``m``."""
+    g, r = m.geometry, R
+    for p in m.course:
+        if g.segment_clear(p, p + (length, 0.0), r + 1e-3, r + 1e-3):
+            return p
+    raise AssertionError("no free straight run on the course")
+
+
+@pytest.mark.parametrize("deg", [2.0, 5.0])
+def test_rolling_acceleration_on_the_wooden_board(wooden, deg):
+    start = _free_run(wooden, 0.05)
+    with Board(wooden, actuator="direct") as b:
+        b.reset(start, tilt=(deg * DEG, 0.0))
         xs = np.array([(b.step(), b.ball_position())[1] for _ in range(30)])
     t = np.arange(1, 31) * 0.01
     accel = 2.0 * np.polyfit(t[5:], xs[5:, 0], 2)[0]
-    assert accel == pytest.approx(5.0 / 7.0 * G * math.sin(5 * DEG), rel=0.05)
+    assert accel == pytest.approx(5.0 / 7.0 * G * math.sin(deg * DEG), rel=0.05)
+    assert np.abs(xs[:, 1] - start[1]).max() < 1e-6
 
 
 @pytest.mark.parametrize(("offset", "falls"), [(0.0, True), (0.0072 + 0.001, False),
@@ -81,14 +99,19 @@ def test_ball_threads_a_gap_barely_wider_than_it(board_maze):
         assert abs(b.ball_position()[0] - gap_x) < 0.0004
 
 
-def test_no_escape_under_bang_bang_on_a_metric_board(board_maze):
-    with Board(board_maze) as b:
+@pytest.mark.slow
+def test_no_escape_under_bang_bang_on_the_wooden_board(wooden):
+    """1000 episodes of full tilts against the wooden board's walls (its holes filled, so that
+    the ball meets walls all episode long) never put the ball into or through a wall."""
+    with Board(walls_only(wooden)) as b:
         res = bang_bang(b, np.random.default_rng(11), episodes=1000, steps=120)
-    assert res.episodes == 1000
+    assert res.episodes == 1000 and res.steps == 120_000
     assert res.escapes == 0, res.first_escape
-    assert res.max_penetration < 0.002  # impacts at up to ~0.8 m/s sink the ball < 2 mm
+    assert res.max_penetration < 0.002  # impacts at up to ~0.6 m/s sink the ball < 2 mm
     assert res.max_speed > 0.3  # the policy really throws the ball about
-    assert res.holes > 0  # and some episodes end in a hole
+    with Board(wooden) as b:
+        res = bang_bang(b, np.random.default_rng(12), episodes=100, steps=120)
+    assert res.escapes == 0 and res.holes > 50  # with its holes, most episodes end in one
 
 
 def test_rejects_an_unbuildable_board():

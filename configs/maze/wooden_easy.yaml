@@ -1,0 +1,2 @@
+name: wooden_easy
+path: null
