@@ -43,7 +43,7 @@ def _param_names(cls: type) -> set[str]:
             continue
         sig = inspect.signature(klass.__init__)
         names |= {n for n, p in sig.parameters.items()
-                  if n not in ("self", "physics") and p.kind is not p.VAR_KEYWORD}
+                  if n not in ("self", "physics", "env") and p.kind is not p.VAR_KEYWORD}
         if not any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
             break
     return names
@@ -55,7 +55,8 @@ def make_controller(name: str, env=None, physics: Physics | None = None, **param
     Args:
         name: one of :func:`available`.
         env: a ``maze.env`` environment; its board's physics (ball, actuator, dt, full-scale
-            tilt) are what the controller acts on and learns for.
+            tilt) are what the controller acts on and learns for (a controller that takes an
+            ``env`` argument, such as ``ddpg``, also checks itself against it).
         physics: the physics directly, instead of ``env`` (default: the steel ball on the default
             board).
         **params: the controller's own parameters.
@@ -74,6 +75,8 @@ def make_controller(name: str, env=None, physics: Physics | None = None, **param
         )
     if physics is None:
         physics = Physics.of_env(env) if env is not None else Physics.default()
+    if env is not None and "env" in inspect.signature(cls.__init__).parameters:
+        params = {**params, "env": env}  # a controller that checks itself against the env
     return cls(physics, **params)
 
 

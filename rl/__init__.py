@@ -5,11 +5,13 @@ Importing the package registers the sanity task ``PointMassGoal-v0`` (:mod:`rl.p
 
 import gymnasium as gym
 
+from rl.checkpoint import check_env_dims, content_digest
 from rl.ddpg import DDPG, CheckpointError, polyak_update
+from rl.export import export_policy
 from rl.normalizer import Normalizer
 from rl.pointmass import PointMassGoalEnv
 from rl.replay import Batch, HerReplayBuffer
-from rl.train import TrainConfig, TrainResult, make_agent_and_buffer, train
+from rl.train import TrainConfig, TrainResult, final_evaluation, make_agent_and_buffer, train
 
 if "PointMassGoal-v0" not in gym.registry:
     gym.register(id="PointMassGoal-v0", entry_point="rl.pointmass:PointMassGoalEnv")
@@ -23,6 +25,10 @@ __all__ = [
     "PointMassGoalEnv",
     "TrainConfig",
     "TrainResult",
+    "check_env_dims",
+    "content_digest",
+    "export_policy",
+    "final_evaluation",
     "make_agent_and_buffer",
     "polyak_update",
     "train",

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import logging
 import os
-import pickle
-import zipfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -31,7 +29,10 @@ from rl.replay import Batch, CheckpointError
 log = logging.getLogger(__name__)
 
 FORMAT = "labyrinth-ddpg"
-FORMAT_VERSION = 1
+# 2: the file carries a content checksum (rl.checkpoint); 1: written before checksums (legacy).
+FORMAT_VERSION = 2
+LEGACY_VERSIONS = (1,)
+REQUIRED_KEYS = ("config", "agent", "extra")
 # Config keys that fix the shapes of the networks: a checkpoint that differs in one is refused.
 SHAPE_KEYS = ("obs_dim", "goal_dim", "action_dim", "hidden_sizes")
 
@@ -274,19 +275,28 @@ class DDPG:
     def save(self, path: str | Path, extra: dict | None = None) -> None:
         """Writes config, state and ``extra`` (e.g. training progress) to a ``.pt`` file.
 
-        ``extra`` must hold tensors and plain Python values only. The file is written beside
+        ``extra`` must hold tensors and plain Python values only. The file carries the checksum
+        of its content (:mod:`rl.checkpoint`), verified on every load. It is written beside
         ``path`` and moved over it, so a run killed while saving keeps the previous checkpoint.
         """
-        path = Path(path)
-        payload = {
+        self.write_payload(path, {
             "format": FORMAT,
             "version": FORMAT_VERSION,
             "config": self.config(),
             "agent": self.state_dict(),
             "extra": dict(extra) if extra is not None else {},
-        }
+        })
+
+    @staticmethod
+    def write_payload(path: str | Path, payload: dict) -> None:
+        """Writes a checkpoint ``payload`` (without ``checksum``) with its checksum, atomically."""
+        from rl.checkpoint import content_digest
+
+        path = Path(path)
+        body = {**payload, "version": FORMAT_VERSION}
+        body["checksum"] = content_digest(body)
         tmp = path.with_name(path.name + ".tmp")
-        torch.save(payload, tmp)
+        torch.save(body, tmp)
         os.replace(tmp, path)
 
     @staticmethod
@@ -294,27 +304,41 @@ class DDPG:
         """Reads and checks a checkpoint file written by :meth:`save`.
 
         Only tensors and plain values are unpickled (``weights_only=True``), so a file cannot run
-        code when loaded.
+        code when loaded. The content checksum is verified; a file of the legacy format version
+        1 (no checksum) is accepted with a warning (``python -m experiments.checkpoint seal``
+        adds one).
 
         Raises:
             FileNotFoundError: no such file.
-            CheckpointError: not a readable checkpoint of this format.
+            CheckpointError: not a readable checkpoint of this format, a checksum that does not
+                match its content, or a missing ``config`` / ``agent`` / ``extra`` entry.
         """
+        from rl.checkpoint import verify
+
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"checkpoint {path} does not exist")
         try:
             payload = torch.load(path, map_location="cpu", weights_only=True)
-        except (pickle.UnpicklingError, RuntimeError, EOFError, OSError, zipfile.BadZipFile,
-                ValueError, AttributeError, TypeError) as err:
-            raise CheckpointError(f"checkpoint {path}: not a readable checkpoint ({err})") from err
+        except Exception as err:  # torch raises many types on damaged archives and pickles
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            raise CheckpointError(
+                f"checkpoint {path}: not a readable checkpoint ({first})") from err
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise CheckpointError(f"checkpoint {path}: not a {FORMAT} checkpoint")
-        if payload.get("version") != FORMAT_VERSION:
+        version = payload.get("version")
+        if version != FORMAT_VERSION and version not in LEGACY_VERSIONS:
             raise CheckpointError(
-                f"checkpoint {path}: format version {payload.get('version')} is not "
-                f"{FORMAT_VERSION}"
-            )
+                f"checkpoint {path}: format version {version!r} is not {FORMAT_VERSION}")
+        verify(path, payload, legacy_ok=version in LEGACY_VERSIONS)
+        missing = [k for k in REQUIRED_KEYS if not isinstance(payload.get(k), dict)]
+        if missing:
+            raise CheckpointError(f"checkpoint {path}: no {' / '.join(missing)} entry (a DDPG "
+                                  f"checkpoint holds {', '.join(REQUIRED_KEYS)})")
+        config = payload["config"]
+        absent = [k for k in SHAPE_KEYS if k not in config]
+        if absent:
+            raise CheckpointError(f"checkpoint {path}: its config lacks {', '.join(absent)}")
         return payload
 
     def load(self, path: str | Path) -> dict:
@@ -327,7 +351,9 @@ class DDPG:
         payload = self.read_checkpoint(path)
         config, mine = payload["config"], self.config()
         for key in SHAPE_KEYS:
-            theirs = tuple(config[key]) if key == "hidden_sizes" else config[key]
+            theirs = config[key]
+            if key == "hidden_sizes" and isinstance(theirs, list | tuple):
+                theirs = tuple(theirs)
             if theirs != mine[key]:
                 raise CheckpointError(
                     f"checkpoint {path}: {key} {theirs} does not match the agent's {mine[key]}"
@@ -338,7 +364,7 @@ class DDPG:
                             config.get(key), mine[key])
         try:
             self.load_state_dict(payload["agent"])
-        except (KeyError, RuntimeError, ValueError, TypeError) as err:
+        except (KeyError, RuntimeError, ValueError, TypeError, AttributeError, IndexError) as err:
             raise CheckpointError(f"checkpoint {path}: inconsistent agent state ({err})") from err
         return payload["extra"]
 
@@ -346,6 +372,10 @@ class DDPG:
     def from_checkpoint(cls, path: str | Path, rng: np.random.Generator | None = None) -> DDPG:
         """Builds an agent with the checkpoint's stored config and loads its state into it."""
         config = dict(cls.read_checkpoint(path)["config"])
-        agent = cls(**config, rng=rng)
+        try:
+            agent = cls(**config, rng=rng)
+        except (TypeError, ValueError) as err:
+            raise CheckpointError(f"checkpoint {path}: its config does not build an agent "
+                                  f"({err})") from err
         agent.load(path)
         return agent

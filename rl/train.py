@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -29,6 +30,7 @@ import torch
 from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
+from rl.checkpoint import file_digest
 from rl.ddpg import DDPG
 from rl.replay import CheckpointError, HerReplayBuffer
 
@@ -91,6 +93,9 @@ class TrainResult:
         total_episodes: training episodes collected.
         last_checkpoint: path of ``last.pt`` (None without a checkpoint_dir).
         best_checkpoint: path of ``best.pt`` (None without a checkpoint_dir).
+        epochs_trained: epochs run by this call (a resumed run's earlier epochs not counted).
+        budget_spent: set when a resumed run had no epoch left to train: why nothing was
+            trained (the resumed epochs already reach ``n_epochs``).
     """
 
     success_history: list[float] = field(default_factory=list)
@@ -99,6 +104,8 @@ class TrainResult:
     total_episodes: int = 0
     last_checkpoint: Path | None = None
     best_checkpoint: Path | None = None
+    epochs_trained: int = 0
+    budget_spent: str | None = None
 
 
 def env_dims(env: gym.Env) -> tuple[int, int, int]:
@@ -235,6 +242,9 @@ def train(
         checkpoint_dir: where ``last.pt``, ``last.replay.npz`` and ``best.pt`` go; none when None.
         resume: a ``last.pt`` to continue from. Agent, buffer, env random streams and progress
             are restored, so the run continues as if it had not stopped (same seed, same config).
+            The earlier run's ``best.pt`` is carried into ``checkpoint_dir``, so the best policy
+            is kept even when no later epoch beats it. When the resumed epochs already reach
+            ``config.n_epochs``, nothing is trained and :attr:`TrainResult.budget_spent` says so.
 
     Returns:
         The per-epoch evaluation history and counters.
@@ -259,6 +269,13 @@ def train(
         result.last_checkpoint, result.best_checkpoint = ckpt_dir / LAST, ckpt_dir / BEST
     if resume is not None:
         start_epoch = _resume(Path(resume), agent, buffer, env, eval_env, config, result)
+        if ckpt_dir is not None:
+            _carry_best(Path(resume), ckpt_dir / BEST, agent, result)
+        if start_epoch >= config.n_epochs:
+            result.budget_spent = (
+                f"resume {resume}: its {start_epoch} epochs already reach the budget of "
+                f"{config.n_epochs} epochs; nothing left to train (raise n_epochs to train more)")
+            log.warning("%s", result.budget_spent)
 
     writer = None
     if log_dir is not None:
@@ -318,6 +335,7 @@ def train(
                 writer.flush()
             is_best = success > result.best_success
             result.best_success = max(result.best_success, success)
+            result.epochs_trained += 1
             if ckpt_dir is not None:
                 _checkpoint(ckpt_dir, agent, buffer, env, eval_env, config, result, epoch + 1,
                             is_best)
@@ -346,6 +364,7 @@ def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.E
         "replay_n_stored_total": buffer.n_stored_total,
     }
     buffer.save(ckpt_dir / LAST_REPLAY)
+    extra["replay_sha256"] = file_digest(ckpt_dir / LAST_REPLAY)
     agent.save(ckpt_dir / LAST, extra=extra)
     if is_best:
         agent.save(ckpt_dir / BEST, extra={**extra, "replay_file": None})
@@ -359,6 +378,11 @@ def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval
         raise CheckpointError(f"checkpoint {path}: has no replay buffer to resume from "
                               f"(resume from a {LAST}, not a {BEST})")
     replay = path.parent / extra["replay_file"]
+    if extra.get("replay_sha256") and replay.is_file() and \
+            file_digest(replay) != extra["replay_sha256"]:
+        raise CheckpointError(
+            f"replay buffer {replay}: its checksum differs from the one checkpoint {path} "
+            f"recorded (damaged, or written by another epoch)")
     buffer.load(replay)
     if buffer.n_stored_total != extra["replay_n_stored_total"]:
         raise CheckpointError(
@@ -378,3 +402,71 @@ def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval
     result.total_episodes = int(extra["total_episodes"])
     log.info("resumed %s after %d epochs", path, extra["epochs_done"])
     return int(extra["epochs_done"])
+
+
+def _carry_best(resumed: Path, best: Path, agent: DDPG, result: TrainResult) -> None:
+    """Puts the resumed run's best policy at ``best`` (the new run's ``best.pt``).
+
+    The earlier run's ``best.pt`` sits beside its ``last.pt``. A run killed between writing
+    ``last.pt`` and ``best.pt`` of a best epoch left a stale ``best.pt``; then the resumed agent
+    itself is the best one and is written.
+
+    Raises:
+        CheckpointError: the earlier ``best.pt`` is missing, damaged, or not of that run.
+    """
+    source = resumed.parent / BEST
+    last_is_best = bool(result.success_history) and \
+        result.success_history[-1] == result.best_success
+    if source.is_file():
+        extra = DDPG.read_checkpoint(source)["extra"]  # checksum verified
+        if extra.get("best_success") == result.best_success:
+            if source.resolve() != best.resolve():
+                shutil.copyfile(source, best)
+            return
+        if not last_is_best:
+            raise CheckpointError(
+                f"checkpoint {source}: best success {extra.get('best_success')} is not the "
+                f"{result.best_success} that {resumed} records (another run's best.pt?)")
+    elif not last_is_best:
+        raise CheckpointError(
+            f"checkpoint {resumed}: its run's {BEST} ({source}) is missing; a resumed run "
+            f"carries the best policy over from it")
+    agent.save(best, extra={"best_success": result.best_success,
+                            "epochs_done": len(result.success_history), "replay_file": None})
+
+
+def final_evaluation(agent, env: gym.Env, n_episodes: int, max_steps: int, seed: int,
+                     progress: bool = False) -> dict[str, Any]:
+    """Deterministic episodes of ``agent`` on ``env`` (at most ``max_steps`` agent steps each):
+    success rate, lengths in agent steps, success per layout.
+
+    Args:
+        agent: the policy.
+        env: the evaluation env; an env over several layouts (``maze.wrappers.MultiLayoutEnv``)
+            reports success per layout (its ``index`` and ``layout_names``).
+        n_episodes: episodes.
+        max_steps: agent steps per episode at most.
+        seed: seed of the first reset.
+        progress: show a tqdm progress bar over the episodes.
+    """
+    env.reset(seed=seed)
+    base = env.unwrapped
+    success, lengths, layouts = [], [], []
+    for _ in tqdm(range(n_episodes), desc="final evaluation", unit="episode",
+                  disable=not progress, leave=False):
+        ep = rollout(env, agent, True, max_steps)
+        success.append(bool(ep["success"]))
+        lengths.append(len(ep["action"]))
+        layouts.append(getattr(base, "index", 0))
+    success_a, lengths_a = np.asarray(success, dtype=bool), np.asarray(lengths)
+    names = getattr(base, "layout_names", None) or [base.maze.name]
+    per_layout = {name: float(success_a[np.asarray(layouts) == i].mean())
+                  for i, name in enumerate(names) if np.any(np.asarray(layouts) == i)}
+    ok = lengths_a[success_a]
+    return {
+        "episodes": n_episodes,
+        "success_rate": float(success_a.mean()) if n_episodes else float("nan"),
+        "mean_length_steps": float(lengths_a.mean()) if n_episodes else float("nan"),
+        "median_steps_to_success": float(np.median(ok)) if len(ok) else None,
+        "success_by_layout": per_layout,
+    }

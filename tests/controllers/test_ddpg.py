@@ -5,7 +5,7 @@ import pytest
 
 from controllers import MissingCheckpoint, make_controller
 from controllers.ddpg import DEFAULT_CHECKPOINT, ROOT
-from rl import DDPG
+from rl import DDPG, CheckpointError
 from tests.controllers.helpers import drive
 
 SHIPPED = ROOT / DEFAULT_CHECKPOINT
@@ -67,3 +67,61 @@ def test_shipped_policy_reaches_a_target_in_sight(open_env, goal):
     c = make_controller("ddpg", env=open_env, checkpoint=str(SHIPPED))
     rec = drive(open_env, c, start=(0.0, 0.0), goal=goal, steps=150)
     assert rec["success"] is not None, f"closest approach {rec['distance'].min():.3f} m"
+
+
+def test_missing_checkpoint_names_a_command_that_writes_it_and_the_override(tmp_path):
+    with pytest.raises(MissingCheckpoint) as err:
+        make_controller("ddpg", checkpoint=str(tmp_path / "none.pt"))
+    text = str(err.value)
+    assert "`python -m experiments.train task=local export=checkpoints/ddpg_local.pt`" in text
+    assert "controller.checkpoint=<file.pt>" in text
+
+
+def test_a_policy_of_another_observation_size_is_refused(tmp_path, open_env):
+    path = tmp_path / "p8.pt"
+    DDPG(8, 2, 2, hidden_sizes=(8, 8), rng=np.random.default_rng(0)).save(path)
+    with pytest.raises(CheckpointError) as err:
+        make_controller("ddpg", env=open_env, checkpoint=str(path))
+    assert str(path) in str(err.value) and "(8,)" in str(err.value) and "(16,)" in str(err.value)
+    # Without the env the first action is refused (never a silent cut or pad).
+    c = make_controller("ddpg", checkpoint=str(path))
+    obs, _ = open_env.reset(seed=0)
+    c.reset(obs)
+    with pytest.raises(CheckpointError, match=r"\(8,\) does not match the env's \(16,\)"):
+        c.act(obs, np.zeros(2))
+
+
+def test_a_map_policy_is_refused_on_another_map_and_a_map_free_one_is_accepted(tmp_path):
+    import gymnasium as gym
+
+    classic = gym.make("LabyrinthLocal-v0", maze="classic", include_map=True)
+    large = gym.make("LabyrinthLocal-v0", maze="large", include_map=True)
+    try:
+        n = classic.observation_space["observation"].shape[0]
+        map_policy = tmp_path / "map.pt"
+        DDPG(n, 2, 2, hidden_sizes=(8, 8), rng=np.random.default_rng(0)).save(map_policy)
+        make_controller("ddpg", env=classic, checkpoint=str(map_policy))
+        with pytest.raises(CheckpointError, match=f"observation shape \\({n},\\)"):
+            make_controller("ddpg", env=large, checkpoint=str(map_policy))
+        plain = tmp_path / "plain.pt"
+        agent = tiny_policy(plain, repeat=1)
+        c = make_controller("ddpg", env=large, checkpoint=str(plain))
+        obs, _ = large.reset(seed=0)
+        c.reset(obs)
+        np.testing.assert_array_equal(
+            c.act(obs, np.zeros(2)),
+            agent.act(obs["observation"][:16], np.zeros(2, np.float32), True))
+    finally:
+        classic.close()
+        large.close()
+
+
+def test_a_damaged_policy_file_is_refused(tmp_path, open_env):
+    path = tmp_path / "p.pt"
+    tiny_policy(path, repeat=1)
+    raw = bytearray(path.read_bytes())
+    for p in np.random.default_rng(0).choice(len(raw), size=200, replace=False):
+        raw[p] ^= 0x5A
+    path.write_bytes(bytes(raw))
+    with pytest.raises(CheckpointError, match=str(path)):
+        make_controller("ddpg", env=open_env, checkpoint=str(path))

@@ -1,4 +1,5 @@
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -173,3 +174,86 @@ def test_chained_hop_times_out_after_its_own_step_limit():
         *_, terminated, truncated, _ = env.step(np.zeros(2))  # the ball stays at rest
         assert truncated == (t == 39) and not terminated
     env.close()
+
+
+def test_a_resume_without_a_new_best_keeps_the_best_final_evaluation_and_export(compose_cfg,
+                                                                                 tmp_path):
+    # Seed 3: 50 % after the first epoch, and the later two epochs do not beat it.
+    run_training(compose_cfg("train", [*TINY, "seed=3"]), tmp_path / "killed")
+    last = tmp_path / "killed" / "checkpoints" / "last.pt"
+    export = tmp_path / "policy.pt"
+    resumed = run_training(compose_cfg("train", [*TINY, "seed=3", "task.budget.n_epochs=3",
+                                                 f"resume={last}", f"export={export}"]),
+                           tmp_path / "resumed")
+    rates = [e["success_rate"] for e in resumed["success_per_epoch"]]
+    assert len(rates) == 3 and max(rates[1:]) <= rates[0]  # no later epoch beats the first
+    best = tmp_path / "resumed" / "checkpoints" / "best.pt"
+    assert best.is_file()
+    assert DDPG.read_checkpoint(best)["extra"]["best_success"] == rates[0]
+    assert resumed["final_evaluation"]["episodes"] == 2 and resumed["budget_spent"] is None
+    assert resumed["epochs_trained"] == 2
+    assert export.is_file() and export.with_suffix(".json").is_file()
+    a = DDPG.from_checkpoint(tmp_path / "killed" / "checkpoints" / "best.pt")
+    b = DDPG.from_checkpoint(best)
+    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
+        assert torch.equal(p, q)  # the earlier best, carried over
+
+
+def test_a_resume_with_its_budget_spent_says_so_and_still_evaluates(compose_cfg, tmp_path,
+                                                                    caplog):
+    run_training(compose_cfg("train", TINY), tmp_path / "done")
+    last = tmp_path / "done" / "checkpoints" / "last.pt"
+    export = tmp_path / "policy.pt"
+    with caplog.at_level("WARNING"):
+        info = run_training(compose_cfg("train", [*TINY, f"resume={last}", f"export={export}"]),
+                            tmp_path / "again")
+    assert "already reach the budget of 1 epochs" in info["budget_spent"]
+    assert any("nothing left to train" in r.getMessage() for r in caplog.records)
+    saved = json.loads((tmp_path / "again" / "result.json").read_text())
+    assert saved["budget_spent"] == info["budget_spent"] and saved["epochs_trained"] == 0
+    assert saved["final_evaluation"]["episodes"] == 2
+    assert (tmp_path / "again" / "checkpoints" / "best.pt").is_file() and export.is_file()
+
+
+def test_a_resume_whose_best_checkpoint_is_gone_is_refused(compose_cfg, tmp_path):
+    from rl import CheckpointError
+
+    # Seed 0: epochs 0 %, 50 %, 0 %: the best is epoch 2, not the last one.
+    run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=3"]), tmp_path / "run")
+    ckpt = tmp_path / "run" / "checkpoints"
+    history = DDPG.read_checkpoint(ckpt / "last.pt")["extra"]["success_history"]
+    assert history[-1] < max(history)
+    (ckpt / "best.pt").unlink()
+    with pytest.raises(CheckpointError, match="best.pt.*is missing"):
+        run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=4",
+                                           f"resume={ckpt / 'last.pt'}"]), tmp_path / "r")
+
+
+@pytest.mark.parametrize(("override", "named"), [
+    ("seed=abc", "seed: must be an integer"),
+    ("task.budget.n_epochs=0", "task.budget.n_epochs: must be an integer >= 1, got 0"),
+    ("final_eval_episodes=-1", "final_eval_episodes"),
+    ("num_threads=0", "num_threads"),
+    ("progress=maybe", "progress: must be true or false"),
+    ("rl.agent.gamma=abc", "rl.agent.gamma: must be a finite number"),
+    ("rl.agent.hidden_sizes=[0,8]", "rl.agent.hidden_sizes"),
+    ("resume=/no/such/last.pt", "resume: no checkpoint at /no/such/last.pt"),
+    ("export=policy.txt", "export: must be a .pt file"),
+])
+def test_bad_training_options_are_named_before_anything_is_built(compose_cfg, tmp_path,
+                                                                  override, named):
+    with pytest.raises(ConfigError, match=re.escape(named)):
+        run_training(compose_cfg("train", [*TINY, override]), tmp_path)
+    assert not (tmp_path / "tb").exists()
+
+
+def test_the_wrappers_and_export_are_library_code_reexported_here():
+    import experiments.train as entry
+    import maze.wrappers
+    import rl
+
+    assert entry.MultiLayoutEnv is maze.wrappers.MultiLayoutEnv
+    assert entry.ActionRepeat is maze.wrappers.ActionRepeat
+    assert entry.ChainedHops is maze.wrappers.ChainedHops
+    assert entry.export_policy is rl.export_policy
+    assert entry.final_evaluation is rl.final_evaluation

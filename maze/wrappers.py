@@ -1,0 +1,182 @@
+"""Gym wrappers the library needs around the goal envs of :mod:`maze.env`.
+
+- :class:`MultiLayoutEnv`: each episode on one of several layouts (one policy for many boards);
+- :class:`ActionRepeat`: each action held for several 10 ms env steps;
+- :class:`ChainedHops`: several short hops of ``LabyrinthLocal-v0`` in one episode, the next goal
+  drawn from where the moving ball is.
+
+They read the env's public attributes (``maze``, ``clearance``, ``goal_tolerance``, hop
+distances, ``np_random``, ``compute_reward``) and of the layout only ``Maze.segment_clear``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["ActionRepeat", "ChainedHops", "MultiLayoutEnv"]
+
+
+class MultiLayoutEnv(gym.Env):
+    """A goal env that plays each episode on one of several layouts of the same env id.
+
+    All sub-envs share the observation layout (no map in the observation), so one policy serves
+    every layout. Each reset draws the layout and the sub-env's seed from this env's own
+    ``np_random``, so a run's randomness (and its resumption) depends on this generator alone.
+
+    Args:
+        envs: the envs, one per layout (unwrapped goal envs of ``maze.env``); closed with this one.
+        weights: relative frequency of each layout; uniform when None.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, envs: Sequence[gym.Env], weights: Sequence[float] | None = None) -> None:
+        super().__init__()
+        if not envs:
+            raise ValueError("MultiLayoutEnv needs at least one env")
+        self.envs = list(envs)
+        shapes = {e.observation_space["observation"].shape for e in self.envs}
+        if len(shapes) != 1:
+            raise ValueError(f"the layouts' observation shapes differ: {sorted(shapes)} (a map in "
+                             f"the observation ties a policy to one layout size)")
+        w = np.ones(len(self.envs)) if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (len(self.envs),) or np.any(w < 0) or w.sum() <= 0:
+            raise ValueError(
+                f"weights must be {len(self.envs)} non-negative numbers, got {weights}")
+        self.weights = w / w.sum()
+        spaces = [e.observation_space for e in self.envs]
+
+        def union(key: str) -> gym.spaces.Box:
+            low = np.min([s[key].low for s in spaces], axis=0)
+            high = np.max([s[key].high for s in spaces], axis=0)
+            return gym.spaces.Box(low, high, dtype=np.float32)
+
+        self.observation_space = gym.spaces.Dict(
+            {k: union(k) for k in ("observation", "achieved_goal", "desired_goal")}
+        )
+        self.action_space = self.envs[0].action_space
+        self.max_steps = max(int(e.unwrapped.max_steps) for e in self.envs)
+        self.current = self.envs[0]
+        self.index = 0
+
+    @property
+    def layout_names(self) -> list[str]:
+        return [e.unwrapped.maze.name for e in self.envs]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.index = int(self.np_random.choice(len(self.envs), p=self.weights))
+        self.current = self.envs[self.index]
+        obs, info = self.current.reset(seed=int(self.np_random.integers(2**31)), options=options)
+        return obs, {**info, "layout": self.index}
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.current.step(action)
+        return obs, reward, terminated, truncated, {**info, "layout": self.index}
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        """The sparse reward of the layouts (they share tolerance and penalty; see build_env)."""
+        return self.envs[0].unwrapped.compute_reward(achieved_goal, desired_goal, info)
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+class ActionRepeat(gym.Wrapper):
+    """Holds each action for ``repeat`` env steps (stopping early when the episode ends).
+
+    The board's actuator and the ball filter out a tilt held for one 10 ms step, so exploration
+    noise drawn every step barely moves the ball; held for several steps it does, and the critic
+    sees an action's effect. The policy's observation still holds the last four 10 ms steps. A
+    controller using such a policy holds its actions as long (``controllers.ddpg``).
+
+    Args:
+        env: the goal env.
+        repeat: env steps per action (1: no repeat).
+    """
+
+    def __init__(self, env: gym.Env, repeat: int) -> None:
+        super().__init__(env)
+        if int(repeat) != repeat or repeat < 1:
+            raise ValueError(f"action_repeat must be a positive integer, got {repeat}")
+        self.repeat = int(repeat)
+        self.n_env_steps = 0  # env steps taken through this wrapper
+
+    def step(self, action):
+        for _ in range(self.repeat):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            self.n_env_steps += 1
+            if terminated or truncated:
+                break
+        return obs, reward, terminated, truncated, info
+
+
+class ChainedHops(gym.Wrapper):
+    """Chains ``hops`` short hops into one episode of ``LabyrinthLocal-v0``.
+
+    When the ball reaches a goal that is not the episode's last, a new goal is drawn at a hop's
+    distance in clear line of sight of the ball and the episode goes on from the moving ball, as
+    a plan follower switches to its next waypoint. A policy trained from rest only never sees a
+    ball that arrives at speed; chained hops show it.
+
+    The wrapper owns the current goal: it writes it into ``desired_goal`` and recomputes reward
+    (the env's ``compute_reward``), ``is_success``, ``distance`` and termination for it; the env's
+    own goal is only the first one. Falls and holes still end the episode. Each hop has
+    ``hop_steps`` env steps (build the env with a limit of ``hops * hop_steps``).
+
+    Args:
+        env: an unwrapped ``maze.env.LabyrinthLocalEnv``.
+        hops: goals per episode.
+        hop_steps: env steps allowed per hop (truncation).
+    """
+
+    def __init__(self, env: gym.Env, hops: int, hop_steps: int) -> None:
+        super().__init__(env)
+        if int(hops) != hops or hops < 1:
+            raise ValueError(f"chain_hops must be a positive integer, got {hops}")
+        self.hops, self.hop_steps = int(hops), int(hop_steps)
+        self._hop, self._since = 0, 0
+        self.goal = np.zeros(2)
+
+    def reset(self, **kwargs):
+        self._hop, self._since = 0, 0
+        obs, info = self.env.reset(**kwargs)
+        self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
+        return obs, info
+
+    def _next_goal(self, ball: np.ndarray) -> np.ndarray | None:
+        base = self.env.unwrapped
+        rng = base.np_random
+        for _ in range(100):
+            angle = rng.uniform(0.0, 2.0 * np.pi)
+            dist = rng.uniform(base.min_goal_dist, base.max_goal_dist)
+            goal = ball + dist * np.array([np.cos(angle), np.sin(angle)])
+            if base.maze.segment_clear(ball, goal, base.clearance):
+                return goal
+        return None
+
+    def step(self, action):
+        base = self.env.unwrapped
+        obs, _, _, truncated, info = self.env.step(action)
+        self._since += 1
+        ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
+        goal32 = self.goal.astype(np.float32)
+        reward = float(base.compute_reward(obs["achieved_goal"], goal32, info))
+        distance = float(np.linalg.norm(ball - self.goal))
+        failed = bool(info["fell"] or info["hole"])
+        success = distance <= base.goal_tolerance and not failed
+        info = {**info, "is_success": success, "distance": distance}
+        terminated = failed or success
+        if success and self._hop < self.hops - 1:
+            goal = self._next_goal(ball)
+            if goal is not None:
+                self._hop, self._since, self.goal = self._hop + 1, 0, goal
+                terminated = False
+        obs = {**obs, "desired_goal": self.goal.astype(np.float32)}
+        if not terminated and self._since >= self.hop_steps:
+            truncated = True
+        return obs, reward, terminated, truncated and not terminated, info
