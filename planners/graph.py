@@ -18,7 +18,9 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from maze.layout import Maze
+from maze.numbers import plain
 from planners.cspace import CSpace
+from planners.search import astar_search
 
 logger = logging.getLogger(__name__)
 
@@ -173,7 +175,7 @@ class WaypointGraph:
         g0 = self.check_point(goal_xy, "goal")
         s, g = self._snap(s0), self._snap(g0)
         if self.cspace.component(s) != self.cspace.component(g):
-            raise NoPath(f"goal {tuple(g0)} lies in another free region than start {tuple(s0)}")
+            raise NoPath(f"goal {plain(g0)} lies in another free region than start {plain(s0)}")
         if self.cspace.line_of_sight(s, g):
             core = np.stack([s, g])
         else:
@@ -187,17 +189,15 @@ class WaypointGraph:
         si, sd = self.visible_nodes(s)
         gi, gd = self.visible_nodes(g)
         if len(si) == 0:
-            raise NoPath(f"start {tuple(s)} sees no node of the {self.name} graph")
+            raise NoPath(f"start {plain(s)} sees no node of the {self.name} graph")
         if len(gi) == 0:
-            raise NoPath(f"goal {tuple(g)} sees no node of the {self.name} graph")
+            raise NoPath(f"goal {plain(g)} sees no node of the {self.name} graph")
         if self.search == "astar":
-            from planners.astar import astar_search
-
             ids = astar_search(self._adjacency(), self.nodes, si, sd, gi, gd)
         else:
             ids = self._dijkstra(si, sd, gi, gd)
         if ids is None:
-            raise NoPath(f"the {self.name} graph does not join start {tuple(s)} to goal {tuple(g)}")
+            raise NoPath(f"the {self.name} graph does not join start {plain(s)} to goal {plain(g)}")
         return np.vstack([s[None], self.nodes[ids], g[None]])
 
     def _dijkstra(self, si, sd, gi, gd) -> list[int] | None:

@@ -8,7 +8,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planners import NoPath
-from planners.astar import astar_grid
+from tests.planners.grid_astar import astar_grid
 
 S2 = math.sqrt(2.0)
 

@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -133,3 +135,107 @@ def test_unknown_planner_lists_known_ones():
 def test_bad_parameters_named(name, params, word):
     with pytest.raises(ValueError, match=word):
         planners.build(name, Maze.named("open"), **params)
+
+
+def test_build_takes_a_layout_name_or_file_like_gym_make(tmp_path):
+    from maze import Maze
+
+    by_name = planners.build("convex", "classic")
+    by_maze = planners.build("convex", Maze.named("classic"))
+    np.testing.assert_array_equal(by_name.nodes, by_maze.nodes)
+    layout = tmp_path / "bend.txt"
+    layout.write_text("#######\n#S....#\n#.###.#\n#....G#\n#######\n")
+    assert len(planners.build("convex", str(layout)).nodes) > 0
+    with pytest.raises(ValueError, match="unknown layout 'nope'"):
+        planners.build("convex", "nope")
+    with pytest.raises(TypeError, match="maze must be a maze.Maze, a built-in layout name"):
+        planners.build("convex", 42)
+
+
+@pytest.mark.parametrize(("kwargs", "named"), [
+    ({"clearance": None}, "clearance must be a positive number of metres"),
+    ({"clearance": float("nan")}, "clearance must be a positive number of metres"),
+    ({"clearance": -0.01}, "got -0.01"),
+    ({"seed": "abc"}, "seed must be a non-negative integer or None, got 'abc'"),
+    ({"px_per_cell": 0}, "px_per_cell must be an integer in [1, 100], got 0"),
+    ({"rng": 3}, "rng must be a numpy Generator"),
+    ({"link_gateways": "yes"}, "link_gateways='yes' must be true or false"),
+])
+def test_bad_build_arguments_are_named_in_one_line(kwargs, named):
+    from maze import Maze
+
+    with pytest.raises((TypeError, ValueError)) as err:
+        planners.build("convex", Maze.named("large"), **kwargs)
+    assert named in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_raster_too_large_for_memory_is_refused_before_it_is_made():
+    from maze import generate
+
+    with pytest.raises(ValueError, match="px_per_cell=100 makes a raster of 16810000 pixels"):
+        planners.build("convex", generate("braid", 41, 41, seed=0), px_per_cell=100)
+
+
+@pytest.mark.parametrize(("name", "kwargs", "named"), [
+    ("prm", {"samples": 2.5}, "samples=2.5 must be an integer"),
+    ("prm", {"k": float("inf")}, "k=inf must be a finite number"),
+    ("rrt", {"iterations": "many"}, "iterations='many' must be a finite number"),
+    ("curiosity", {"merge": 2.0}, "merge=2.0 is out of range [0.0, 1.0]"),
+])
+def test_bad_planner_parameters_are_named(name, kwargs, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        planners.build(name, "classic", **kwargs)
+
+
+@pytest.mark.parametrize(("kwargs", "named"), [
+    ({"n_pairs": -1}, "n_pairs must be a positive integer, got -1"),
+    ({"n_pairs": 0}, "n_pairs must be a positive integer, got 0"),
+    ({"n_pairs": "ten"}, "n_pairs must be a positive integer, got 'ten'"),
+    ({"seed": -3}, "seed must be a non-negative integer, got -3"),
+])
+def test_bad_evaluate_arguments_are_named(kwargs, named):
+    g = planners.build("convex", "open")
+    with pytest.raises(ValueError, match=re.escape(named)):
+        planners.evaluate(g, "open", **kwargs)
+    assert planners.evaluate(g, "open", n_pairs=5)["pairs"] == 5
+    with pytest.raises(TypeError, match="graph must be a WaypointGraph"):
+        planners.evaluate("convex", "open")
+
+
+def test_no_path_messages_print_plain_numbers():
+    from maze import Maze
+
+    m = Maze.from_ascii("#######\n#S.#..#\n#..#.G#\n#######\n")
+    g = planners.build("convex", m)
+    with pytest.raises(planners.NoPath) as err:
+        g.plan(m.cell_to_world((1, 1)), m.cell_to_world((2, 5)))
+    assert "np.float" not in str(err.value) and "(-0.04, 0.01)" in str(err.value)
+
+
+def test_the_planner_modules_import_each_other_without_a_cycle():
+    import ast
+    from pathlib import Path
+
+    folder = Path(planners.__file__).parent
+    graph = {}
+    for path in folder.glob("*.py"):
+        if path.stem == "__init__":
+            continue
+        tree = ast.parse(path.read_text())
+        graph[path.stem] = {node.module.split(".")[1] for node in ast.walk(tree)
+                            if isinstance(node, ast.ImportFrom) and node.module
+                            and node.module.startswith("planners.")}
+    state: dict[str, int] = {}
+
+    def visit(name, trail):
+        assert state.get(name) != 1, f"import cycle: {' -> '.join([*trail, name])}"
+        if state.get(name) == 2:
+            return
+        state[name] = 1
+        for dep in graph.get(name, ()):
+            visit(dep, [*trail, name])
+        state[name] = 2
+
+    for name in graph:
+        visit(name, [])
+    assert not hasattr(__import__("planners.astar").astar, "astar_grid")  # tests only
