@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench tensorboard clean
+.PHONY: run test lint bench tensorboard notebook clean
 
 $(STAMP): setup.cfg pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,11 @@ bench: $(STAMP)
 tensorboard: $(STAMP)
 	mkdir -p outputs multirun
 	$(VENV)/bin/tensorboard --logdir_spec runs:outputs,sweeps:multirun
+
+# Opens notebooks/analysis.ipynb in JupyterLab (installs the optional [notebook] extra once).
+notebook: $(STAMP)
+	$(VENV)/bin/jupyter-lab --version >/dev/null 2>&1 || $(PY) -m pip install --quiet -e ".[notebook]"
+	$(VENV)/bin/jupyter lab notebooks/
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache

@@ -8,3 +8,18 @@ defaults:
 seed: 0        # seeds the planner and the evaluation pairs
 n_pairs: 200   # random start/goal pairs of the evaluation
 clearance: 0.00735   # metres the ball centre keeps from walls and holes
+
+hydra:
+  run:
+    dir: outputs/plan/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/plan/${now:%Y-%m-%d_%H-%M-%S}
+  callbacks:
+    record_failure:      # a run that raises leaves error.txt for experiments.report
+      _target_: experiments.callbacks.RecordFailure
+    check_launcher:      # a sweep on a launcher whose plugin is missing: the pip command
+      _target_: experiments.callbacks.CheckLauncher
+    sweep_progress:      # "job 17 of 135" as sweep jobs start and end
+      _target_: experiments.callbacks.SweepProgress
+  job:
+    chdir: false

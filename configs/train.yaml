@@ -20,5 +20,14 @@ export: null             # a .pt path: also write a small copy of the best polic
 hydra:
   run:
     dir: outputs/train/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+  callbacks:
+    record_failure:      # a run that raises leaves error.txt for experiments.report
+      _target_: experiments.callbacks.RecordFailure
+    check_launcher:      # a sweep on a launcher whose plugin is missing: the pip command
+      _target_: experiments.callbacks.CheckLauncher
+    sweep_progress:      # "job 17 of 135" as sweep jobs start and end
+      _target_: experiments.callbacks.SweepProgress
   job:
     chdir: false

@@ -24,6 +24,9 @@ HISTORY = 4  # positions / tilts in the observation vector (maze.env)
 class Physics:
     """The physical parameters a model-based controller learns for: ball, actuator, timing.
 
+    Build it with :meth:`of_env` (an env's board) or :meth:`default` (the default board's own
+    defaults, read from ``maze.board.Board``: one source of truth).
+
     Attributes:
         ball: ball preset values (``maze.board.BallSpec`` fields: mass kg, radius m, ...).
         actuator: ``"pid"`` or ``"direct"`` (``maze.board.Board``).
@@ -37,14 +40,14 @@ class Physics:
     """
 
     ball: tuple[tuple[str, float], ...]
-    actuator: str = "pid"
-    pid_gains: tuple[float, float, float] = (40.0, 20.0, 0.0)
-    max_speed: float = 2.0
-    max_torque: float = 5.0
-    dt: float = 0.01
-    substeps: int = 4
-    max_angle: float = math.radians(10.0)
-    max_tilt: float = math.radians(5.0)
+    actuator: str
+    pid_gains: tuple[float, float, float]
+    max_speed: float
+    max_torque: float
+    dt: float
+    substeps: int
+    max_angle: float
+    max_tilt: float
 
     @classmethod
     def of_env(cls, env) -> Physics:
@@ -65,10 +68,22 @@ class Physics:
 
     @classmethod
     def default(cls, ball: str = "steel", **kwargs) -> Physics:
-        """The board's defaults with a ball preset (no env needed)."""
+        """The default board's physics with a ball preset (no env needed).
+
+        The values are read from the board itself (``maze.board.Board``: its
+        ``DEFAULT_PID_GAINS`` and the defaults of its constructor) and the env's default
+        full-scale tilt, so they cannot drift from what a default run uses.
+
+        Args:
+            ball: a ball preset name (``maze.board.BALLS``).
+            **kwargs: fields to set otherwise (e.g. ``actuator="direct"``).
+        """
         from maze.board import BALLS
 
-        return cls(ball=tuple(sorted(dataclasses.asdict(BALLS[ball]).items())), **kwargs)
+        if ball not in BALLS:
+            raise ValueError(f"unknown ball preset {ball!r}; known: {', '.join(BALLS)}")
+        fields = {**board_defaults(), **kwargs}
+        return cls(ball=tuple(sorted(dataclasses.asdict(BALLS[ball]).items())), **fields)
 
     @property
     def ball_dict(self) -> dict[str, float]:
@@ -99,6 +114,30 @@ class Physics:
         fields.update(extra)
         text = json.dumps(fields, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def board_defaults() -> dict:
+    """The :class:`Physics` fields of the default board: ``maze.board.Board``'s constructor
+    defaults and ``DEFAULT_PID_GAINS``, and the env's default ``max_tilt_deg``."""
+    import inspect
+
+    from maze.board import Board
+
+    params = inspect.signature(Board.__init__).parameters
+    out = {
+        "actuator": params["actuator"].default,
+        "pid_gains": tuple(float(g) for g in Board.DEFAULT_PID_GAINS),
+        "max_speed": float(params["max_speed"].default),
+        "max_torque": float(params["max_torque"].default),
+        "dt": float(params["dt"].default),
+        "substeps": int(params["substeps"].default),
+        "max_angle": math.radians(float(params["max_angle_deg"].default)),
+    }
+    from maze.env import LabyrinthEnv
+
+    tilt = inspect.signature(LabyrinthEnv.__init__).parameters["max_tilt_deg"].default
+    out["max_tilt"] = math.radians(float(tilt))
+    return out
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,9 @@ import logging
 
 import numpy as np
 
-from controllers.base import Controller
+from controllers.base import read_state
 from maze.layout import Maze
+from maze.numbers import plain
 
 logger = logging.getLogger(__name__)
 
@@ -29,7 +30,14 @@ class PlanFollower:
         maze: the layout.
         planner: a planner name (``planners.available()``), a ``planners.WaypointGraph``, or None
             for the flat baseline (straight at the goal).
-        low: the low-level controller.
+        low: the low-level controller: any object with ``reset(obs)`` and
+            ``act(obs, target_xy) -> action`` (one of :mod:`controllers`, or an external policy).
+        ball_radius: the ball's radius, m; None reads it from ``low.physics`` (our
+            controllers). An external policy without ``physics`` needs it given (or ``env``).
+        dt: the env's control period, s (to estimate the ball's speed from the observation);
+            None reads it from ``low.dt`` (our controllers), else from ``env``.
+        env: the env the follower runs in; where ``ball_radius`` or ``dt`` is None and ``low``
+            does not know it, it is read from the env's board.
         clearance: metres the planned path keeps from walls and holes; None for the ball radius
             plus 1 mm.
         planner_params: extra keyword arguments of ``planners.build``.
@@ -53,7 +61,7 @@ class PlanFollower:
         self,
         maze: Maze,
         planner=None,
-        low: Controller | None = None,
+        low=None,
         clearance: float | None = None,
         planner_params: dict | None = None,
         seed: int = 0,
@@ -68,14 +76,24 @@ class PlanFollower:
         max_hits: int = 3,
         hit_window: int = 100,
         max_replans: int = 30,
+        ball_radius: float | None = None,
+        dt: float | None = None,
+        env=None,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
-        if radius <= 0 or goal_tolerance <= 0:
-            raise ValueError(f"radius and goal_tolerance must be positive metres, got {radius}, "
-                             f"{goal_tolerance}")
+        for method in ("reset", "act"):
+            if not callable(getattr(low, method, None)):
+                raise TypeError(f"PlanFollower: low={type(low).__name__} has no {method}() "
+                                f"method (a low level needs reset(obs) and act(obs, target_xy))")
+        for key, v in (("radius", radius), ("goal_tolerance", goal_tolerance)):
+            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) \
+                    or v <= 0:
+                raise ValueError(f"PlanFollower: {key} must be a positive number of metres, "
+                                 f"got {plain(v) if isinstance(v, int | float) else repr(v)}")
         self.maze, self.low = maze, low
-        ball_r = low.physics.radius
+        ball_r = _known("ball_radius", ball_radius, low, env)
+        self.dt = _known("dt", dt, low, env)
         self.clearance = ball_r + 0.001 if clearance is None else float(clearance)
         self.sight_clearance = 0.5 * ball_r if sight_clearance is None else float(sight_clearance)
         self.graph = self._graph(planner, planner_params or {}, seed)
@@ -169,11 +187,11 @@ class PlanFollower:
         try:
             self._plan(ball)
         except (planners.NoPath, ValueError) as exc:
-            logger.warning("replan (%s) from %s failed: %s", reason, tuple(ball), exc)
+            logger.warning("replan (%s) from %s failed: %s", reason, plain(ball), exc)
             self._since_progress, self._unseen, self._hits = 0, 0, []
             return
         self.replan_reasons.append(reason)
-        logger.debug("replanned (%s) from %s", reason, tuple(ball))
+        logger.debug("replanned (%s) from %s", reason, plain(ball))
 
     def act(self, obs: dict, info: dict | None = None) -> np.ndarray:
         """The action for this step; ``info`` (the env's last step info) lets wall hits count."""
@@ -195,9 +213,7 @@ class PlanFollower:
             reached = np.linalg.norm(ball - wp) <= self.radius
             if not reached and self.early_speed > 0:
                 if speed is None:
-                    from controllers.base import read_state
-
-                    speed = float(np.linalg.norm(read_state(obs["observation"], self.low.dt).vel))
+                    speed = float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
                 reached = speed < self.early_speed and self.maze.segment_clear(
                     ball, self.path[self._index + 1], self.clearance)
             if not reached:
@@ -226,3 +242,28 @@ class PlanFollower:
         if self._since_progress >= self.stall_steps:
             return "no progress"
         return None
+
+
+def _known(key: str, value: float | None, low, env) -> float:
+    """``value``, else what ``low`` (``physics.radius`` / ``dt``) or ``env`` knows of it.
+
+    Raises:
+        ValueError: nothing tells it, or it is not a positive number (naming ``key``).
+    """
+    if value is None:
+        if key == "ball_radius":
+            physics = getattr(low, "physics", None)
+            value = getattr(physics, "radius", None)
+            if value is None and env is not None:
+                value = env.unwrapped.board.ball.radius
+        else:
+            value = getattr(low, "dt", None)
+            if value is None and env is not None:
+                value = env.unwrapped.dt
+    if value is None:
+        raise ValueError(f"PlanFollower: {key} is needed: the low level "
+                         f"({type(low).__name__}) does not tell it; pass {key}=... or env=...")
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number) or \
+            not np.isfinite(value) or value <= 0:
+        raise ValueError(f"PlanFollower: {key} must be a positive number, got {value!r}")
+    return float(value)

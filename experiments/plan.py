@@ -1,8 +1,9 @@
 """Build one planner's waypoint graph of a layout, evaluate it and draw it.
 
 ``python -m experiments.plan +planner=convex maze=classic`` writes ``graph.png``,
-``graph.json`` and ``metrics.json`` (the evaluation plus the planner's stats) into the Hydra run
-directory and returns the pair success.
+``graph.json`` and ``metrics.json`` (the evaluation plus the planner's stats) into its run folder
+``outputs/plan/<time>/`` (beside ``outputs/run/`` and ``outputs/train/``), prints where, and
+returns the pair success.
 """
 
 from __future__ import annotations
@@ -16,30 +17,54 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 import planners
-from maze import Maze, load_maze
-from maze.render import graph_png
+from experiments.config import ConfigError, integer, number
+from experiments.run import layout_path
+from maze import Maze
 
 log = logging.getLogger(__name__)
 
 
 def load_layout(cfg: DictConfig) -> Maze:
-    """The layout a ``maze`` config group entry names (a built-in name or ``file`` + path)."""
-    if cfg.name == "file":
-        return Maze.from_file(cfg.path)
-    return load_maze(cfg.path if cfg.get("path") else cfg.name)
+    """The layout a ``maze`` config group entry names (a built-in name or ``file`` + path).
+
+    Raises:
+        ConfigError: ``maze=file`` without ``maze.path``, or a path with no file.
+    """
+    path = layout_path(cfg)
+    if path is None:
+        return Maze.named(str(cfg.name))
+    if not Path(path).is_file():
+        raise ConfigError(f"maze.path: no layout file at {path}")
+    return Maze.from_file(path)
 
 
-@hydra.main(version_base="1.3", config_path="../configs", config_name="plan")
-def main(cfg: DictConfig) -> float:
-    if "planner" not in cfg:
-        raise ValueError("no planner chosen: add one, e.g. +planner=convex "
-                         f"(known: {', '.join(planners.available())})")
-    out = Path(HydraConfig.get().runtime.output_dir)
+def check_config(cfg: DictConfig) -> None:
+    """Checks a ``plan`` config before anything is built.
+
+    Raises:
+        ConfigError: no planner, or a bad ``seed`` / ``n_pairs`` / ``clearance`` (named).
+    """
+    if cfg.get("planner") is None:
+        raise ConfigError("no planner chosen: add one, e.g. +planner=convex "
+                          f"(known: {', '.join(planners.available())})")
+    integer(cfg, "seed", low=0)
+    integer(cfg, "n_pairs", low=1)
+    number(cfg, "clearance", low=0.0, strict_low=True)
+
+
+def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
+    """Builds, evaluates and draws the graph of ``cfg`` into ``out_dir``; returns the metrics."""
+    from maze.render import graph_png
+
+    check_config(cfg)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     maze = load_layout(cfg.maze)
     params = OmegaConf.to_container(cfg.planner, resolve=True)
     name = params.pop("name")
-    graph = planners.build(name, maze, clearance=cfg.clearance, seed=cfg.seed, **params)
-    metrics = planners.evaluate(graph, maze, n_pairs=cfg.n_pairs, seed=cfg.seed)
+    graph = planners.build(name, maze, clearance=float(cfg.clearance), seed=int(cfg.seed),
+                           **params)
+    metrics = planners.evaluate(graph, maze, n_pairs=int(cfg.n_pairs), seed=int(cfg.seed))
     planned = None
     if maze.start is not None and maze.goal is not None:
         try:
@@ -49,8 +74,20 @@ def main(cfg: DictConfig) -> float:
     graph_png(graph, maze, out / "graph.png", planned=planned)
     graph.save(out / "graph.json")
     stats = {k: v for k, v in graph.stats.items()}
-    (out / "metrics.json").write_text(json.dumps({**metrics, "stats": stats}, indent=2) + "\n")
+    (out / "metrics.json").write_text(
+        json.dumps({**metrics, "stats": stats}, indent=2, default=float) + "\n")
     log.info("%s on %s: %s", name, maze.name, json.dumps(metrics))
+    return metrics
+
+
+@hydra.main(version_base="1.3", config_path="../configs", config_name="plan")
+def main(cfg: DictConfig) -> float:
+    out = Path(HydraConfig.get().runtime.output_dir)
+    metrics = plan(cfg, out)
+    print(f"{metrics['planner']} on {metrics['maze']}: {metrics['nodes']} nodes, pair success "
+          f"{metrics['pair_success']:.0%}, path ratio {metrics['path_ratio']:.3f}")
+    for name in ("graph.png", "graph.json", "metrics.json"):
+        print(f"{name:13s} {out / name}")
     return float(metrics["pair_success"])
 
 

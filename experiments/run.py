@@ -10,10 +10,19 @@ follower and writes into the run directory:
   green), one panel per episode, as in the reference's figures 4.8, 4.10 and 4.11;
 - ``episode.mp4`` with ``video=true``;
 - TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under ``tb/``.
+
+The config is checked before anything is built (:func:`check_config`): a bad value (``episodes=0``,
+``seed=abc``, ``maze=file`` without ``maze.path``) fails in one line naming the key, and no
+``metrics.json`` is written, so ``experiments.report`` lists the run as failed.
+
+``controller=external controller._target_=<module.Class>`` runs any importable policy (an
+object with ``reset(obs)`` and ``act(obs, target_xy)``) as the low level, behind a planner or
+not; further ``+controller.<key>=<value>`` options go to its constructor.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import logging
 import math
@@ -25,6 +34,9 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from experiments.config import ConfigError, boolean, integer, number
+from experiments.config import value as config_value
+
 log = logging.getLogger(__name__)
 
 VIDEO_EVERY = 4  # env steps per video frame
@@ -32,13 +44,102 @@ VIDEO_FPS = 25  # real time at dt = 0.01 s
 
 
 def load_layout(cfg_maze: DictConfig):
-    """The layout of a ``maze`` config group entry (``name`` and optional ``path``)."""
+    """The layout of a ``maze`` config group entry (``name`` and optional ``path``).
+
+    Raises:
+        ConfigError: ``maze=file`` without ``maze.path``.
+    """
     from maze import Maze
 
-    path = cfg_maze.get("path")
-    if path:
-        return Maze.from_file(hydra.utils.to_absolute_path(str(path)))
+    path = layout_path(cfg_maze)
+    if path is not None:
+        return Maze.from_file(path)
     return Maze.named(str(cfg_maze.name))
+
+
+def layout_path(cfg_maze: DictConfig) -> str | None:
+    """The absolute layout file of a ``maze`` config entry, or None for a built-in name.
+
+    Raises:
+        ConfigError: ``maze=file`` without ``maze.path`` (the message shows the override).
+    """
+    if OmegaConf.is_missing(cfg_maze, "path") or (
+            cfg_maze.get("name") == "file" and not cfg_maze.get("path")):
+        raise ConfigError("maze=file needs maze.path=<file> (a .txt, .npy or .png layout)")
+    path = cfg_maze.get("path")
+    return hydra.utils.to_absolute_path(str(path)) if path else None
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Checks the options of a ``run`` config before anything is built.
+
+    Raises:
+        ConfigError: naming the key and the bad value.
+    """
+    integer(cfg, "episodes", low=1)
+    integer(cfg, "seed", low=0)
+    integer(cfg, "max_steps", low=1)
+    number(cfg, "goal_tolerance", low=0.0, strict_low=True)
+    number(cfg, "start_jitter", low=0.0, default=0.0)
+    for key in ("random_start_goal", "video", "progress"):
+        boolean(cfg, key, default=False)
+    integer(cfg, "video_size", low=16, high=4096, default=256)
+    number(cfg, "sim.max_tilt_deg", low=0.0, high=10.0, strict_low=True)
+    path = layout_path(cfg.maze)
+    if path is not None and not Path(path).is_file():
+        raise ConfigError(f"maze.path: no layout file at {path}")
+    if not isinstance(config_value(cfg, "controller.name"), str):
+        raise ConfigError(f"controller.name: must be a controller name, got "
+                          f"{cfg.controller.name!r}")
+    if cfg.controller.get("name") == "external" or "_target_" in cfg.controller:
+        config_value(cfg, "controller._target_")  # `???` until given: a ConfigError naming the key
+    for key, v in _plain(cfg.get("follow")).items():
+        if isinstance(v, bool):
+            continue
+        if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+            raise ConfigError(f"follow.{key}: must be a non-negative finite number, got {v!r}")
+
+
+def build_controller(cfg: DictConfig, env):
+    """The low level of ``cfg.controller``: one of ours by name, or an external policy.
+
+    An entry with ``_target_`` (``controller=external controller._target_=my_pkg.MyPolicy``) is
+    built by calling that importable class or function with the entry's other keys (and
+    ``env=env`` when it takes an ``env`` argument); it must have ``reset(obs)`` and
+    ``act(obs, target_xy)``.
+
+    Raises:
+        ConfigError: an external target that cannot be imported or built, or that lacks
+            ``reset`` / ``act``.
+    """
+    from controllers import make_controller
+
+    params = OmegaConf.to_container(cfg.controller, resolve=True)
+    name = params.pop("name")
+    target = params.pop("_target_", None)
+    if target is None:
+        return make_controller(name, env=env, **params)
+    try:
+        factory = hydra.utils.get_object(str(target))
+    except Exception as exc:  # Hydra wraps import errors in its own types
+        raise ConfigError(f"controller._target_={target}: cannot import it "
+                          f"({str(exc).splitlines()[0]})") from exc
+    if not callable(factory):
+        raise ConfigError(f"controller._target_={target}: not a class or function")
+    try:
+        takes_env = "env" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        takes_env = False
+    try:
+        low = factory(**params, **({"env": env} if takes_env else {}))
+    except TypeError as exc:
+        raise ConfigError(f"controller._target_={target}: cannot build it with "
+                          f"{sorted(params)} ({exc})") from exc
+    for method in ("reset", "act"):
+        if not callable(getattr(low, method, None)):
+            raise ConfigError(f"controller._target_={target}: the policy has no {method}() "
+                              f"method (a low level needs reset(obs) and act(obs, target_xy))")
+    return low
 
 
 def build_env(cfg: DictConfig, maze):
@@ -158,30 +259,11 @@ def summarize(episodes: list[dict]) -> dict[str, Any]:
 
 
 def draw_trajectories(path: Path, maze, graph, episodes: list[dict], tracks: list[dict]) -> Path:
-    """``trajectory.png``: per episode, graph, plan, waypoints and executed path."""
-    from maze import render
+    """``trajectory.png``: per episode, graph, plan, waypoints and executed path
+    (:func:`maze.charts.run_trajectories`)."""
+    from maze.charts import run_trajectories
 
-    fig, axes = render.new_figure(len(tracks), size=4.5, ncols=min(3, len(tracks)))
-    for ax, ep, tr in zip(axes, episodes, tracks, strict=True):
-        status = "ok" if ep["success"] else (ep["reason"] or "failed")
-        title = f"{maze.name}: episode {ep['episode']} ({status})"
-        render.draw_layout(ax, maze, start_xy=ep["start"], goal_xy=ep["goal"], title=title)
-        if graph is not None:
-            if hasattr(render, "draw_graph"):
-                render.draw_graph(ax, graph)
-            else:
-                render.draw_edges(ax, graph.nodes, graph.edges, color="0.6", lw=0.5)
-        for k, plan in enumerate(tr["paths"]):
-            first = k == 0
-            render.draw_polyline(ax, plan, color="tab:orange", lw=1.5 if first else 0.8,
-                                 ls="--", alpha=1.0 if first else 0.6,
-                                 label="plan" if first else None)
-            render.draw_points(ax, plan[1:-1], color="tab:orange", size=18,
-                               label="waypoints" if first else None)
-        if len(tr["executed"]):
-            render.draw_polyline(ax, tr["executed"], color="tab:blue", lw=1.2, label="ball")
-        ax.legend(loc="lower left", fontsize=6, framealpha=0.7)
-    return render.save_figure(fig, path)
+    return run_trajectories(path, maze, graph, episodes, tracks)
 
 
 def _print_table(rows: list[dict], summary: dict) -> None:
@@ -216,8 +298,9 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     from torch.utils.tensorboard import SummaryWriter
     from tqdm.auto import tqdm
 
-    from controllers import PlanFollower, make_controller
+    from controllers import PlanFollower
 
+    check_config(cfg)
     if out_dir is None:
         from hydra.core.hydra_config import HydraConfig
 
@@ -228,12 +311,11 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     maze = load_layout(cfg.maze)
     env = build_env(cfg, maze)
     try:
-        ctl_params = OmegaConf.to_container(cfg.controller, resolve=True)
-        ctl_name = ctl_params.pop("name")
+        ctl_name = str(cfg.controller.name)
         t0 = time.perf_counter()
-        low = make_controller(ctl_name, env=env, **ctl_params)
+        low = build_controller(cfg, env)
         ctl_time = time.perf_counter() - t0
-        radius = low.physics.radius
+        radius = float(env.unwrapped.board.ball.radius)
         t0 = time.perf_counter()
         graph = build_graph(cfg, maze, radius)
         planner_info = None
@@ -243,7 +325,8 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
                             "stats": json.loads(json.dumps(graph.stats, default=float))}
         follow = _plain(cfg.get("follow"))
         follower = PlanFollower(maze=maze, planner=graph, low=low,
-                                goal_tolerance=float(cfg.goal_tolerance), **follow)
+                                goal_tolerance=float(cfg.goal_tolerance), ball_radius=radius,
+                                dt=float(env.unwrapped.dt), **follow)
         rng = np.random.default_rng(seed)
         writer = SummaryWriter(str(out / "tb"))
         writer.add_text("run/config", "```\n" + OmegaConf.to_yaml(cfg) + "\n```")

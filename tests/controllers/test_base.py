@@ -44,3 +44,24 @@ def test_physics_key_follows_the_physics():
     assert steel.key() != Physics.default("steel", substeps=8).key()
     # The action scale is not physics: it does not change what the board does.
     assert steel.key() == Physics.default("steel", max_tilt=0.1).key()
+
+
+@pytest.mark.parametrize("ball", ["steel", "glass"])
+def test_default_physics_is_the_default_envs(ball):
+    import gymnasium as gym
+
+    import maze  # noqa: F401  (registers the env ids)
+
+    env = gym.make("Labyrinth-v0", ball=ball)
+    try:
+        assert Physics.default(ball) == Physics.of_env(env)
+    finally:
+        env.close()
+
+
+def test_default_physics_follows_the_boards_pid_gains():
+    from maze.board import Board
+
+    assert Physics.default().pid_gains == tuple(Board.DEFAULT_PID_GAINS)
+    with pytest.raises(ValueError, match="unknown ball preset 'lead'"):
+        Physics.default("lead")

@@ -93,3 +93,34 @@ def test_unknown_planner_lists_the_known_ones():
     with pytest.raises(ValueError, match="unknown planner 'dfs'") as err:
         PlanFollower(maze=Maze.named("open"), planner="dfs", low=make_controller("direction"))
     assert "convex" in str(err.value)
+
+
+def test_a_policy_with_only_reset_and_act_follows_a_plan(classic):
+    from tests.experiments.policies import SteerPolicy
+
+    m, env, graph = classic
+    policy = SteerPolicy()
+    assert not hasattr(policy, "physics") and not hasattr(policy, "dt")
+    f = PlanFollower(maze=m, planner=graph, low=policy, ball_radius=env.board.ball.radius,
+                     dt=env.dt)
+    obs, info = env.reset(seed=0, options={"start": m.cell_to_world(m.start),
+                                           "goal": m.cell_to_world(m.goal)})
+    f.reset(obs)
+    obs, info = run(env, f, 3000, obs)
+    assert info["is_success"] and policy.resets == 1 and len(f.path) > 2
+    # The same numbers read from the env.
+    g = PlanFollower(maze=m, planner=graph, low=SteerPolicy(), env=env)
+    assert (g.clearance, g.dt) == (f.clearance, f.dt)
+
+
+def test_a_policy_without_physics_needs_its_ball_radius(classic):
+    from tests.experiments.policies import NoAct, SteerPolicy
+
+    m, _, graph = classic
+    with pytest.raises(ValueError, match="ball_radius is needed.*pass ball_radius="):
+        PlanFollower(maze=m, planner=graph, low=SteerPolicy(), dt=0.01)
+    with pytest.raises(TypeError, match=r"low=NoAct has no act\(\) method"):
+        PlanFollower(maze=m, planner=graph, low=NoAct(), ball_radius=0.00635, dt=0.01)
+    with pytest.raises(ValueError, match="radius must be a positive number of metres"):
+        PlanFollower(maze=m, planner=graph, low=SteerPolicy(), ball_radius=0.00635, dt=0.01,
+                     radius=-1.0)

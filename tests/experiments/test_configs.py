@@ -105,3 +105,53 @@ def test_ray_launcher_composes_without_the_plugin(compose_full):
     if importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None:
         with pytest.raises(ImportError):  # launching, not composing, needs the plugin
             get_class(launcher._target_)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None,
+                    reason="the Ray launcher plugin is installed here")
+def test_a_ray_sweep_without_the_plugin_names_the_package_to_install(tmp_path):
+    import subprocess
+    import sys
+
+    from experiments.callbacks import LauncherMissing, check_launcher
+
+    with pytest.raises(LauncherMissing, match="hydra/launcher=ray needs its Hydra plugin.*"
+                                              "pip install hydra-ray-launcher"):
+        check_launcher("hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher", "ray")
+    check_launcher("hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher")
+    proc = subprocess.run([sys.executable, "-m", "experiments.run", "-m", "hydra/launcher=ray",
+                           f"hydra.sweep.dir={tmp_path}"], cwd=CONFIGS.parent,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1
+    assert "pip install hydra-ray-launcher" in proc.stderr
+    assert "Unknown plugin class" not in proc.stderr + proc.stdout
+
+
+def test_every_entry_point_writes_under_outputs_and_reports_progress(compose_full):
+    GlobalHydra.instance().clear()
+    runs = {}
+    with initialize_config_dir(version_base="1.3", config_dir=str(CONFIGS)):
+        for name in ("run", "train", "plan"):
+            cfg = compose(name, return_hydra_config=True)
+            runs[name] = str(cfg.hydra.run.dir)
+            callbacks = {c._target_ for c in cfg.hydra.callbacks.values()}
+            assert {"experiments.callbacks.RecordFailure", "experiments.callbacks.CheckLauncher",
+                    "experiments.callbacks.SweepProgress"} <= callbacks
+    GlobalHydra.instance().clear()
+    assert runs["run"].startswith("outputs/run/")
+    assert runs["train"].startswith("outputs/train/")
+    assert runs["plan"].startswith("outputs/plan/")
+
+
+def test_the_notebook_extra_installs_jupyterlab_and_the_readme_says_how():
+    import configparser
+
+    setup = configparser.ConfigParser()
+    setup.read(CONFIGS.parent / "setup.cfg")
+    extras = setup["options.extras_require"]
+    assert "jupyterlab" in extras["notebook"]
+    assert "jupyterlab" not in setup["options"]["install_requires"]  # optional only
+    makefile = (CONFIGS.parent / "Makefile").read_text()
+    assert '.[notebook]' in makefile and "jupyter lab notebooks/" in makefile
+    readme = (CONFIGS.parent / "README.md").read_text()
+    assert "make notebook" in readme

@@ -1,4 +1,5 @@
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -9,7 +10,9 @@ from controllers import MissingCheckpoint, available
 from experiments.run import run
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
-CONTROLLER_CONFIGS = sorted(p.stem for p in (CONFIGS / "controller").glob("*.yaml"))
+# Our named controllers; controller=external runs a policy given by _target_ (tested below).
+CONTROLLER_CONFIGS = sorted(p.stem for p in (CONFIGS / "controller").glob("*.yaml")
+                            if p.stem != "external")
 PLANNER_CONFIGS = sorted(p.stem for p in (CONFIGS / "planner").glob("*.yaml"))
 TINY = ["episodes=1", "max_steps=120", "progress=false"]
 FAST_MODEL = "controller.n_commands=300"  # a coarse model, learnt in a second or two
@@ -109,3 +112,62 @@ def test_unreachable_goal_is_a_failed_episode_and_the_run_goes_on(compose_cfg, t
     for ep in result["episodes"]:
         assert not ep["success"] and ep["reason"].startswith("no plan")
     assert result["summary"]["success_rate"] == 0.0
+
+
+@pytest.mark.parametrize(("override", "named"), [
+    ("episodes=0", "episodes: must be an integer >= 1, got 0"),
+    ("episodes=-1", "episodes: must be an integer >= 1, got -1"),
+    ("seed=abc", "seed: must be an integer >= 0, got 'abc'"),
+    ("maze=file", "maze=file needs maze.path=<file>"),
+    ("goal_tolerance=nan", "goal_tolerance: must be a finite number > 0.0, got nan"),
+    ("video_size=-5", "video_size: must be an integer in [16, 4096], got -5"),
+    ("video_size=0", "video_size"),
+    ("max_steps=0", "max_steps"),
+    ("controller=external", "controller._target_: needs a value"),
+    ("follow.radius=-1", "follow.radius"),
+])
+def test_bad_options_fail_before_set_up_and_leave_no_metrics(compose_cfg, tmp_path, override,
+                                                              named):
+    from experiments.config import ConfigError
+
+    cfg = compose_cfg(overrides=[*TINY, override])
+    with pytest.raises(ConfigError) as err:
+        run(cfg, out_dir=tmp_path / "out", verbose=False)
+    assert named in str(err.value) and "\n" not in str(err.value)
+    assert not (tmp_path / "out").exists()  # no metrics.json: the report lists it as failed
+
+
+def test_an_external_policy_runs_behind_a_planner(compose_cfg, tmp_path):
+    cfg = compose_cfg(overrides=["controller=external",
+                                 "controller._target_=tests.experiments.policies.SteerPolicy",
+                                 "+controller.gain=12.0", "+planner=convex", "maze=rooms",
+                                 "episodes=1", "max_steps=1500", "progress=false"])
+    result = run(cfg, out_dir=tmp_path, verbose=False)
+    check_outputs(tmp_path, result, 1)
+    ep = result["episodes"][0]
+    assert result["controller"] == "external" and ep["waypoints"] > 2
+    assert ep["success"], ep["reason"]
+
+
+@pytest.mark.parametrize(("target", "named"), [
+    ("tests.experiments.policies.Nowhere", "controller._target_=tests.experiments.policies."
+                                           "Nowhere: cannot import it"),
+    ("tests.experiments.policies.NoAct", "the policy has no act() method"),
+])
+def test_a_bad_external_policy_is_named(compose_cfg, tmp_path, target, named):
+    from experiments.config import ConfigError
+
+    cfg = compose_cfg(overrides=["controller=external", f"controller._target_={target}", *TINY])
+    with pytest.raises(ConfigError, match=re.escape(named)):
+        run(cfg, out_dir=tmp_path, verbose=False)
+
+
+def test_failure_reasons_print_plain_numbers(compose_cfg, tmp_path):
+    layout = tmp_path / "split.txt"
+    layout.write_text("#########\n#S..#...#\n#...#..G#\n#########\n")
+    cfg = compose_cfg(overrides=["maze=file", f"maze.path={layout}", "+planner=astar",
+                                 "controller=direction", *TINY])
+    run(cfg, out_dir=tmp_path / "out", verbose=False)
+    text = (tmp_path / "out" / "metrics.json").read_text()
+    assert "no plan: goal (0.06, -0.01) lies in another free region" in text
+    assert "np.float" not in text

@@ -80,6 +80,7 @@ def tiny_sweep(base: Path) -> Path:
     # Hydra runs every job of the batch, then exits non-zero for the failed ones.
     assert proc.returncode != 0, proc.stdout + proc.stderr
     assert "/nonexistent.txt" in proc.stderr
+    (out / "launch.log").write_text(proc.stdout + proc.stderr)
     report.write_report([out])
     _SWEEPS[base] = out
     return out
@@ -128,3 +129,55 @@ def test_report_lists_every_point_and_the_crashed_ones_as_failed(sweep):
     assert len(episodes) == 4 and set(episodes["run"].astype(str)) == set(ok["run"].astype(str))
     for name in ("bars.png", "trajectories.png", "success_vs_size.png"):
         assert (sweep / name).stat().st_size > 5000
+
+
+def test_a_sweep_shows_its_overall_progress(sweep):
+    text = (sweep / "launch.log").read_text()
+    assert "sweep of 4 jobs" in text
+    for n in range(1, 5):
+        assert f"job {n} of 4 started" in text
+    assert "4 of 4 done" in text
+    assert text.count("finished (ok)") == 2 and text.count("finished (failed)") == 2
+
+
+def _jobs(overrides: list[str]) -> list[list[str]]:
+    """The jobs Hydra's basic sweeper makes of a multirun command line."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(version_base="1.3", config_dir=str(CONFIGS)):
+            cfg = compose("run", overrides=[o for o in overrides if "," not in o],
+                          return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
+    params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()]
+    parsed = OverridesParser.create().parse_overrides(params + overrides)
+    return BasicSweeper.split_arguments(parsed, None)[0]
+
+
+def test_the_readme_sweep_subset_runs_only_the_named_controllers():
+    from experiments.callbacks import sweep_size
+
+    readme = (REPO / "README.md").read_text()
+    command = "python -m experiments.run -m experiment=controllers controller=pid,mpc"
+    assert command in readme
+    jobs = _jobs(["experiment=controllers", "controller=pid,mpc"])
+    assert len(jobs) == 2 * 5 * 3
+    assert {o for job in jobs for o in job if o.startswith("controller=")} == {
+        "controller=pid", "controller=mpc"}
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(version_base="1.3", config_dir=str(CONFIGS)):
+            cfg = compose("run", overrides=["experiment=controllers"], return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
+    cfg.hydra.overrides.task = ["experiment=controllers", "controller=pid,mpc"]
+    assert sweep_size(cfg) == 30
+
+
+def test_the_old_subset_form_is_refused_by_hydra():
+    cmd = [sys.executable, "-m", "experiments.run", "-m", "experiment=controllers",
+           "hydra.sweeper.params.controller=pid,mpc", "hydra/launcher=basic", "--cfg", "job"]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0  # why the README shows controller=pid,mpc instead

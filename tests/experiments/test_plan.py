@@ -1,0 +1,44 @@
+"""experiments.plan: its folder, what it prints, and its bad options."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiments.config import ConfigError
+from experiments.plan import plan
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_plan_prints_where_it_wrote(tmp_path):
+    out = tmp_path / "plan"
+    proc = subprocess.run([sys.executable, "-m", "experiments.plan", "+planner=convex",
+                           "n_pairs=20", f"hydra.run.dir={out}"], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("graph.png", "graph.json", "metrics.json"):
+        assert str(out / name) in proc.stdout and (out / name).is_file()
+    assert json.loads((out / "metrics.json").read_text())["pairs"] == 20
+
+
+@pytest.mark.parametrize(("override", "named"), [
+    ("n_pairs=-1", "n_pairs: must be an integer >= 1, got -1"),
+    ("seed=abc", "seed: must be an integer >= 0, got 'abc'"),
+    ("clearance=0", "clearance: must be a finite number > 0.0, got 0"),
+    ("maze=file", "maze=file needs maze.path=<file>"),
+])
+def test_bad_plan_options_are_named(compose_cfg, tmp_path, override, named):
+    cfg = compose_cfg("plan", ["+planner=convex", override])
+    with pytest.raises(ConfigError) as err:
+        plan(cfg, tmp_path)
+    assert named in str(err.value)
+
+
+def test_no_planner_is_refused_with_the_known_ones(compose_cfg, tmp_path):
+    with pytest.raises(ConfigError, match=r"add one, e.g. \+planner=convex \(known: astar"):
+        plan(compose_cfg("plan", []), tmp_path)
