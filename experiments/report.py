@@ -435,57 +435,43 @@ def to_markdown(runs: pd.DataFrame, episodes: pd.DataFrame, sources: Sequence[st
 
 
 # ---------------------------------------------------------------------------- plots
+# The drawing lives in maze.charts; these gather what each chart shows.
 def _labels(table: pd.DataFrame, keys: list[str]) -> list[str]:
     return [" + ".join(str(r[k]) for k in keys) for _, r in table.iterrows()]
 
 
 def plot_bars(runs: pd.DataFrame, episodes: pd.DataFrame, path: str | Path | None = None,
               dpi: int = 100):
-    """Horizontal bars per agent: success, time to goal, wall hits, path ratio (sd over seeds).
+    """Horizontal bars per agent: success, time to goal, wall hits, path ratio, coloured by
+    controller (a legend names the colours); error bars (sd over seeds) only with 2+ seeds.
 
     Returns:
         The matplotlib figure (also saved to ``path`` when given).
     """
-    import matplotlib.pyplot as plt
+    from maze import charts
 
     keys = group_keys(runs)
     table = summary_table(runs, episodes)
-    panels = [("success_rate", "success rate"), ("median_time_to_goal_s", "time to goal (s)"),
-              ("wall_hits", "wall hits / episode"), ("path_ratio", "path ratio")]
-    panels = [p for p in panels if p[0] in table]
-    labels = _labels(table, keys)
-    ctl = table["controller"].astype(str)
-    colours = {c: plt.cm.tab10(i % 10) for i, c in enumerate(sorted(ctl.unique()))}
-    height = 0.9 + 0.28 * len(table)
-    fig, axes = plt.subplots(1, max(len(panels), 1), figsize=(3.0 * max(len(panels), 1),
-                                                            height), sharey=True,
-                             squeeze=False)
-    y = np.arange(len(table))
-    for ax, (col, title) in zip(axes[0], panels, strict=False):
-        ax.barh(y, table[col].astype(float).fillna(0.0), xerr=table[f"{col}_sd"].fillna(0.0),
-                color=[colours[c] for c in ctl], capsize=2, height=0.7)
-        ax.set_title(title, fontsize=9)
-        ax.tick_params(labelsize=7)
-        ax.grid(axis="x", alpha=0.3)
-    axes[0][0].set_yticks(y, labels)
-    axes[0][0].invert_yaxis()
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=dpi)
-    return fig
+    seeds = int(table["seeds"].max()) if "seeds" in table and table["seeds"].notna().any() \
+        else 0
+    for col, _ in charts.BAR_PANELS:
+        if col not in table:
+            table[col] = np.nan
+    return charts.bars(table, _labels(table, keys), table["controller"].astype(str).tolist(),
+                       seeds, path, dpi)
 
 
 def plot_success_vs_size(runs: pd.DataFrame, episodes: pd.DataFrame,
                          path: str | Path | None = None, dpi: int = 100):
-    """Success rate against layout size, one line per agent, sd over seeds.
+    """Success rate against layout size, one line per agent, sd over seeds (2+ seeds).
 
     Layouts are placed in order of their free cells, evenly spaced (sizes of the built-in
     layouts cluster near 100 cells), and labelled with their cell counts.
     """
-    import matplotlib.pyplot as plt
+    from maze import charts
 
     keys = group_keys(runs)
-    fig, ax = plt.subplots(figsize=(8.0, 3.8))
+    lines, layouts = [], []
     if not episodes.empty:
         ep = episodes.assign(success=episodes["success"].astype(bool))
         per_seed = ep.groupby([*keys, "layout", "layout_cells", "seed"], dropna=False)[
@@ -494,45 +480,31 @@ def plot_success_vs_size(runs: pd.DataFrame, episodes: pd.DataFrame,
             ["mean", "std"]).reset_index()
         sizes = stats.drop_duplicates("layout").sort_values(["layout_cells", "layout"])
         rank = {name: i for i, name in enumerate(sizes["layout"])}
-        markers = "os^vD<>px*h"
-        groups = list(stats.groupby(keys, dropna=False, sort=True))
-        for i, (agent, g) in enumerate(groups):
+        layouts = [(str(r.layout), int(r.layout_cells)) for r in sizes.itertuples()]
+        for agent, g in stats.groupby(keys, dropna=False, sort=True):
             g = g.sort_values("layout_cells")
             name = " + ".join(map(str, agent if isinstance(agent, tuple) else (agent,)))
-            ax.errorbar(g["layout"].map(rank) + 0.04 * (i - len(groups) / 2), g["mean"],
-                        yerr=g["std"].fillna(0.0), capsize=2, marker=markers[i % len(markers)],
-                        ms=4, lw=1, label=name, alpha=0.85, color=plt.cm.tab20(i % 20))
-        ax.set_xticks(range(len(sizes)), [f"{r.layout}\n{int(r.layout_cells)} cells"
-                                          for r in sizes.itertuples()], fontsize=8)
-    ax.set_xlabel("layout, by free cells", fontsize=8)
-    ax.set_ylabel("success rate", fontsize=8)
-    ax.set_ylim(-0.05, 1.05)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), framealpha=0.8)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=dpi)
-    return fig
-
-
-def _first_panel(image: np.ndarray, episodes: int) -> np.ndarray:
-    """Episode 0's panel of a ``trajectory.png`` (``maze.render.new_figure`` grid, 3 columns)."""
-    ncols = max(1, min(3, episodes))
-    nrows = max(1, math.ceil(episodes / ncols))
-    h, w = image.shape[0] // nrows, image.shape[1] // ncols
-    return image[:h, :w]
+            lines.append((name, g["layout"].map(rank).to_numpy(), g["mean"].to_numpy(),
+                          g["std"].to_numpy(dtype=float)))
+    return charts.success_vs_size(lines, layouts, path, dpi)
 
 
 def plot_trajectory_grid(runs: pd.DataFrame, roots: Sequence[str | Path],
-                         path: str | Path | None = None, dpi: int = 100, max_rows: int = 12,
+                         path: str | Path | None = None, dpi: int = 100, max_rows: int = 8,
                          max_cols: int = 6, where: dict[str, str] | None = None):
     """First episode of each agent (rows) on each layout (columns), at the lowest seed.
 
+    Larger grids are split into pages of ``max_rows`` x ``max_cols`` panels
+    (``trajectories.png``, ``trajectories_2.png``, ...), so each thumbnail stays readable.
     ``where`` keeps only runs whose columns equal the given values (e.g. ``{"planner":
-    "convex"}``), to keep the grid small.
+    "convex"}``).
+
+    Returns:
+        The first page's figure.
     """
     import matplotlib.image as mpimg
-    import matplotlib.pyplot as plt
+
+    from maze import charts
 
     keys = group_keys(runs)
     for col, value in (where or {}).items():
@@ -541,39 +513,31 @@ def plot_trajectory_grid(runs: pd.DataFrame, roots: Sequence[str | Path],
         runs = runs[runs[col].astype(str) == str(value)]
     seed = runs["seed"].dropna().min() if runs["seed"].notna().any() else None
     pick = runs if seed is None else runs[runs["seed"] == seed]
-    agents = sorted({tuple(str(r[k]) for k in keys) for _, r in pick.iterrows()})[:max_rows]
+    agents = sorted({tuple(str(r[k]) for k in keys) for _, r in pick.iterrows()})
     by_size = pick.sort_values("layout_cells", na_position="last")
-    layouts = list(dict.fromkeys(str(x) for x in by_size["layout"].dropna()))[:max_cols]
+    layouts = list(dict.fromkeys(str(x) for x in by_size["layout"].dropna()))
     roots = [Path(x) for x in roots]
-    fig, axes = plt.subplots(max(len(agents), 1), max(len(layouts), 1),
-                             figsize=(1.7 * max(len(layouts), 1), 1.8 * max(len(agents), 1)),
-                             squeeze=False)
-    for ax in axes.ravel():
-        ax.set_axis_off()
+    cells: dict[tuple[int, int], Any] = {}
     for i, agent in enumerate(agents):
         for j, layout in enumerate(layouts):
-            ax = axes[i][j]
             match = pick[(pick["layout"].astype(str) == layout)
                          & np.logical_and.reduce([pick[k].astype(str) == v
                                                   for k, v in zip(keys, agent, strict=True)])]
-            if i == 0:
-                ax.set_title(layout, fontsize=8)
-            if j == 0:
-                ax.text(-0.05, 0.5, "\n".join(agent), transform=ax.transAxes, ha="right",
-                        va="center", fontsize=7)
             if match.empty:
                 continue
             r = match.iloc[0]
             picture = _run_folder(str(r["run"]), roots) / "trajectory.png"
             if r["status"] != "ok" or not picture.is_file():
-                ax.text(0.5, 0.5, "failed", ha="center", va="center", color="tab:red",
-                        fontsize=8, transform=ax.transAxes)
+                cells[(i, j)] = "failed"
                 continue
-            ax.imshow(_first_panel(mpimg.imread(picture), int(r["episodes"] or 1)))
-    fig.tight_layout(pad=0.3)
-    if path is not None:
-        fig.savefig(path, dpi=dpi)
-    return fig
+            cells[(i, j)] = charts.first_panel(mpimg.imread(picture), int(r["episodes"] or 1))
+    pages = charts.thumbnail_grid(cells, agents, layouts, path, dpi, max_rows=max_rows,
+                                  max_cols=max_cols)
+    import matplotlib.pyplot as plt
+
+    for fig in pages[1:]:
+        plt.close(fig)
+    return pages[0]
 
 
 # ---------------------------------------------------------------------------- entry point

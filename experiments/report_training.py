@@ -20,12 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-PLOTS = {
-    "success_rate": (("eval/success_rate",), "evaluation success rate"),
-    "episode_length": (("charts/episode_length", "eval/episode_length",
-                        "charts/episodes_per_epoch"), "episode length (steps)"),
-    "losses": (("losses/actor", "losses/critic"), "loss"),
-}
+from maze.charts import TRAINING_PLOTS, training_curves
+
+PLOTS = TRAINING_PLOTS
 
 
 class NoEvents(FileNotFoundError):
@@ -62,50 +59,12 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
 
 def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
          title: str = "") -> list[Path]:
-    """Writes the PNGs of :data:`PLOTS` whose tags are present; returns their paths."""
+    """Writes the PNGs of :data:`PLOTS` whose tags are present; returns their paths
+    (:func:`maze.charts.training_curves`)."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, (tags, ylabel) in PLOTS.items():
-        present = [t for t in tags if t in scalars]
-        if not present:
-            continue
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        twin = None
-        for tag in present:
-            steps, values = scalars[tag]
-            # Episodes per epoch live on another scale: a second axis.
-            target = ax
-            if tag == "charts/episodes_per_epoch":
-                twin = twin or ax.twinx()
-                target = twin
-                target.set_ylabel("episodes per epoch")
-            target.plot(steps, values, marker="o", ms=3, lw=1.2, label=tag,
-                        color=f"C{tags.index(tag)}")
-        ax.set_xlabel("training steps (agent actions)")
-        ax.set_ylabel(ylabel)
-        if name == "success_rate":
-            ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
-        handles = ax.get_legend_handles_labels()
-        if twin is not None:
-            extra = twin.get_legend_handles_labels()
-            handles = (handles[0] + extra[0], handles[1] + extra[1])
-            ax.set_zorder(twin.get_zorder() + 1)  # the legend above the second axis' lines
-            ax.patch.set_visible(False)
-        ax.legend(*handles, fontsize=7, loc="best", framealpha=0.9)
-        ax.set_title(f"{title} {name.replace('_', ' ')}".strip(), fontsize=9)
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        written.append(path)
-    return written
+    return training_curves(scalars, out_dir, title=title)
 
 
 def main(argv: list[str] | None = None) -> int:
