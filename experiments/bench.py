@@ -2,7 +2,7 @@
 
 Each benchmark prints its figures next to a baseline measured in the same run (a ratio), so the
 numbers mean the same on a slow or a fast machine. Names: ``sim``, ``planners``, ``control``,
-``rl``.
+``rl``, and ``robustness`` (bad inputs: each must fail with a message that names the problem).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ BENCHES = {
     "planners": "experiments.bench_planners",
     "control": "experiments.bench_control",
     "rl": "experiments.bench_rl",
+    "robustness": "experiments.bench_robustness",
 }
 
 

@@ -93,10 +93,20 @@ def check_config(cfg: DictConfig) -> None:
                           f"{cfg.controller.name!r}")
     if cfg.controller.get("name") == "external" or "_target_" in cfg.controller:
         config_value(cfg, "controller._target_")  # `???` until given: a ConfigError naming the key
+    from controllers import PlanFollower
+
+    params = inspect.signature(PlanFollower.__init__).parameters
+    settable = sorted(k for k, p in params.items() if k not in (
+        "self", "maze", "planner", "low", "env", "ball_radius", "dt", "goal_tolerance")
+        and isinstance(p.default, bool | int | float))
     for key, v in _plain(cfg.get("follow")).items():
-        if isinstance(v, bool):
-            continue
-        if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+        if key not in settable:
+            raise ConfigError(f"follow.{key}: unknown option; known: {', '.join(settable)}")
+        if isinstance(params[key].default, bool):
+            if not isinstance(v, bool):
+                raise ConfigError(f"follow.{key}: must be true or false, got {v!r}")
+        elif isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+                or v < 0:
             raise ConfigError(f"follow.{key}: must be a non-negative finite number, got {v!r}")
 
 
@@ -172,7 +182,8 @@ def build_graph(cfg: DictConfig, maze, ball_radius: float):
         raise ValueError(f"unknown planner {name!r}; known: {', '.join(known)}")
     # The ball centre keeps its radius plus 1 mm from walls, but never more than a corridor allows.
     default = min(ball_radius + 0.001, 0.45 * maze.cell_size)
-    clearance = float(params.pop("clearance", None) or default)
+    clearance = params.pop("clearance", None)
+    clearance = default if clearance is None else clearance
     return planners.build(name, maze, clearance=clearance, seed=int(cfg.seed), **params)
 
 

@@ -1,0 +1,52 @@
+"""The robustness table (experiments/bench_robustness.py): no bad input kills the process or
+passes silently, and every error names its problem.
+
+The whole table runs once, in a subprocess of its own (which forks a process per case), and each
+case is a test here. Cases of the world files (maze/layout.py, board.py, env.py, render.py) are
+expected to fail until those files check their inputs; they are xfail, not strict.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from experiments.bench_robustness import CATEGORIES, cases
+
+REPO = Path(__file__).resolve().parents[2]
+TABLE = cases()
+WORLD = "checked by the world files (maze/layout, board, env, render), not yet"
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory) -> dict[str, dict]:
+    out = tmp_path_factory.mktemp("robustness") / "outcomes.json"
+    proc = subprocess.run([sys.executable, "-m", "experiments.bench", "robustness", "--json",
+                           str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    rows = json.loads(out.read_text())
+    assert "overall" in proc.stdout and "cases >= 60" in proc.stdout
+    return {r["name"]: r for r in rows}
+
+
+def test_the_table_covers_every_category_with_enough_cases():
+    assert len(TABLE) >= 60
+    assert {c.category for c in TABLE} == set(CATEGORIES)
+    assert len({c.name for c in TABLE}) == len(TABLE)  # names identify the cases
+    own = [c for c in TABLE if not c.world]
+    assert len(own) >= 40 and {c.category for c in own} >= {"planners", "controllers",
+                                                            "checkpoints", "CLI overrides"}
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(c, id=c.name, marks=[pytest.mark.xfail(strict=False, reason=WORLD)]
+                 if c.world else []) for c in TABLE])
+def test_case_neither_kills_nor_passes_silently_and_names_its_problem(outcomes, case):
+    got = outcomes[case.name]
+    assert got["kind"] != "kill", got["detail"]
+    assert got["kind"] != "silent", got["detail"]
+    assert got["ok"], got["detail"]
