@@ -14,6 +14,9 @@ Controllers (reference, section 4.2): ``direction`` (4.2.1), ``knn`` (4.2.2), ``
 from __future__ import annotations
 
 import inspect
+import math
+
+import numpy as np
 
 from controllers.base import Controller, Physics, State, read_state
 from controllers.ddpg import DdpgController, MissingCheckpoint
@@ -21,6 +24,7 @@ from controllers.direction import DirectionController
 from controllers.follow import PlanFollower
 from controllers.knn import ClusterLookup, KnnController, PidController
 from controllers.mpc import MpcController
+from maze.numbers import plain
 
 CONTROLLERS: dict[str, type[Controller]] = {
     "direction": DirectionController,
@@ -49,6 +53,35 @@ def _param_names(cls: type) -> set[str]:
     return names
 
 
+def _defaults(cls: type) -> dict:
+    """Default values of the constructor parameters of ``cls`` and its bases."""
+    out: dict = {}
+    for klass in reversed(cls.__mro__):
+        if klass is object or "__init__" not in vars(klass):
+            continue
+        for n, p in inspect.signature(klass.__init__).parameters.items():
+            if p.default is not p.empty:
+                out[n] = p.default
+    return out
+
+
+def _check_kind(name: str, key: str, value, default) -> None:
+    """A parameter of the kind of its default: true / false, a finite number, an integer."""
+    where = f"controller {name!r}: {key}={plain(value) if _is_number(value) else repr(value)}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool | np.bool_):
+            raise ValueError(f"{where} must be true or false")
+    elif isinstance(default, int | float):
+        if not _is_number(value) or not math.isfinite(value):
+            raise ValueError(f"{where} must be a finite number")
+        if isinstance(default, int) and not float(value).is_integer():
+            raise ValueError(f"{where} must be an integer")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float | np.number) and not isinstance(value, bool | np.bool_)
+
+
 def make_controller(name: str, env=None, physics: Physics | None = None, **params) -> Controller:
     """Build a low-level controller by name.
 
@@ -62,7 +95,8 @@ def make_controller(name: str, env=None, physics: Physics | None = None, **param
         **params: the controller's own parameters.
 
     Raises:
-        ValueError: an unknown name (the known ones listed) or unknown parameters (named).
+        ValueError: an unknown name (the known ones listed), unknown parameters, or a value of
+            the wrong kind (a number that is NaN, text for a number; each named).
     """
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
@@ -73,6 +107,10 @@ def make_controller(name: str, env=None, physics: Physics | None = None, **param
             f"unknown parameter(s) {', '.join(unknown)} for controller {name!r}; "
             f"known: {', '.join(sorted(_param_names(cls)))}"
         )
+    defaults = _defaults(cls)
+    for key, value in params.items():
+        if value is not None or defaults.get(key) is not None:
+            _check_kind(name, key, value, defaults.get(key))
     if physics is None:
         physics = Physics.of_env(env) if env is not None else Physics.default()
     if env is not None and "env" in inspect.signature(cls.__init__).parameters:

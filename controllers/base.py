@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maze.numbers import plain
+
 HISTORY = 4  # positions / tilts in the observation vector (maze.env)
 
 
@@ -210,5 +212,5 @@ class Controller:
         t = np.asarray(target_xy, dtype=np.float64).reshape(-1)
         if t.shape != (2,) or not np.isfinite(t).all():
             raise ValueError(
-                f"target_xy must be a finite (x, y) point in metres, got {target_xy!r}")
+                f"target_xy must be a finite (x, y) point in metres, got {plain(target_xy)}")
         return t

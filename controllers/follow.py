@@ -265,5 +265,5 @@ def _known(key: str, value: float | None, low, env) -> float:
                          f"({type(low).__name__}) does not tell it; pass {key}=... or env=...")
     if isinstance(value, bool) or not isinstance(value, int | float | np.number) or \
             not np.isfinite(value) or value <= 0:
-        raise ValueError(f"PlanFollower: {key} must be a positive number, got {value!r}")
+        raise ValueError(f"PlanFollower: {key} must be a positive number, got {plain(value)}")
     return float(value)

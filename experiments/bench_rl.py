@@ -42,7 +42,7 @@ def _compose(overrides: list[str]):
 
 def env_steps(env) -> int | None:
     """Env steps taken through the action repeat wrapper of ``env`` (None without one)."""
-    from experiments.train import ActionRepeat
+    from maze.wrappers import ActionRepeat
 
     while isinstance(env, gym.Wrapper):
         if isinstance(env, ActionRepeat):

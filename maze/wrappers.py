@@ -16,6 +16,8 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from maze.numbers import plain
+
 __all__ = ["ActionRepeat", "ChainedHops", "MultiLayoutEnv"]
 
 
@@ -45,7 +47,7 @@ class MultiLayoutEnv(gym.Env):
         w = np.ones(len(self.envs)) if weights is None else np.asarray(weights, dtype=float)
         if w.shape != (len(self.envs),) or np.any(w < 0) or w.sum() <= 0:
             raise ValueError(
-                f"weights must be {len(self.envs)} non-negative numbers, got {weights}")
+                f"weights must be {len(self.envs)} non-negative numbers, got {plain(weights)}")
         self.weights = w / w.sum()
         spaces = [e.observation_space for e in self.envs]
 

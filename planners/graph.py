@@ -109,7 +109,7 @@ class WaypointGraph:
         """
         p = np.asarray(xy, dtype=float).reshape(-1)
         if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise ValueError(f"{what} must be a finite (x, y) point in metres, got {xy!r}")
+            raise ValueError(f"{what} must be a finite (x, y) point in metres, got {plain(xy)}")
         m = self.cspace.maze
         if not m.contains(p):
             w, h = m.size_m

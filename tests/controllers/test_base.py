@@ -65,3 +65,14 @@ def test_default_physics_follows_the_boards_pid_gains():
     assert Physics.default().pid_gains == tuple(Board.DEFAULT_PID_GAINS)
     with pytest.raises(ValueError, match="unknown ball preset 'lead'"):
         Physics.default("lead")
+
+
+@pytest.mark.parametrize(("name", "params", "named"), [
+    ("direction", {"gain": float("nan")}, "controller 'direction': gain=nan must be a finite"),
+    ("direction", {"gain": "abc"}, "gain='abc' must be a finite number"),
+    ("mpc", {"q_pos": float("inf")}, "q_pos=inf must be a finite number"),
+    ("knn", {"k": 2.5}, "k=2.5 must be an integer"),
+])
+def test_parameters_of_the_wrong_kind_are_named(name, params, named):
+    with pytest.raises(ValueError, match=named):
+        make_controller(name, **params)
