@@ -28,9 +28,11 @@ tensorboard: $(STAMP)
 	$(VENV)/bin/tensorboard --logdir_spec runs:outputs,sweeps:multirun
 
 # Opens notebooks/analysis.ipynb in JupyterLab (installs the optional [notebook] extra once).
+# As root (a container): make notebook NOTEBOOK_ARGS=--allow-root
+NOTEBOOK_ARGS ?=
 notebook: $(STAMP)
 	$(VENV)/bin/jupyter-lab --version >/dev/null 2>&1 || $(PY) -m pip install --quiet -e ".[notebook]"
-	$(VENV)/bin/jupyter lab notebooks/
+	$(VENV)/bin/jupyter lab notebooks/ $(NOTEBOOK_ARGS)
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache

@@ -9,7 +9,8 @@ paid once), so a case that kills the process (a signal, an abort, an exit from C
 and counted instead of ending the benchmark.
 
 Printed per category and overall: cases, process kills, silent wrong results (no error where
-one was due, or a wrong result), errors that name the problem (%). Targets: at least 60 cases,
+one was due, or a wrong result), errors that name the problem (%; an error that prints a number
+as ``np.float64(...)`` does not count). Targets: at least 60 cases,
 0 kills, 0 silent, 100 % named. Cases marked ``world`` exercise ``maze/layout.py``,
 ``maze/board.py``, ``maze/env.py`` and ``maze/render.py`` (the world's own checks); they are
 listed like the others.
@@ -276,7 +277,7 @@ def cases() -> list[Case]:
         Case(L, "Maze.from_array([[0, 1], [0]])", lambda t: Maze.from_array([[0, 1], [0]]),
              ("row",), world=True),
         Case(L, "Maze.from_array(object array with None)",
-             lambda t: Maze.from_array(obj_array), ("None",), world=True),
+             lambda t: Maze.from_array(obj_array), ("walls", "None"), world=True),
         Case(L, "Maze.from_array(3-D array)", lambda t: Maze.from_array(np.zeros((2, 3, 4))),
              ("2",), world=True),
         Case(L, "Maze.from_array(cell_size=0)",
@@ -345,8 +346,12 @@ def cases() -> list[Case]:
              world=True),
         Case(E, "gym.make(maze='nope')", lambda t: _env(maze="nope"), ("nope",), world=True),
         Case(E, "reset(options={'start': a wall})",
+             lambda t: _env(maze="classic").reset(seed=0, options={
+                 "start": Maze.named("classic").cell_to_world((0, 0))}), ("start", "wall"),
+             world=True),
+        Case(E, "reset(options={'start': off the board})",
              lambda t: _env(maze="classic").reset(seed=0, options={"start": (-0.15, -0.14)}),
-             ("start",), world=True),
+             ("start", "outside"), world=True),
         Case(E, "LabyrinthLocal-v0(min_goal_dist > max_goal_dist)",
              lambda t: __import__("gymnasium").make("LabyrinthLocal-v0", maze="open",
                                                     min_goal_dist=0.1, max_goal_dist=0.05),
@@ -427,7 +432,9 @@ def cases() -> list[Case]:
         Case(K, "format version 99", lambda t: _load(_damaged(t, "version")),
              ("p.pt", "99")),
         Case(K, "a pickle that runs code", lambda t: _load(_damaged(t, "pickle")), ("p.pt",)),
-        Case(K, "a folder as checkpoint", lambda t: _load(t), ("does not exist",)),
+        Case(K, "a folder as checkpoint", lambda t: _load(t), ("is a directory",)),
+        Case(K, "a missing checkpoint", lambda t: _load(t / "gone.pt"),
+             ("gone.pt", "does not exist")),
         Case(K, "load into an agent of another observation size",
              lambda t: __import__("rl").DDPG(12, 2, 2, hidden_sizes=(8, 8)).load(_policy(t)),
              ("obs_dim", "16", "12")),
@@ -581,6 +588,9 @@ def _judge(case: Case, result: dict, output: str, seconds: float) -> Outcome:
     else:
         text = f"{result['type']}: {result['message']}"
     missing = [s for s in case.names if s.lower() not in text.lower()]
+    if "np.float" in text or "np.int" in text:
+        return Outcome(case, "unnamed", f"numbers printed as numpy reprs: "
+                                        f"{_first(_error_line(text, case.names))}", seconds)
     if problem:
         return Outcome(case, "silent", f"error, but {problem}", seconds)
     if missing:

@@ -316,6 +316,8 @@ class DDPG:
         from rl.checkpoint import verify
 
         path = Path(path)
+        if path.is_dir():
+            raise CheckpointError(f"checkpoint {path}: is a directory, not a .pt file")
         if not path.is_file():
             raise FileNotFoundError(f"checkpoint {path} does not exist")
         try:
