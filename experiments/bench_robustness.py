@@ -11,9 +11,7 @@ and counted instead of ending the benchmark.
 Printed per category and overall: cases, process kills, silent wrong results (no error where
 one was due, or a wrong result), errors that name the problem (%; an error that prints a number
 as ``np.float64(...)`` does not count). Targets: at least 60 cases,
-0 kills, 0 silent, 100 % named. Cases marked ``world`` exercise ``maze/layout.py``,
-``maze/board.py``, ``maze/env.py`` and ``maze/render.py`` (the world's own checks); they are
-listed like the others.
+0 kills, 0 silent, 100 % named.
 """
 
 from __future__ import annotations
@@ -48,7 +46,6 @@ class Case:
         run: ``run(tmp_dir)``; must raise (or, with ``accept``, return a result).
         names: substrings (case-insensitive) the error message must all contain.
         accept: for inputs that are fine to accept: a check of the returned value.
-        world: the check belongs to the world files (maze/layout, board, env, render).
         check: an extra check after the run, ``check(tmp_dir) -> problem or None`` (e.g. no
             metrics.json left behind).
         timeout: seconds before a still-running case counts as a kill (a hang).
@@ -59,7 +56,6 @@ class Case:
     run: Callable[[Path], Any]
     names: tuple[str, ...] = ()
     accept: Callable[[Any], bool] | None = None
-    world: bool = False
     check: Callable[[Path], str | None] | None = None
     timeout: float = TIMEOUT_S
 
@@ -275,87 +271,92 @@ def cases() -> list[Case]:
     out: list[Case] = [
         # ---- layouts (maze/layout.py)
         Case(L, "Maze.from_array([[0, 1], [0]])", lambda t: Maze.from_array([[0, 1], [0]]),
-             ("row",), world=True),
+             ("row",)),
         Case(L, "Maze.from_array(object array with None)",
-             lambda t: Maze.from_array(obj_array), ("walls", "None"), world=True),
+             lambda t: Maze.from_array(obj_array), ("walls", "None")),
         Case(L, "Maze.from_array(3-D array)", lambda t: Maze.from_array(np.zeros((2, 3, 4))),
-             ("2",), world=True),
+             ("2",)),
         Case(L, "Maze.from_array(cell_size=0)",
-             lambda t: Maze.from_array(np.zeros((3, 3)), cell_size=0), ("cell_size",),
-             world=True),
+             lambda t: Maze.from_array(np.zeros((3, 3)), cell_size=0), ("cell_size",)),
         Case(L, "Maze.from_array(cell_size=nan)",
              lambda t: Maze.from_array(np.zeros((3, 3)), cell_size=float("nan")),
-             ("cell_size",), world=True),
+             ("cell_size",)),
         Case(L, "Maze.from_array(start off the grid)",
-             lambda t: Maze.from_array(np.zeros((3, 3)), start=(7, 7)), ("start",), world=True),
-        Case(L, "Maze.from_ascii('') (empty)", lambda t: Maze.from_ascii(""), ("rows",),
-             world=True),
+             lambda t: Maze.from_array(np.zeros((3, 3)), start=(7, 7)), ("start",)),
+        Case(L, "Maze.from_ascii('') (empty)", lambda t: Maze.from_ascii(""), ("rows",)),
         Case(L, "Maze.from_ascii with an unknown character",
-             lambda t: Maze.from_ascii("#####\n#SXG#\n#####\n"), ("'X'", "column"), world=True),
+             lambda t: Maze.from_ascii("#####\n#SXG#\n#####\n"), ("'X'", "column")),
         Case(L, "Maze.from_ascii with two starts",
-             lambda t: Maze.from_ascii("#####\n#SSG#\n#####\n"), ("start",), world=True),
+             lambda t: Maze.from_ascii("#####\n#SSG#\n#####\n"), ("start",)),
         Case(L, "Maze.from_file(missing file)",
-             lambda t: Maze.from_file(t / "nope.txt"), ("nope.txt",), world=True),
+             lambda t: Maze.from_file(t / "nope.txt"), ("nope.txt",)),
         Case(L, "Maze.from_file(.bmp)", lambda t: (t / "a.bmp").write_text("x")
-             and Maze.from_file(t / "a.bmp"), (".bmp",), world=True),
+             and Maze.from_file(t / "a.bmp"), (".bmp",)),
         Case(L, "Maze.from_file(corrupt .png)", lambda t: (t / "a.png").write_bytes(b"\x89PNG")
-             and Maze.from_file(t / "a.png"), ("a.png",), world=True),
+             and Maze.from_file(t / "a.png"), ("a.png",)),
         Case(L, "Maze.from_file(.npy of strings)",
              lambda t: np.save(t / "a.npy", np.array([["a", "b"]])) or
-             Maze.from_file(t / "a.npy"), ("a.npy",), world=True),
-        Case(L, "Maze.named('nope')", lambda t: Maze.named("nope"), ("nope", "classic"),
-             world=True),
+             Maze.from_file(t / "a.npy"), ("a.npy",)),
+        Case(L, "Maze.named('nope')", lambda t: Maze.named("nope"), ("nope", "classic")),
         Case(L, "generate('spiralz', 9, 9)",
-             lambda t: __import__("maze").generate("spiralz", 9, 9, seed=0), ("spiralz",),
-             world=True),
+             lambda t: __import__("maze").generate("spiralz", 9, 9, seed=0), ("spiralz",)),
         Case(L, "generate('braid', -3, 9)",
-             lambda t: __import__("maze").generate("braid", -3, 9, seed=0), ("-3",), world=True),
+             lambda t: __import__("maze").generate("braid", -3, 9, seed=0), ("-3",)),
+        # ---- metric board files (maze/layout.py from_yaml, maze/geometry.py)
+        *[Case(L, f"board file with {what}", lambda t, text=text, f=f"{i}.yaml": (
+            (t / f).write_text("size: [0.2, 0.1]\n" + text) and Maze.from_file(t / f)),
+            (f"{i}.yaml", *named))
+          for i, (what, text, named) in enumerate([
+              ("a wall outside the area", "walls:\n  - [0.05, 0, 0.3, 0.01]\n",
+               ("walls[0]", "outside")),
+              ("x_max < x_min", "walls:\n  - [0, 0, 0.01, 0.01]\n  - [0.02, 0, 0.01, 0.01]\n",
+               ("walls[1]", "x_max")),
+              ("a NaN radius", "holes:\n  - [0, 0, .nan]\n", ("holes[0]",)),
+              ("a negative radius", "holes:\n  - [0, 0, -0.007]\n", ("holes[0]", "radius")),
+              ("a hole over a wall", "walls:\n  - [0, 0, 0.02, 0.01]\nholes:\n"
+               "  - [0.025, 0.005, 0.007]\n", ("holes[0]", "overlaps")),
+              ("a start too close to a wall", "start: [0.097, 0]\n", ("start", "no room")),
+              ("a wall of text", "walls:\n  - [0, 0, a, 0.01]\n", ("walls[0]", "line 3")),
+              ("an unknown field", "colour: red\n", ("colour",)),
+          ])],
         # ---- boards (maze/board.py)
-        Case(B, "Board(ball='lead')", lambda t: _board(ball="lead"), ("lead", "steel"),
-             world=True),
+        Case(B, "Board(ball='lead')", lambda t: _board(ball="lead"), ("lead", "steel")),
         Case(B, "Board(actuator='hydraulic')", lambda t: _board(actuator="hydraulic"),
-             ("hydraulic",), world=True),
-        Case(B, "Board(substeps=0)", lambda t: _board(substeps=0), ("substeps",), world=True),
-        Case(B, "Board(dt=nan)", lambda t: _board(dt=float("nan")), ("dt",), world=True),
-        Case(B, "Board(pid_gains=(1, 2))", lambda t: _board(pid_gains=(1, 2)), ("pid_gains",),
-             world=True),
-        Case(B, "Board(max_speed=-1)", lambda t: _board(max_speed=-1.0), ("max_speed",),
-             world=True),
+             ("hydraulic",)),
+        Case(B, "Board(substeps=0)", lambda t: _board(substeps=0), ("substeps",)),
+        Case(B, "Board(dt=nan)", lambda t: _board(dt=float("nan")), ("dt",)),
+        Case(B, "Board(pid_gains=(1, 2))", lambda t: _board(pid_gains=(1, 2)), ("pid_gains",)),
+        Case(B, "Board(max_speed=-1)", lambda t: _board(max_speed=-1.0), ("max_speed",)),
         Case(B, "Board(max_lift_speed=0)", lambda t: _board(max_lift_speed=0.0),
-             ("max_lift_speed",), world=True),
+             ("max_lift_speed",)),
         # ---- env arguments (maze/env.py, maze/render.py)
         Case(E, "gym.make(render_mode='human') without a display",
-             lambda t: _env(render_mode="human").close(), ("display",), world=True,
+             lambda t: _env(render_mode="human").close(), ("display",),
              timeout=15.0),
         Case(E, "gym.make(render_size=(-5, 10))", lambda t: _render(render_size=(-5, 10)),
-             ("render_size",), world=True),
+             ("render_size",)),
         Case(E, "gym.make(goal_tolerance=nan)", lambda t: _step_env(goal_tolerance=float("nan")),
-             ("goal_tolerance",), world=True),
+             ("goal_tolerance",)),
         Case(E, "gym.make(collision_penalty=nan)",
-             lambda t: _step_env(collision_penalty=float("nan")), ("collision_penalty",),
-             world=True),
+             lambda t: _step_env(collision_penalty=float("nan")), ("collision_penalty",)),
         Case(E, "gym.make(success_speed=-1)", lambda t: _step_env(success_speed=-1.0),
-             ("success_speed",), world=True),
-        Case(E, "env.step after close()", lambda t: _closed_env_then("step"), ("closed",),
-             world=True),
-        Case(E, "env.reset after close()", lambda t: _closed_env_then("reset"), ("closed",),
-             world=True),
+             ("success_speed",)),
+        Case(E, "env.step after close()", lambda t: _closed_env_then("step"), ("closed",)),
+        Case(E, "env.reset after close()", lambda t: _closed_env_then("reset"), ("closed",)),
         Case(E, "gym.make(max_tilt_deg=20)", lambda t: _env(max_tilt_deg=20.0),
-             ("max_tilt_deg",), world=True),
-        Case(E, "gym.make(max_steps=0)", lambda t: _env(max_steps=0), ("max_steps",),
-             world=True),
-        Case(E, "gym.make(maze='nope')", lambda t: _env(maze="nope"), ("nope",), world=True),
+             ("max_tilt_deg",)),
+        Case(E, "gym.make(max_steps=0)", lambda t: _env(max_steps=0), ("max_steps",)),
+        Case(E, "gym.make(maze='nope')", lambda t: _env(maze="nope"), ("nope",)),
         Case(E, "reset(options={'start': a wall})",
              lambda t: _env(maze="classic").reset(seed=0, options={
-                 "start": Maze.named("classic").cell_to_world((0, 0))}), ("start", "wall"),
-             world=True),
+                 "start": Maze.named("classic").cell_to_world((0, 0))}), ("start", "wall")),
         Case(E, "reset(options={'start': off the board})",
              lambda t: _env(maze="classic").reset(seed=0, options={"start": (-0.15, -0.14)}),
-             ("start", "outside"), world=True),
+             ("start", "outside")),
         Case(E, "LabyrinthLocal-v0(min_goal_dist > max_goal_dist)",
              lambda t: __import__("gymnasium").make("LabyrinthLocal-v0", maze="open",
                                                     min_goal_dist=0.1, max_goal_dist=0.05),
-             ("min_goal_dist",), world=True),
+             ("min_goal_dist",)),
         # ---- planners (planners/)
         Case(P, "planners.build('convex', m, clearance=None)",
              lambda t: _graph(clearance=None), ("clearance", "None")),
@@ -633,7 +634,7 @@ def summarize(outcomes: list[Outcome]) -> list[dict]:
             "silent": sum(o.kind == "silent" for o in sel),
             "named_pct": 100.0 * named / len(due) if due else math.nan,
             "accepted": sum(o.kind == "accepted" for o in sel),
-            "failing_world": sum(not o.ok for o in sel if o.case.world),
+            "failing": sum(not o.ok for o in sel),
         })
     return rows
 
@@ -642,17 +643,16 @@ def _print(outcomes: list[Outcome], verbose: bool) -> None:
     for o in outcomes:
         if verbose or not o.ok:
             mark = "ok  " if o.ok else o.kind.upper()
-            world = " [world]" if o.case.world else ""
-            print(f"{mark:8s} {o.case.category:13s} {o.case.name}{world}: {o.detail}")
+            print(f"{mark:8s} {o.case.category:13s} {o.case.name}: {o.detail}")
     print()
     head = (f"{'category':14s} {'cases':>5s} {'kills':>5s} {'silent':>6s} {'named':>7s} "
-            f"{'accepted':>8s} {'failing [world]':>15s}")
+            f"{'accepted':>8s} {'failing':>8s}")
     print(head)
     print("-" * len(head))
     for r in summarize(outcomes):
         pct = "-" if math.isnan(r["named_pct"]) else f"{r['named_pct']:.0f} %"
         print(f"{r['category']:14s} {r['cases']:5d} {r['kills']:5d} {r['silent']:6d} "
-              f"{pct:>7s} {r['accepted']:8d} {r['failing_world']:15d}")
+              f"{pct:>7s} {r['accepted']:8d} {r['failing']:8d}")
 
 
 def _warm_up() -> None:
@@ -686,17 +686,15 @@ def main(argv: list[str] | None = None) -> int:
     outcomes = [run_case(c) for c in table]
     _print(outcomes, args.verbose)
     overall = summarize(outcomes)[-1]
-    own = [o for o in outcomes if not o.case.world]
-    print(f"\n{len(outcomes)} cases in {time.perf_counter() - t0:.0f} s; outside the world "
-          f"files: {sum(not o.ok for o in own)} failing of {len(own)}; world-file cases "
-          f"failing: {overall['failing_world']}")
+    print(f"\n{len(outcomes)} cases in {time.perf_counter() - t0:.0f} s; failing: "
+          f"{overall['failing']}")
     targets = [("cases >= 60", overall["cases"] >= 60), ("kills 0", overall["kills"] == 0),
                ("silent 0", overall["silent"] == 0),
                ("named 100 %", overall["named_pct"] == 100.0)]
     print("  ".join(f"{'PASS' if ok else 'MISS'} {name}" for name, ok in targets))
     if args.json:
         Path(args.json).write_text(json.dumps([
-            {"category": o.case.category, "name": o.case.name, "world": o.case.world,
+            {"category": o.case.category, "name": o.case.name,
              "kind": o.kind, "ok": o.ok, "detail": o.detail, "seconds": round(o.seconds, 2)}
             for o in outcomes], indent=2) + "\n")
     return 0

@@ -154,7 +154,10 @@ class LabyrinthEnv(gym.Env):
                              f"{render_size!r}") from None
         if len(size) != 2:
             raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
-        self.render_size = check_size(*size)
+        try:
+            self.render_size = check_size(*size)
+        except ValueError as exc:
+            raise ValueError(f"render_size={tuple(size)!r}: {exc}") from None
         if board_kwargs is not None and not isinstance(board_kwargs, dict):
             raise ValueError(f"board_kwargs must be a dict, got {board_kwargs!r}")
         self.max_tilt = float(np.deg2rad(max_tilt_deg))

@@ -481,7 +481,7 @@ class Maze:
             k = unknown[0]
             raise LayoutError(f"{source}, line {lines.get(str(k), '?')}: unknown field {k!r}; "
                               f"a board has {', '.join(known)}")
-        if "size" not in data:
+        if data.get("size") is None:
             raise LayoutError(f"{source}: the field 'size' (playing area, [width, height]) is "
                               f"missing")
         units = data.get("units", "m")

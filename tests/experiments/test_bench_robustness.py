@@ -2,8 +2,7 @@
 passes silently, and every error names its problem.
 
 The whole table runs once, in a subprocess of its own (which forks a process per case), and each
-case is a test here. Cases of the world files (maze/layout.py, board.py, env.py, render.py) are
-expected to fail until those files check their inputs; they are xfail, not strict.
+case is a test here.
 """
 
 from __future__ import annotations
@@ -19,7 +18,6 @@ from experiments.bench_robustness import CATEGORIES, cases
 
 REPO = Path(__file__).resolve().parents[2]
 TABLE = cases()
-WORLD = "checked by the world files (maze/layout, board, env, render), not yet"
 
 
 @pytest.fixture(scope="module")
@@ -37,14 +35,11 @@ def test_the_table_covers_every_category_with_enough_cases():
     assert len(TABLE) >= 60
     assert {c.category for c in TABLE} == set(CATEGORIES)
     assert len({c.name for c in TABLE}) == len(TABLE)  # names identify the cases
-    own = [c for c in TABLE if not c.world]
-    assert len(own) >= 40 and {c.category for c in own} >= {"planners", "controllers",
-                                                            "checkpoints", "CLI overrides"}
+    per_category = {cat: sum(c.category == cat for c in TABLE) for cat in CATEGORIES}
+    assert min(per_category.values()) >= 5, per_category
 
 
-@pytest.mark.parametrize("case", [
-    pytest.param(c, id=c.name, marks=[pytest.mark.xfail(strict=False, reason=WORLD)]
-                 if c.world else []) for c in TABLE])
+@pytest.mark.parametrize("case", [pytest.param(c, id=c.name) for c in TABLE])
 def test_case_neither_kills_nor_passes_silently_and_names_its_problem(outcomes, case):
     got = outcomes[case.name]
     assert got["kind"] != "kill", got["detail"]

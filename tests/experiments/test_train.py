@@ -226,14 +226,18 @@ def test_a_resume_with_its_budget_spent_says_so_and_still_evaluates(compose_cfg,
 def test_a_resume_whose_best_checkpoint_is_gone_is_refused(compose_cfg, tmp_path):
     from rl import CheckpointError
 
-    # Seed 0: epochs 0 %, 50 %, 0 %: the best is epoch 2, not the last one.
-    run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=3"]), tmp_path / "run")
-    ckpt = tmp_path / "run" / "checkpoints"
-    history = DDPG.read_checkpoint(ckpt / "last.pt")["extra"]["success_history"]
+    # A run whose best epoch is not its last (the first seed that gives one).
+    for seed in range(8):
+        run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=3", f"seed={seed}"]),
+                     tmp_path / f"run{seed}")
+        ckpt = tmp_path / f"run{seed}" / "checkpoints"
+        history = DDPG.read_checkpoint(ckpt / "last.pt")["extra"]["success_history"]
+        if history[-1] < max(history):
+            break
     assert history[-1] < max(history)
     (ckpt / "best.pt").unlink()
     with pytest.raises(CheckpointError, match="best.pt.*is missing"):
-        run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=4",
+        run_training(compose_cfg("train", [*TINY, "task.budget.n_epochs=4", f"seed={seed}",
                                            f"resume={ckpt / 'last.pt'}"]), tmp_path / "r")
 
 
