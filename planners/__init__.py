@@ -4,9 +4,10 @@ Planners are pure functions of a layout (no physics, no drawing, no printing)::
 
     import planners
     planners.available()                       # ['astar', 'attraction', 'convex', ...]
-    g = planners.build("convex", maze, clearance=0.00735, seed=0)
+    g = planners.build("convex", maze, clearance=0.00735, hole_clearance=0.001, seed=0)
     path = g.plan(start_xy, goal_xy)           # (K, 2) world metres; raises planners.NoPath
     planners.evaluate(g, maze)                 # dict of graph-quality metrics
+    prof = planners.speed_profile(path, max_accel=0.6, max_speed=0.4)   # speeds along it
 
 Every planner is registered as ``fn(cspace, rng, **params) -> WaypointGraph`` together with the
 ranges its parameters accept; :func:`build` checks names and values before building.
@@ -15,6 +16,7 @@ ranges its parameters accept; :func:`build` checks names and values before build
 from __future__ import annotations
 
 import inspect
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,15 +25,21 @@ import numpy as np
 
 from maze.layout import Maze
 from planners.astar import build_astar
-from planners.cspace import DEFAULT_CLEARANCE, CSpace
+from planners.course import CourseViolation, build_course, check_course
+from planners.cspace import DEFAULT_CLEARANCE, DEFAULT_HOLE_CLEARANCE, CSpace
 from planners.curiosity import build_curiosity
 from planners.evaluate import evaluate
 from planners.graph import NoPath, WaypointGraph
+from planners.profile import SpeedProfile, max_accel_for_tilt, speed_profile
 from planners.quadtree import build_quadtree
 from planners.regions import build_attraction, build_regions
 from planners.sampling import build_prm, build_rrt
 
-__all__ = ["CSpace", "NoPath", "WaypointGraph", "available", "build", "evaluate", "register"]
+logger = logging.getLogger(__name__)
+
+__all__ = ["DEFAULT_CLEARANCE", "DEFAULT_HOLE_CLEARANCE", "CSpace", "CourseViolation", "NoPath",
+           "SpeedProfile", "WaypointGraph", "available", "build", "check_course", "evaluate",
+           "max_accel_for_tilt", "register", "speed_profile"]
 
 
 @dataclass(frozen=True)
@@ -61,12 +69,19 @@ register("astar", build_astar)
 register("convex", build_regions, fixed={"grower": "rectangle", "name": "convex"})
 register("floodfill", build_regions, fixed={"grower": "flood", "name": "floodfill"})
 register("los", build_regions, fixed={"grower": "los", "name": "los"})
-register("attraction", build_attraction, {"blur_cells": (0.1, 10.0), "top": (0.01, 1.0)})
+register("attraction", build_attraction, {"blur": (1e-4, 1.0), "top": (0.01, 1.0)})
 register("curiosity", build_curiosity,
-         {"fovea_cells": (1.0, 50.0), "merge": (0.0, 1.0), "min_pocket_px": (1, 10_000)})
-register("prm", build_prm, {"samples": (2, 200_000), "k": (1, 100), "radius_cells": (0.0, 100.0)})
-register("rrt", build_rrt, {"iterations": (1, 200_000), "step_cells": (0.1, 100.0)})
-register("quadtree", build_quadtree, {"min_px": (1, 64)})
+         {"fovea": (1e-3, 2.0), "merge": (0.0, 1.0), "min_pocket": (0.0, 1e-2)})
+register("prm", build_prm, {"samples": (2, 200_000), "k": (1, 100), "radius": (0.0, 2.0)})
+register("rrt", build_rrt, {"iterations": (1, 200_000), "step": (1e-4, 2.0)})
+register("quadtree", build_quadtree, {"min_size": (0.0, 1.0)})
+register("course", build_course)
+
+# Parameters that were counted in grid cells (or pixels) and are now metres: the old name is
+# refused with the new one, so that a config written for 2 cm cells cannot silently change
+# meaning on a 1 mm grid or a metric board.
+RENAMED = {"blur_cells": "blur", "fovea_cells": "fovea", "radius_cells": "radius",
+           "step_cells": "step", "min_pocket_px": "min_pocket", "min_px": "min_size"}
 
 
 def available() -> list[str]:
@@ -87,26 +102,46 @@ def _entry(name: str) -> _Entry:
     return _REGISTRY[name]
 
 
-def build(name: str, maze: Maze, clearance: float = DEFAULT_CLEARANCE, seed: int | None = 0,
-          rng: np.random.Generator | None = None, px_per_cell: int = 10,
-          **params) -> WaypointGraph:
+def build(name: str, maze: Maze, clearance: float | None = None,
+          hole_clearance: float | None = None, seed: int | None = 0,
+          rng: np.random.Generator | None = None, res: float | None = None,
+          cspace: CSpace | None = None, **params) -> WaypointGraph:
     """Build planner ``name``'s waypoint graph of ``maze``.
 
     Args:
         name: one of :func:`available`.
-        maze: the layout.
-        clearance: metres the ball centre keeps from walls and holes.
+        maze: the layout (grid or metric board).
+        clearance: metres the ball centre keeps from walls and the board's frame; None for the
+            steel ball's radius + 1 mm (:func:`maze.geometry.default_clearance`).
+        hole_clearance: metres the ball centre keeps outside every hole's edge; None for
+            :data:`maze.geometry.DEFAULT_HOLE_CLEARANCE` (1 mm).
         seed: seed of the planner's generator (used unless ``rng`` is given).
         rng: an explicit generator.
-        px_per_cell: C-space raster resolution (pixels per maze cell).
-        **params: the planner's parameters (see :func:`params_of`).
+        res: pixel edge of the working raster, metres; None derives it from the clearances and
+            the layout (:func:`planners.cspace.resolution`).
+        cspace: a C-space of ``maze`` built before (its clearances are used; to share it).
+        **params: the planner's parameters (see :func:`params_of`), lengths in metres.
+
+    Every node keeps both clearances and every edge is checked with the exact engine (edges the
+    engine refuses are removed and counted in ``stats["edges_removed"]``); :meth:`WaypointGraph.
+    plan` checks the paths it returns again.
 
     Raises:
-        ValueError: unknown planner (listing the known ones), unknown parameter or a value
-            out of range (naming it).
+        ValueError: unknown planner (listing the known ones), unknown parameter, a value out of
+            range, a parameter renamed to metres (naming the new one), or clearances that are
+            negative, NaN or leave no free space (naming the value).
     """
     entry = _entry(name)
     known = params_of(name)
+    if "px_per_cell" in params:
+        raise ValueError("px_per_cell is gone: the working raster's resolution follows the "
+                         "clearances and the layout; pass res=<metres> to force one")
+    renamed = sorted(k for k in params if k in RENAMED)
+    if renamed:
+        k = renamed[0]
+        raise ValueError(f"planner {name!r}: {k} counted grid cells or pixels; give "
+                         f"{RENAMED[k]}=<metres> instead (2 cm cells: {k}=1.5 is "
+                         f"{RENAMED[k]}=0.03)")
     unknown = sorted(set(params) - set(known))
     if unknown:
         raise ValueError(f"planner {name!r} has no parameter(s) {unknown}; it takes: "
@@ -120,8 +155,37 @@ def build(name: str, maze: Maze, clearance: float = DEFAULT_CLEARANCE, seed: int
                                  f"[{lo}, {hi}]")
     gen = rng if rng is not None else np.random.default_rng(seed)
     t0 = time.perf_counter()
-    cspace = CSpace(maze, clearance, px_per_cell)
+    if cspace is None:
+        cspace = CSpace(maze, clearance, hole_clearance, res)
+    elif cspace.maze is not maze:
+        raise ValueError(f"cspace was built on {cspace.maze.name!r}, not on {maze.name!r}")
+    t_cs = time.perf_counter() - t0
     graph = entry.fn(cspace, gen, **entry.fixed, **params)
+    _check_graph(graph)
     graph.stats["build_time_s"] = time.perf_counter() - t0
+    graph.stats["cspace_time_s"] = t_cs
+    graph.stats["res_m"] = cspace.res
     graph.stats["params"] = {**known, **params}
     return graph
+
+
+def _check_graph(graph: WaypointGraph) -> None:
+    """Every node keeps the clearances (exact); every edge is checked with the exact engine
+    unless its planner checked it already or built it between 8-neighbouring free pixels (clear
+    by construction, see :mod:`planners.cspace`); refused edges are removed."""
+    cs = graph.cspace
+    if len(graph.nodes):
+        bad = ~cs.is_free(graph.nodes)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise RuntimeError(f"{graph.name}: node {i} at {tuple(graph.nodes[i])} does not keep "
+                               f"the clearances ({int(bad.sum())} such nodes)")
+    if graph.stats.get("edges_checked") or not len(graph.edges):
+        return
+    e = graph.edges
+    ok = cs.line_of_sight(graph.nodes[e[:, 0]], graph.nodes[e[:, 1]])
+    if not ok.all():
+        logger.warning("%s graph: %d of %d edges refused by the exact engine were removed",
+                       graph.name, int((~ok).sum()), len(ok))
+        graph.edges = e[ok]
+        graph.stats["edges_removed"] = int((~ok).sum())

@@ -1,90 +1,338 @@
-"""Configuration space of the ball: the free floor eroded by the ball's clearance.
+"""Configuration space of the ball: where its centre may be, judged exactly on the board.
 
-Every planner works on one :class:`CSpace`: a fine raster of the board (default 10 pixels per
-2 cm cell, i.e. 2 mm pixels) whose free pixels are the places the ball *centre* may occupy
-without touching a wall or a hole. Waypoints are put on free pixels and edges are accepted only
-when the straight segment between them stays on free pixels (line of sight with clearance, the
-notion of reference, section 4.1.4 "Line-Of-Sight", applied to the ball rather than a point).
+Every planner works on one :class:`CSpace`. Two clearances define it (README, "Clearances"):
+``clearance`` is what the ball centre keeps from walls and the board's frame (the steel ball's
+radius + 1 mm by default), ``hole_clearance`` what it keeps *outside* every hole's edge (1 mm by
+default): a ball touches a wall once its centre comes within its radius, but falls into a hole
+only once its centre is over it.
 
-A pixel is free when the distance from its centre to the nearest obstacle pixel, minus half a
-pixel (centre to edge), is at least the clearance. By default the distance is the chessboard
-(Chebyshev) one: obstacles grow by a square, which is exact for square pixels, never lets the
-ball closer than ``clearance`` to a wall (Euclidean distance >= Chebyshev distance), and keeps the
-C-space rectilinear like the block maze, so the rectangles of algorithm 2 tile it without slivers
-around wall corners. ``metric="disc"`` uses the Euclidean distance instead (the exact C-space of
-a round ball, optimistic by at most 0.21 pixel next to a wall corner, which the default 1 mm
-margin absorbs). Segments are sampled every half pixel; the margin also covers that.
+Two layers, one truth:
+
+- **The exact engine** (:class:`maze.geometry.Geometry`): rectangles and discs, exact distances,
+  and the one line-of-sight test of the project (:meth:`CSpace.line_of_sight` calls
+  ``Geometry.segment_clear``; the env and the plan follower ask the same engine). Every returned
+  path is checked with it.
+- **A working raster** for the image-based planners (regions, blur, labels, fovea, quadtree). Its
+  pixel edge ``res`` follows from the clearances and the layout, not from grid cells
+  (:func:`resolution`): fine enough that every open neck of the C-space (the narrowest place
+  between two obstacles, found exactly from the geometry) keeps a 4-connected chain of free
+  pixels, never coarser than a third of the curvature radius of the C-space's rounded
+  boundaries. A pixel is free when its centre keeps the clearances, judged exactly, plus a
+  small margin near the rounded parts of the C-space's boundary (:func:`fit_pixels`,
+  :func:`curvature_margin`: about ``res^2 / clearance``, 0.015 mm at 6.35 mm and 0.3 mm pixels):
+  then every point of a 2 x 2 block of free pixels, and every segment between 8-neighbouring
+  free pixels, keeps the clearances exactly, so a raster path is an exact path.
 """
 
 from __future__ import annotations
 
-import cv2
+import logging
+import math
+
 import numpy as np
 
+from maze.geometry import DEFAULT_HOLE_CLEARANCE, EPS, Raster, default_clearance
 from maze.layout import Maze
 
-DEFAULT_CLEARANCE = 0.00735  # metres: steel ball radius 6.35 mm + 1 mm margin
-DEFAULT_PX_PER_CELL = 10
-_STEP_PX = 0.5  # line-of-sight sampling step along a segment, pixels
+logger = logging.getLogger(__name__)
+
+DEFAULT_CLEARANCE = default_clearance()  # metres: kept for older imports (7.35 mm)
+MAX_PIXELS = 30_000_000  # working raster budget (bool and int32 arrays: about 0.2 GB)
+MIN_NECK = 0.0002  # m: necks narrower than this (0.1 mm a side) are not refined for
+NECK_FACTOR = 1.5  # a neck keeps at least this many pixels across (a band at any angle)
+CURVE_SHARE = 1.0 / 3.0  # res <= this share of the smallest curvature radius of the C-space
+MIN_SIDE_PX = 48  # the raster has at least this many pixels across the board's short side
+
+
+def check_clearances(clearance, hole_clearance) -> tuple[float, float]:
+    """Validate the two clearances (metres).
+
+    Raises:
+        ValueError: naming the value when it is not a finite non-negative number.
+    """
+    out = []
+    for what, v in (("clearance", clearance), ("hole_clearance", hole_clearance)):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} must be a number of metres, got {v!r}") from None
+        if not math.isfinite(f) or f < 0:
+            raise ValueError(f"{what} must be a non-negative number of metres, got {v!r}")
+        out.append(f)
+    return out[0], out[1]
+
+
+def curvature_margin(res: float, radius: float) -> float:
+    """Extra clearance a pixel centre keeps so that its neighbourhood keeps the true one, metres.
+
+    A point ``x`` inside a square of side ``res`` whose four corners are at least ``R + margin``
+    from the centre ``y`` of a disc of radius ``R`` (a C-space obstacle's rounded boundary is
+    such a disc: a wall grown by ``clearance``, a hole grown by ``hole_clearance``; a flat side
+    is the limit ``R -> inf``) lies outside the disc: one corner ``z`` has
+    ``(z - x) . (x - y) <= 0``, so ``|z - y|^2 <= |x - y|^2 + 2 res^2``. Hence
+    ``margin = sqrt(R^2 + 2 res^2) - R`` (about ``res^2 / R``; ``sqrt(2) res`` for ``R = 0``).
+
+    Args:
+        res: pixel edge, metres.
+        radius: the smallest curvature radius of the obstacles' grown boundaries, metres.
+    """
+    return math.sqrt(radius * radius + 2.0 * res * res) - radius
+
+
+def _obstacles(geometry, clearance: float, hole_clearance: float):
+    """Shapely geometries of every obstacle (walls, frame, pits, disc centres) and how far the
+    ball centre keeps from each, metres."""
+    import shapely
+
+    g = geometry
+    frame = g.frame(max(g.size))
+    parts = [(g.walls, clearance), (frame, clearance), (g.pits, hole_clearance)]
+    geoms, grow, kind = [], [], []
+    for k, (boxes, c) in enumerate(parts):
+        if len(boxes):
+            geoms.append(shapely.box(*np.asarray(boxes).T))
+            grow.append(np.full(len(boxes), c))
+            kind.append(np.full(len(boxes), k))
+    if len(g.holes):
+        geoms.append(shapely.points(g.holes[:, :2]))
+        grow.append(g.holes[:, 2] + hole_clearance)
+        kind.append(np.full(len(g.holes), 3))
+    return np.concatenate(geoms), np.concatenate(grow), np.concatenate(kind)
+
+
+def necks(geometry, clearance: float, hole_clearance: float, widest: float) -> dict:
+    """The open necks of the C-space: pairs of obstacles whose clearance zones leave a gap of at
+    most ``widest`` metres between them, where the gap's middle keeps both clearances exactly.
+
+    Returns:
+        dict of arrays: ``width`` ``(P,)`` metres (the gap the ball centre has there), ``point``
+        ``(P, 2)`` the middle of the gap, ``pair`` ``(P, 2)`` obstacle indices (walls, frame
+        sides, pits, then holes).
+    """
+    import shapely
+
+    geoms, grow, _ = _obstacles(geometry, clearance, hole_clearance)
+    empty = {"width": np.zeros(0), "point": np.zeros((0, 2)), "pair": np.zeros((0, 2), int)}
+    if len(geoms) < 2:
+        return empty
+    tree = shapely.STRtree(geoms)
+    reach = grow + grow.max() + widest
+    i, j = tree.query(geoms, predicate="dwithin", distance=reach)
+    keep = i < j
+    i, j = i[keep], j[keep]
+    if not len(i):
+        return empty
+    d = shapely.distance(geoms[i], geoms[j])
+    gap = d - grow[i] - grow[j]
+    sel = (gap > 0) & (gap <= widest)
+    i, j, d, gap = i[sel], j[sel], d[sel], gap[sel]
+    if not len(i):
+        return empty
+    line = shapely.get_coordinates(shapely.shortest_line(geoms[i], geoms[j])).reshape(-1, 2, 2)
+    u = (line[:, 1] - line[:, 0]) / d[:, None]
+    mid = line[:, 0] + u * (grow[i] + gap / 2.0)[:, None]
+    ok = geometry.fits(mid, clearance, hole_clearance)
+    return {"width": gap[ok], "point": mid[ok], "pair": np.stack([i[ok], j[ok]], axis=1)}
+
+
+def _curve_radius(geometry, clearance: float, hole_clearance: float) -> float:
+    """The smallest curvature radius of the C-space's rounded boundaries (walls' grown corners,
+    grown discs), metres; square holes' corners are left out (their margins stay local)."""
+    r = [clearance] if len(geometry.walls) else []
+    if len(geometry.holes):
+        r.append(float(geometry.holes[:, 2].min()) + hole_clearance)
+    return min(r) if r else math.inf
+
+
+def margins(res: float, geometry, clearance: float, hole_clearance: float
+            ) -> tuple[float, float]:
+    """``(wall_margin, hole_margin)``: the largest :func:`curvature_margin` of the walls' corners
+    and of the holes (discs and the corners of square holes), metres."""
+    mw = curvature_margin(res, clearance) if len(geometry.walls) else 0.0
+    mh = 0.0
+    if len(geometry.holes):
+        mh = curvature_margin(res, float(geometry.holes[:, 2].min()) + hole_clearance)
+    if len(geometry.pits):
+        mh = max(mh, curvature_margin(res, hole_clearance))
+    return mw, mh
+
+
+def fit_pixels(geometry, raster: Raster, clearance: float, hole_clearance: float
+               ) -> np.ndarray:
+    """``raster.shape`` bool: pixels free on the working surface.
+
+    A pixel is free when its centre keeps the clearances exactly and, near a rounded part of
+    the C-space's boundary (a wall's or square hole's grown corner, within ``sqrt(2) res`` of
+    the corner's quadrant; a grown disc), :func:`curvature_margin` more. Flat sides and the
+    frame need no margin (the half-plane argument of :func:`curvature_margin` with
+    ``R -> inf``). Then every point of a 2 x 2 block of free pixels, and every segment between
+    8-neighbouring free pixels, keeps the clearances exactly.
+    """
+    g = geometry
+    res = raster.res
+    rows, cols = raster.shape
+    hw, hh = g.half
+    x = raster.x0 + (np.arange(cols) + 0.5) * res
+    y = raster.y0 - (np.arange(rows) + 0.5) * res
+    ok = (np.abs(y)[:, None] <= hh - clearance + EPS) & (np.abs(x)[None, :] <= hw - clearance
+                                                         + EPS)
+    side = math.sqrt(2.0) * res
+    for boxes, c, pit in ((g.walls, clearance, False), (g.pits, hole_clearance, True)):
+        m = curvature_margin(res, c)
+        reach = c + m
+        for x0, y0, x1, y1 in boxes:
+            r0, r1, c0, c1 = raster.window((x0 - reach, y0 - reach), (x1 + reach, y1 + reach))
+            if r0 >= r1 or c0 >= c1:
+                continue
+            ex = np.maximum(x0 - x[c0:c1], x[c0:c1] - x1)  # signed: > 0 outside the box in x
+            ey = np.maximum(y0 - y[r0:r1], y[r0:r1] - y1)
+            dx, dy = np.maximum(ex, 0.0), np.maximum(ey, 0.0)
+            d = np.hypot(dy[:, None], dx[None, :])
+            blocked = d < c - EPS
+            if pit:  # a square hole blocks its own interior even with no clearance
+                blocked |= (ex[None, :] < 0) & (ey[:, None] < 0)
+            corner = (ex[None, :] > -side) & (ey[:, None] > -side)
+            blocked |= corner & (np.hypot(ey[:, None], ex[None, :]) < reach)
+            ok[r0:r1, c0:c1] &= ~blocked
+    for hx, hy, hr in g.holes:
+        big = hr + hole_clearance
+        reach = big + curvature_margin(res, big)
+        r0, r1, c0, c1 = raster.window((hx - reach, hy - reach), (hx + reach, hy + reach))
+        if r0 >= r1 or c0 >= c1:
+            continue
+        d = np.hypot(y[r0:r1, None] - hy, x[None, c0:c1] - hx)
+        ok[r0:r1, c0:c1] &= ~((d < hr) | (d < reach))
+    return ok
+
+
+def resolution(geometry, clearance: float, hole_clearance: float,
+               max_pixels: int = MAX_PIXELS) -> tuple[float, dict]:
+    """The working raster's pixel edge for a layout and its clearances, metres.
+
+    The coarsest edge such that (1) it is at most :data:`CURVE_SHARE` of the smallest curvature
+    radius of the C-space (at least 1 mm) and the board's short side over :data:`MIN_SIDE_PX`,
+    and (2) every open neck of width ``w`` (:func:`necks`, ``w >= MIN_NECK``) keeps
+    ``w - 2 margin >= NECK_FACTOR res``. A raster over ``max_pixels`` is coarsened to the
+    budget (a warning names the necks it may close).
+
+    Returns:
+        ``(res, info)``; ``info`` holds ``narrowest_neck`` (m, or None) and ``necks`` (count).
+    """
+    w, h = geometry.size
+    curve = _curve_radius(geometry, clearance, hole_clearance)
+    cap = min(max(curve, 0.001) * CURVE_SHARE, min(w, h) / MIN_SIDE_PX)
+
+    def margin(res: float) -> float:
+        return max(margins(res, geometry, clearance, hole_clearance))
+
+    widest = NECK_FACTOR * cap + 2.0 * margin(cap)
+    found = necks(geometry, clearance, hole_clearance, widest)
+    width = found["width"][found["width"] >= MIN_NECK]
+    res = cap
+    narrow = float(width.min()) if len(width) else None
+    if narrow is not None:
+        lo, hi = 0.0, cap  # the largest res with narrow - 2 margin(res) >= NECK_FACTOR res
+        for _ in range(50):
+            mid = (lo + hi) / 2.0
+            lo, hi = (mid, hi) if narrow - 2.0 * margin(mid) >= NECK_FACTOR * mid else (lo, mid)
+        res = min(res, max(lo, 1e-6))
+    floor = math.sqrt(w * h / float(max_pixels))
+    if res < floor:
+        logger.warning(
+            "a %.3f mm neck needs %.4f mm pixels, over the %d-pixel budget: using %.4f mm, "
+            "necks narrower than about %.3f mm may close", narrow * 1e3, res * 1e3, max_pixels,
+            floor * 1e3, (NECK_FACTOR * floor + 2 * margin(floor)) * 1e3)
+        res = floor
+    return res, {"narrowest_neck": narrow, "necks": int(len(width))}
 
 
 class CSpace:
-    """The free space of the ball centre on a fine raster of a maze.
+    """The free space of the ball centre: exact queries and a working raster.
 
     Args:
-        maze: the layout.
-        clearance: metres the ball centre keeps from walls and holes (>= 0).
-        px_per_cell: raster pixels per maze cell (>= 2).
-        metric: ``"square"`` (obstacles grown by a square of half-side ``clearance``: the
-            C-space stays rectilinear like the block maze, and is a subset of the exact one) or
-            ``"disc"`` (grown by a disc: the exact C-space of a round ball).
+        maze: the layout (grid or metric board).
+        clearance: metres the ball centre keeps from walls and the frame; None for the steel
+            ball's radius + 1 mm (:func:`maze.geometry.default_clearance`).
+        hole_clearance: metres the ball centre keeps outside every hole's edge; None for 1 mm.
+        res: pixel edge of the working raster, metres; None derives it (:func:`resolution`).
+        max_pixels: budget of the working raster.
+
+    Raises:
+        ValueError: a clearance negative or NaN, or leaving no free space (naming the value and
+            what it leaves).
 
     Attributes:
-        maze: the layout.
-        clearance: metres.
-        metric: ``"square"`` or ``"disc"``.
-        px_per_cell: pixels per cell.
-        px: pixel edge, metres.
-        shape: ``(Hp, Wp)`` raster shape.
-        free_px: ``(Hp, Wp)`` bool, True where the ball centre may be.
-        dist_px: ``(Hp, Wp)`` float32, distance from each pixel centre to the nearest obstacle
-            edge, pixels (0 on obstacles).
+        maze, geometry: the layout and its exact geometry.
+        clearance, hole_clearance: metres.
+        res: pixel edge, metres (``px`` is the same).
+        raster: the :class:`maze.geometry.Raster` of the working surface.
+        shape: ``(Hp, Wp)``.
+        margin: ``(wall, hole)`` extra clearance of the free pixels, metres.
+        free_px: ``(Hp, Wp)`` bool, pixels whose centre keeps the clearances plus the margins.
         labels: ``(Hp, Wp)`` int32 4-connected component of each free pixel (0 = not free).
         n_components: number of free components.
+        info: how ``res`` was chosen (``narrowest_neck``, ``necks``).
     """
 
-    def __init__(
-        self, maze: Maze, clearance: float = DEFAULT_CLEARANCE,
-        px_per_cell: int = DEFAULT_PX_PER_CELL, metric: str = "square",
-    ) -> None:
-        if not np.isfinite(clearance) or clearance < 0:
-            raise ValueError(f"clearance must be a non-negative number of metres, got {clearance}")
-        if int(px_per_cell) != px_per_cell or px_per_cell < 2:
-            raise ValueError(f"px_per_cell must be an integer >= 2, got {px_per_cell}")
-        if metric not in ("square", "disc"):
-            raise ValueError(f"metric must be 'square' or 'disc', got {metric!r}")
+    def __init__(self, maze: Maze, clearance: float | None = None,
+                 hole_clearance: float | None = None, res: float | None = None,
+                 max_pixels: int = MAX_PIXELS) -> None:
+        import cv2
+
+        if clearance is None:
+            clearance = DEFAULT_CLEARANCE
+        if hole_clearance is None:
+            hole_clearance = DEFAULT_HOLE_CLEARANCE
+        self.clearance, self.hole_clearance = check_clearances(clearance, hole_clearance)
         self.maze = maze
-        self.metric = metric
-        self.clearance = float(clearance)
-        self.px_per_cell = int(px_per_cell)
-        self.px = maze.cell_size / self.px_per_cell
-        floor = maze.raster(self.px_per_cell) == 255
-        # Pad by one obstacle pixel so the board's edge counts as a wall even without a border.
-        padded = np.pad(floor, 1, constant_values=False).astype(np.uint8)
-        kind = cv2.DIST_C if metric == "square" else cv2.DIST_L2
-        dist = cv2.distanceTransform(padded, kind, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-        self.dist_px = np.where(floor, dist - 0.5, 0.0).astype(np.float32)
-        self.free_px = floor & (self.dist_px >= self.clearance / self.px)
-        self.shape = self.free_px.shape
+        self.geometry = g = maze.geometry
+        c, hc = self.clearance, self.hole_clearance
+        if res is None:
+            res, self.info = resolution(g, c, hc, max_pixels)
+        else:
+            if not (math.isfinite(float(res)) and float(res) > 0):
+                raise ValueError(f"res must be a positive number of metres, got {res!r}")
+            self.info = {"narrowest_neck": None, "necks": 0}
+        self.res = float(res)
+        self.raster = Raster.over(g.size, self.res)
+        self.shape = self.raster.shape
+        self.margin = margins(self.res, g, c, hc)
+        self.free_px = fit_pixels(g, self.raster, c, hc)
         n, labels = cv2.connectedComponents(self.free_px.astype(np.uint8), connectivity=4)
         self.labels = labels.astype(np.int32)
         self.n_components = int(n) - 1
         if self.n_components == 0:
-            raise ValueError(
-                f"layout {maze.name!r} leaves no room for a ball centre with clearance "
-                f"{clearance * 1000:.2f} mm"
-            )
+            self._no_room()
         self._nearest: np.ndarray | None = None
+
+    def _no_room(self) -> None:
+        g, c, hc = self.geometry, self.clearance, self.hole_clearance
+        where = f"layout {self.maze.name!r}"
+        hw, hh = g.half
+        if c >= min(hw, hh):
+            raise ValueError(f"clearance={c!r} m leaves no free space on {where}: the board is "
+                             f"{2 * hw * 1000:g} x {2 * hh * 1000:g} mm")
+        region = g.free_region(c, hc)
+        if region.is_empty:
+            wall_only = g.free_region(c, 0.0)
+            what = (f"hole_clearance={hc!r} m closes what the walls leave" if not
+                    wall_only.is_empty else f"clearance={c!r} m from walls leaves no room")
+            raise ValueError(f"clearance={c!r} m and hole_clearance={hc!r} m leave no free space "
+                             f"on {where} ({what})")
+        raise ValueError(
+            f"clearance={c!r} m and hole_clearance={hc!r} m leave only slivers on {where} "
+            f"({region.area * 1e6:.3g} mm^2, narrower than the {self.res * 1000:.3g} mm raster)")
+
+    # ------------------------------------------------------------------ old names
+    @property
+    def px(self) -> float:
+        """Pixel edge of the working raster, metres (same as :attr:`res`)."""
+        return self.res
+
+    @property
+    def px_per_cell(self) -> float:
+        """Pixels per grid cell (for pictures of grid layouts; planners use metres)."""
+        return self.maze.cell_size / self.res
 
     # ------------------------------------------------------------------ transforms
     def to_px(self, xy) -> np.ndarray:
@@ -92,53 +340,113 @@ class CSpace:
 
         Pixel ``(i, j)`` covers ``[i, i + 1) x [j, j + 1)``; its centre is ``(i + 0.5, j + 0.5)``.
         """
-        xy = np.asarray(xy, dtype=float)
-        hp, wp = self.shape
-        col = xy[..., 0] / self.px + wp / 2.0
-        row = hp / 2.0 - xy[..., 1] / self.px
-        return np.stack([row, col], axis=-1)
+        return self.raster.to_px(xy)
 
     def to_world(self, rc) -> np.ndarray:
         """Continuous raster ``(..., 2)`` (row, col) -> world ``(..., 2)`` metres."""
-        rc = np.asarray(rc, dtype=float)
-        hp, wp = self.shape
-        return np.stack([(rc[..., 1] - wp / 2.0) * self.px, (hp / 2.0 - rc[..., 0]) * self.px],
-                        axis=-1)
+        return self.raster.to_world(rc)
 
     def px_centre(self, ij) -> np.ndarray:
         """World centre(s) of integer pixel(s) ``(..., 2)`` (row, col)."""
-        return self.to_world(np.asarray(ij, dtype=float) + 0.5)
+        return self.raster.centre(ij)
 
     def pixel_of(self, xy) -> np.ndarray:
         """Integer pixel(s) ``(..., 2)`` containing world point(s); may lie off the raster."""
-        return np.floor(self.to_px(xy)).astype(int)
+        return self.raster.pixel_of(xy)
 
-    # ------------------------------------------------------------------ queries
     def on_raster(self, ij) -> np.ndarray:
         """Whether integer pixel(s) ``(..., 2)`` lie on the raster."""
-        ij = np.asarray(ij)
-        return (ij[..., 0] >= 0) & (ij[..., 0] < self.shape[0]) & (ij[..., 1] >= 0) & (
-            ij[..., 1] < self.shape[1])
+        return self.raster.on_raster(ij)
 
+    def metres_to_px(self, metres: float) -> float:
+        """A length in pixels of the working raster."""
+        return float(metres) / self.res
+
+    # ------------------------------------------------------------------ exact queries
     def is_free(self, xy) -> np.ndarray | bool:
-        """Whether world point(s) ``(..., 2)`` lie on a free pixel; off the board is not free."""
+        """Whether a ball centre at world point(s) ``(..., 2)`` keeps both clearances (exact)."""
         xy = np.asarray(xy, dtype=float)
-        ij = self.pixel_of(xy.reshape(-1, 2))
-        ok = self.on_raster(ij)
-        out = np.zeros(len(ij), dtype=bool)
-        out[ok] = self.free_px[ij[ok, 0], ij[ok, 1]]
-        return bool(out[0]) if xy.ndim == 1 else out.reshape(xy.shape[:-1])
+        ok = self.geometry.fits(xy, self.clearance, self.hole_clearance)
+        return bool(ok) if xy.ndim == 1 else ok
 
+    def line_of_sight(self, a, b) -> np.ndarray | bool:
+        """Whether the ball centre can travel straight from ``a`` to ``b`` keeping both
+        clearances: the project's one exact engine (``Geometry.segment_clear``).
+
+        Args:
+            a: ``(2,)`` or ``(N, 2)`` world start points, metres.
+            b: ``(2,)`` or ``(N, 2)`` world end points (broadcast against ``a``).
+
+        Returns:
+            bool, or ``(N,)`` bool array.
+        """
+        return self.geometry.segment_clear(a, b, self.clearance, self.hole_clearance)
+
+    def clearances_of(self, a, b) -> tuple[np.ndarray, np.ndarray]:
+        """Exact smallest distances of segments ``a -> b`` ``(N, 2)`` to walls or the frame and
+        to the holes' edges, metres (``inf`` where there are none): what a path keeps."""
+        import shapely
+
+        from maze.geometry import point_segment_distance
+
+        g = self.geometry
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        a, b = np.broadcast_arrays(a, b)
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        hw, hh = g.half
+        edge = np.minimum(np.minimum(hw - np.abs(a[:, 0]), hw - np.abs(b[:, 0])),
+                          np.minimum(hh - np.abs(a[:, 1]), hh - np.abs(b[:, 1])))
+        wall = edge.copy()
+        hole = np.full(len(a), np.inf)
+        for boxes, out in ((g.walls, wall), (g.pits, hole)):
+            if len(boxes):
+                tree = shapely.STRtree(shapely.box(*np.asarray(boxes).T))
+                idx, dist = tree.query_nearest(lines, return_distance=True, all_matches=False)
+                near = np.full(len(a), np.inf)
+                np.minimum.at(near, idx[0], dist)
+                np.minimum(out, near, out=out)
+        for x, y, r in g.holes:
+            p = np.broadcast_to([x, y], a.shape)
+            np.minimum(hole, point_segment_distance(p, a, b) - r, out=hole)
+        return wall, hole
+
+    # ------------------------------------------------------------------ raster queries
     def component(self, xy) -> np.ndarray:
-        """Free component label of world point(s) ``(..., 2)``; 0 when not on a free pixel."""
-        ij = self.pixel_of(np.asarray(xy, dtype=float).reshape(-1, 2))
+        """Free component label of world point(s) ``(..., 2)``; 0 when none is in reach.
+
+        A point on a free pixel has that pixel's label; a point that keeps the clearances but
+        lies between free pixels takes the label of the nearest free pixel within a few pixels
+        whose centre it sees (exact line of sight).
+        """
+        xy = np.asarray(xy, dtype=float)
+        flat = xy.reshape(-1, 2)
+        ij = self.pixel_of(flat)
         ok = self.on_raster(ij)
-        out = np.zeros(len(ij), dtype=np.int32)
+        out = np.zeros(len(flat), dtype=np.int32)
         out[ok] = self.labels[ij[ok, 0], ij[ok, 1]]
-        return out.reshape(np.shape(xy)[:-1])
+        todo = np.flatnonzero(out == 0)
+        if len(todo):
+            reach = int(math.ceil(max(self.margin) / self.res)) + 2
+            offs = np.arange(-reach, reach + 1)
+            grid = np.stack(np.meshgrid(offs, offs, indexing="ij"), -1).reshape(-1, 2)
+            grid = grid[np.argsort((grid**2).sum(axis=1), kind="stable")]
+            for k in todo:
+                cand = ij[k] + grid
+                cand = cand[self.on_raster(cand)]
+                cand = cand[self.free_px[cand[:, 0], cand[:, 1]]]
+                if not len(cand):
+                    continue
+                seen = self.line_of_sight(np.broadcast_to(flat[k], (len(cand), 2)),
+                                          self.px_centre(cand))
+                if seen.any():
+                    r, c = cand[int(np.argmax(seen))]
+                    out[k] = self.labels[r, c]
+        return out.reshape(xy.shape[:-1])
 
     def nearest_free(self, xy) -> np.ndarray:
-        """World centre of the free pixel nearest to a world point on the board, ``(2,)``."""
+        """World centre of the free pixel nearest to a world point, ``(2,)`` (it keeps the
+        clearances exactly)."""
         if self._nearest is None:
             from scipy import ndimage
 
@@ -151,36 +459,38 @@ class CSpace:
         """``(M, 2)`` world centres of every free pixel, row-major."""
         return self.px_centre(np.argwhere(self.free_px))
 
-    def line_of_sight(self, a, b) -> np.ndarray | bool:
-        """Whether straight segments ``a -> b`` stay on free pixels (clearance kept).
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``(n, 2)`` world points drawn uniformly over the free pixels (anywhere in a pixel), each
+        keeping the clearances exactly (redrawn at the pixel centre otherwise)."""
+        free = np.argwhere(self.free_px)
+        pick = free[rng.integers(len(free), size=int(n))]
+        pts = self.to_world(pick + rng.uniform(0.0, 1.0, size=(int(n), 2)))
+        bad = ~self.geometry.fits(pts, self.clearance, self.hole_clearance)
+        pts[bad] = self.px_centre(pick[bad])
+        return pts
 
-        Args:
-            a: ``(2,)`` or ``(N, 2)`` world start points, metres.
-            b: ``(2,)`` or ``(N, 2)`` world end points (broadcast against ``a``).
+    def describe(self) -> str:
+        """One line for logs and reports."""
+        neck = self.info.get("narrowest_neck")
+        return (f"C-space of {self.maze.name!r}: clearance {self.clearance * 1000:.3g} mm, hole "
+                f"clearance {self.hole_clearance * 1000:.3g} mm, raster {self.shape[1]} x "
+                f"{self.shape[0]} of {self.res * 1000:.3g} mm"
+                + (f", narrowest neck {neck * 1000:.3g} mm" if neck else ""))
 
-        Returns:
-            bool, or ``(N,)`` bool array. Segments are sampled every half pixel, endpoints
-            included; one implementation, vectorised over all segments at once.
-        """
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
-        scalar = a.ndim == 1 and b.ndim == 1
-        a, b = np.broadcast_arrays(a.reshape(-1, 2), b.reshape(-1, 2))
-        if len(a) == 0:
-            return np.zeros(0, dtype=bool)
-        pa, pb = self.to_px(a), self.to_px(b)
-        length = np.linalg.norm(pb - pa, axis=1)
-        counts = np.ceil(length / _STEP_PX).astype(np.int64) + 1
-        seg = np.repeat(np.arange(len(a)), counts)
-        starts = np.cumsum(counts) - counts
-        k = np.arange(len(seg)) - starts[seg]
-        t = k / np.maximum(counts[seg] - 1, 1)
-        pts = pa[seg] + (pb - pa)[seg] * t[:, None]
-        ij = np.floor(pts).astype(np.int64)
-        ok = self.on_raster(ij)
-        hit = np.zeros(len(seg), dtype=bool)
-        hit[ok] = ~self.free_px[ij[ok, 0], ij[ok, 1]]
-        hit |= ~ok
-        blocked = np.bincount(seg, weights=hit, minlength=len(a)) > 0
-        out = ~blocked
-        return bool(out[0]) if scalar else out
+
+def point_problem(cspace: CSpace, xy, what: str) -> str | None:
+    """Why a query point cannot hold the ball centre at all (outside, in a wall, over a hole),
+    or None. A point in the clearance band is not a problem here (see ``WaypointGraph.plan``)."""
+    g = cspace.geometry
+    p = np.asarray(xy, dtype=float)
+    hw, hh = g.half
+    name = f"{what} ({p[0]:.4f}, {p[1]:.4f}) m"
+    if not bool(g.contains(p)):
+        return f"{name} is outside the board (|x| <= {hw:.4f}, |y| <= {hh:.4f})"
+    if float(g.wall_distance(p, edge=False)) <= EPS and len(g.walls):
+        return f"{name} is inside a wall"
+    k = int(g.hole_at(p))
+    if k >= 0:
+        kind = f"hole {k}" if k < len(g.holes) else f"square hole {k - len(g.holes)}"
+        return f"{name} is inside a hole ({kind})"
+    return None

@@ -53,11 +53,7 @@ class _Explorer:
         win = cs.free_px[r0:r1 + 1, c0:c1 + 1].astype(np.uint8)
         _, lab = cv2.connectedComponents(win, connectivity=4)
         acc = lab == lab[p[0] - r0, p[1] - c0]
-        acc_px = np.argwhere(acc)
-        vis = np.zeros_like(acc)
-        sight = cs.line_of_sight(np.broadcast_to(cs.px_centre(p), (len(acc_px), 2)),
-                                 cs.px_centre(acc_px + (r0, c0)))
-        vis[acc_px[sight, 0], acc_px[sight, 1]] = True
+        vis = self._visible(p, acc, r0, c0)
         seen = self.seen[r0:r1 + 1, c0:c1 + 1]
         hidden = (acc & ~vis & ~seen).astype(np.uint8)
         n_pk, pk_lab, pk_stats, _ = cv2.connectedComponentsWithStats(hidden, connectivity=8)
@@ -101,6 +97,48 @@ class _Explorer:
         self.vis_window = (r0, c0, vis)
         return dirs
 
+    def _visible(self, p: tuple[int, int], acc: np.ndarray, r0: int, c0: int) -> np.ndarray:
+        """Which accessible pixels of the fovea the gaze sees: exact line of sight to a lattice
+        of at most about 64 x 64 of them (and to every border pixel), each other pixel taking
+        the answer of its lattice cell's sample. What is seen only guides the exploration;
+        every saccade and link is checked exactly."""
+        cs = self.cs
+        k = max(1, int(np.ceil(max(acc.shape) / 64)))
+        sub = np.zeros_like(acc)
+        sub[k // 2::k, k // 2::k] = True
+        sub[0, :] = sub[-1, :] = sub[:, 0] = sub[:, -1] = True
+        probe = np.argwhere(acc & sub)
+        vis = np.zeros_like(acc)
+        if not len(probe):
+            return vis
+        sight = cs.line_of_sight(np.broadcast_to(cs.px_centre(p), (len(probe), 2)),
+                                 cs.px_centre(probe + (r0, c0)))
+        vis[probe[sight, 0], probe[sight, 1]] = True
+        if k > 1:
+            from scipy import ndimage
+
+            # every pixel takes the answer of the nearest probe
+            _, idx = ndimage.distance_transform_edt(~(acc & sub), return_indices=True)
+            vis = vis[idx[0], idx[1]] & acc
+        return vis
+
+    def reach(self, u: int, t: tuple[int, int]) -> tuple[int, int] | None:
+        """The pixel nearest ``t`` on the segment from node ``u`` to ``t`` that ``u`` sees
+        exactly (bisection), or None when that is ``u``'s own pixel."""
+        cs = self.cs
+        a = np.asarray(self.nodes[u], dtype=float)
+        b = np.asarray(t, dtype=float)
+        lam = np.linspace(1.0, 0.0, 17)[:-1]
+        pix = np.floor(a + 0.5 + lam[:, None] * (b - a)).astype(int)
+        ok = cs.free_px[pix[:, 0], pix[:, 1]]
+        ok[ok] = cs.line_of_sight(np.broadcast_to(cs.px_centre(self.nodes[u]), (int(ok.sum()), 2)),
+                                  cs.px_centre(pix[ok]))
+        hit = np.flatnonzero(ok)
+        if not len(hit):
+            return None
+        q = tuple(int(v) for v in pix[hit[0]])
+        return None if q == tuple(self.nodes[u]) else q
+
     def still_curious(self, d: tuple) -> bool:
         if d[0] == "ring":
             return not self.seen[d[2]]
@@ -115,12 +153,21 @@ class _Explorer:
         self.adj.append(set())
         self.steps += 1
         i = len(self.nodes) - 1
-        # Link to every existing node this fixation sees inside its fovea (loop closure).
+        # Link to every existing node this fixation sees inside its fovea (loop closure),
+        # checked exactly.
         r0, c0, vis = self.vis_window
+        cand = []
         for j, (r, c) in enumerate(self.nodes[:-1]):
             rr, cc = r - r0, c - c0
             if 0 <= rr < vis.shape[0] and 0 <= cc < vis.shape[1] and vis[rr, cc]:
-                self.link(i, j)
+                cand.append(j)
+        if cand:
+            cs = self.cs
+            ok = cs.line_of_sight(np.broadcast_to(cs.px_centre(p), (len(cand), 2)),
+                                  cs.px_centre(np.array([self.nodes[j] for j in cand])))
+            for j, good in zip(cand, ok, strict=True):
+                if good:
+                    self.link(i, j)
         return i
 
     def link(self, i: int, j: int) -> None:
@@ -181,20 +228,21 @@ def _runs(on: np.ndarray) -> list[np.ndarray]:
     return [np.arange(s, e) for s, e in zip(starts, ends, strict=True)]
 
 
-def build_curiosity(cspace: CSpace, rng: np.random.Generator, fovea_cells: float = 5.0,
-                    merge: float = 0.25, min_pocket_px: int = 6) -> WaypointGraph:
+def build_curiosity(cspace: CSpace, rng: np.random.Generator, fovea: float = 0.1,
+                    merge: float = 0.25, min_pocket: float = 2.5e-5) -> WaypointGraph:
     """Algorithm 1 on the C-space raster.
 
     Args:
         cspace: the configuration space.
         rng: picks the first fixation and the order in which directions are followed.
-        fovea_cells: fovea side in maze cells (made an odd number of pixels).
+        fovea: fovea side, metres (made an odd number of pixels).
         merge: a saccade target within ``merge * fovea`` (Chebyshev) of a visible existing node
             goes to that node instead.
-        min_pocket_px: hidden pockets smaller than this (pixels) are not worth a saccade.
+        min_pocket: hidden pockets smaller than this (square metres) are not worth a saccade.
     """
-    fovea_px = int(round(fovea_cells * cspace.px_per_cell)) | 1
-    ex = _Explorer(cspace, fovea_px, merge * fovea_px, int(min_pocket_px))
+    fovea_px = int(round(fovea / cspace.res)) | 1
+    ex = _Explorer(cspace, fovea_px, merge * fovea_px,
+                   max(1, int(round(min_pocket / cspace.res**2))))
     while True:
         # One exploration per free component without a node (the first is the random start).
         reached = np.zeros(cspace.n_components + 1, dtype=bool)
@@ -225,13 +273,17 @@ def build_curiosity(cspace: CSpace, rng: np.random.Generator, fovea_cells: float
                 ex.link(u, v)
                 ex.steps += 1
             else:
+                target = ex.reach(u, target)  # as far towards the target as u sees exactly
+                if target is None:
+                    continue
                 v = ex.add_node(target, rng)
                 ex.link(u, v)
             gaze = v
             stack.append(v)
     nodes = cspace.px_centre(np.array(ex.nodes))
     edges = [(i, j) for i, js in enumerate(ex.adj) for j in js if i < j]
-    stats = {"foveal_steps": int(ex.steps), "fixations": len(ex.nodes), "fovea_px": fovea_px}
+    stats = {"foveal_steps": int(ex.steps), "fixations": len(ex.nodes), "fovea_px": fovea_px,
+             "edges_checked": True}
     return WaypointGraph(cspace, nodes, np.array(edges, dtype=int).reshape(-1, 2),
                          ["fixation"] * len(nodes), "curiosity", stats=stats,
                          fovea=fovea_px * cspace.px)

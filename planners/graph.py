@@ -22,8 +22,9 @@ from planners.cspace import CSpace
 
 logger = logging.getLogger(__name__)
 
-KINDS = ("centre", "gateway", "attraction", "sample", "cell", "fixation")
+KINDS = ("centre", "gateway", "attraction", "sample", "cell", "fixation", "course")
 _ATTACH_K = 16  # nearest nodes tried first when joining a query point to the graph
+_REPAIRS = 4  # queries re-run after removing an edge the exact engine refuses
 
 
 class NoPath(RuntimeError):
@@ -57,7 +58,11 @@ class WaypointGraph:
         e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
         e = np.sort(e, axis=1)
         e = e[e[:, 0] != e[:, 1]]
-        self.edges = np.unique(e, axis=0) if len(e) else e
+        if len(e):
+            n = max(len(self.nodes), int(e.max()) + 1)
+            code = np.unique(e[:, 0] * n + e[:, 1])
+            e = np.stack([code // n, code % n], axis=1)
+        self.edges = e
         if len(self.edges) and (self.edges.min() < 0 or self.edges.max() >= len(self.nodes)):
             raise ValueError(f"edge index out of range for {len(self.nodes)} nodes")
         self.kinds = [str(k) for k in kinds]
@@ -70,7 +75,9 @@ class WaypointGraph:
             raise ValueError(f"search must be 'dijkstra' or 'astar', got {search!r}")
         self.name = name
         self.stats = dict(stats or {})
-        self.regions = [np.asarray(r, dtype=np.int32).reshape(-1, 2) for r in (regions or [])]
+        self._regions = None if regions is None else [
+            np.asarray(r, dtype=np.int32).reshape(-1, 2) for r in regions]
+        self.decomposition = None  # set by the region planners (the pixels of each region)
         self.fovea = None if fovea is None else float(fovea)
         self.search = search
         self._tree = cKDTree(self.nodes) if len(self.nodes) else None
@@ -78,6 +85,14 @@ class WaypointGraph:
         self._coo = None
 
     # ------------------------------------------------------------------ basics
+    @property
+    def regions(self) -> list[np.ndarray]:
+        """``(M, 2)`` int ``(row, col)`` pixels of each region of the C-space raster (drawing)."""
+        if self._regions is None:
+            dec = self.decomposition
+            self._regions = [] if dec is None else list(dec.regions)
+        return self._regions
+
     @property
     def lengths(self) -> np.ndarray:
         """``(E,)`` Euclidean edge lengths, metres."""
@@ -103,22 +118,16 @@ class WaypointGraph:
             ``(2,)`` float, the point itself.
 
         Raises:
-            ValueError: naming ``what`` and the problem.
+            ValueError: naming ``what``, the point and the problem.
         """
+        from planners.cspace import point_problem
+
         p = np.asarray(xy, dtype=float).reshape(-1)
         if p.shape != (2,) or not np.all(np.isfinite(p)):
             raise ValueError(f"{what} must be a finite (x, y) point in metres, got {xy!r}")
-        m = self.cspace.maze
-        if not m.contains(p):
-            w, h = m.size_m
-            raise ValueError(
-                f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is outside the board "
-                f"(|x| <= {w / 2:.4f}, |y| <= {h / 2:.4f})")
-        r, c = m.world_to_cell(p)
-        if m.walls[r, c]:
-            raise ValueError(f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is inside a wall (cell {r}, {c})")
-        if m.holes[r, c]:
-            raise ValueError(f"{what} ({p[0]:.4f}, {p[1]:.4f}) m is inside a hole (cell {r}, {c})")
+        problem = point_problem(self.cspace, p, what)
+        if problem:
+            raise ValueError(problem)
         return p
 
     def visible_nodes(self, p) -> tuple[np.ndarray, np.ndarray]:
@@ -147,41 +156,84 @@ class WaypointGraph:
             ids, d = ids[order], d[order]
         return ids[:0], d[:0]
 
-    def _snap(self, p: np.ndarray) -> np.ndarray:
-        """A free point for ``p``: itself, or the nearest free pixel centre when ``p`` lies in
-        the clearance band along a wall (the ball cannot be centred there, but may start there).
+    def _snap(self, p: np.ndarray, what: str) -> np.ndarray:
+        """A point that keeps the clearances for ``p``: itself, or, when ``p`` lies in the
+        clearance band along a wall or a hole (the ball cannot be planned there, but may start
+        there), the nearest free pixel centre, reached by a segment that comes no closer to any
+        obstacle than ``p`` already is.
+
+        Raises:
+            NoPath: no such point is in straight reach (naming ``what`` and the point).
         """
-        return p if self.cspace.is_free(p) else self.cspace.nearest_free(p)
+        cs = self.cspace
+        if cs.is_free(p):
+            return p
+        q = cs.nearest_free(p)
+        g = cs.geometry
+        wall = min(cs.clearance, float(g.wall_distance(p))) * (1 - 1e-6)
+        hole = min(cs.hole_clearance, float(g.hole_distance(p))) * (1 - 1e-6)
+        if not g.segment_clear(p, q, wall, hole):
+            raise NoPath(
+                f"{what} ({p[0]:.4f}, {p[1]:.4f}) m lies in the clearance band "
+                f"({float(g.wall_distance(p)) * 1000:.2f} mm from a wall, "
+                f"{min(float(g.hole_distance(p)), 1.0) * 1000:.2f} mm from a hole; the plan "
+                f"keeps {cs.clearance * 1000:.2f} / {cs.hole_clearance * 1000:.2f} mm) and no "
+                f"point keeping the clearances is in straight reach")
+        return q
 
     def plan(self, start_xy, goal_xy, shortcut: bool = False) -> np.ndarray:
         """Shortest path through the graph from ``start_xy`` to ``goal_xy``.
 
+        Every segment of the returned path keeps both clearances of the C-space exactly (checked
+        with the exact engine before it is returned), except the first (last) one when the start
+        (goal) lies in the clearance band: that segment leads to the nearest point that keeps
+        them and comes no closer to any obstacle than the start (goal) itself.
+
         Args:
             start_xy: ``(2,)`` world start, metres.
             goal_xy: ``(2,)`` world goal, metres.
-            shortcut: drop waypoints the path can skip in a straight line of sight.
+            shortcut: drop waypoints the path can skip in a straight line of sight, then pull
+                the path tight (:meth:`shortcut`).
 
         Returns:
-            ``(K, 2)`` world points, ``start_xy`` first and ``goal_xy`` last. A start (goal) in
-            the clearance band along a wall is followed (preceded) by the nearest free point.
+            ``(K, 2)`` world points, ``start_xy`` first and ``goal_xy`` last.
 
         Raises:
-            ValueError: start or goal outside the board or inside a wall or a hole.
+            ValueError: start or goal outside the board or inside a wall or a hole (naming it).
             NoPath: the goal cannot be reached through the graph.
         """
         s0 = self.check_point(start_xy, "start")
         g0 = self.check_point(goal_xy, "goal")
-        s, g = self._snap(s0), self._snap(g0)
-        if self.cspace.component(s) != self.cspace.component(g):
+        s, g = self._snap(s0, "start"), self._snap(g0, "goal")
+        ls, lg = self.cspace.component(np.stack([s, g]))
+        if ls == 0 or lg == 0 or ls != lg:
             raise NoPath(f"goal {tuple(g0)} lies in another free region than start {tuple(s0)}")
-        if self.cspace.line_of_sight(s, g):
-            core = np.stack([s, g])
+        for _ in range(_REPAIRS):
+            core = np.stack([s, g]) if self.cspace.line_of_sight(s, g) else self._graph_path(s, g)
+            if shortcut:
+                core = self.shortcut(core)
+            bad = ~self.cspace.line_of_sight(core[:-1], core[1:])
+            if not bad.any():
+                break
+            # An edge that the exact engine refuses (not expected: edges are checked when built
+            # or clear by construction) is removed, and the query runs again.
+            self._drop_segments(core[:-1][bad], core[1:][bad])
         else:
-            core = self._graph_path(s, g)
+            raise NoPath(f"no exactly clear path from start {tuple(s0)} to goal {tuple(g0)}")
         path = np.vstack([s0[None], core, g0[None]])
         keep = np.r_[True, np.any(np.abs(np.diff(path, axis=0)) > 1e-12, axis=1)]
-        path = path[keep]
-        return self.shortcut(path) if shortcut else path
+        return path[keep]
+
+    def _drop_segments(self, a: np.ndarray, b: np.ndarray) -> None:
+        ia = np.atleast_1d(self._tree.query(a)[1]).tolist()
+        ib = np.atleast_1d(self._tree.query(b)[1]).tolist()
+        bad = {tuple(sorted(e)) for e in zip(ia, ib, strict=True)}
+        keep = np.array([tuple(e) not in bad for e in self.edges.tolist()], dtype=bool)
+        logger.warning("%s graph: %d edge(s) refused by the exact engine were removed",
+                       self.name, int((~keep).sum()))
+        self.edges = self.edges[keep]
+        self._adj = self._coo = None
+        self.stats["edges_removed"] = self.stats.get("edges_removed", 0) + int((~keep).sum())
 
     def _graph_path(self, s: np.ndarray, g: np.ndarray) -> np.ndarray:
         si, sd = self.visible_nodes(s)
@@ -264,12 +316,14 @@ class WaypointGraph:
         """A JSON-ready dict (the layout and C-space parameters included)."""
         cs = self.cspace
         return {
-            "format": "labyrinth-waypoint-graph/1", "name": self.name,
+            "format": "labyrinth-waypoint-graph/2", "name": self.name,
             "nodes": self.nodes.tolist(), "edges": self.edges.tolist(), "kinds": self.kinds,
             "stats": self.stats, "regions": [r.tolist() for r in self.regions],
             "fovea": self.fovea, "search": self.search,
-            "cspace": {"clearance": cs.clearance, "px_per_cell": cs.px_per_cell,
-                       "maze": cs.maze.to_ascii(), "maze_name": cs.maze.name},
+            "cspace": {"clearance": cs.clearance, "hole_clearance": cs.hole_clearance,
+                       "res": cs.res, "maze_name": cs.maze.name,
+                       **({"board": cs.maze.to_yaml()} if cs.maze.is_board
+                          else {"maze": cs.maze.to_ascii()})},
         }
 
     def save(self, path: str | Path) -> Path:
@@ -283,8 +337,12 @@ class WaypointGraph:
     def from_dict(cls, d: dict, source: str = "<dict>") -> WaypointGraph:
         try:
             c = d["cspace"]
-            maze = Maze.from_ascii(c["maze"], name=c.get("maze_name", "maze"), source=source)
-            cspace = CSpace(maze, c["clearance"], c["px_per_cell"])
+            name = c.get("maze_name", "maze")
+            if "board" in c:
+                maze = Maze.from_yaml(c["board"], source=source, name=name)
+            else:
+                maze = Maze.from_ascii(c["maze"], name=name, source=source)
+            cspace = CSpace(maze, c["clearance"], c.get("hole_clearance"), c.get("res"))
             return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
                        d["regions"], d["fovea"], d["search"])
         except KeyError as exc:

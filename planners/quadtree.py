@@ -14,9 +14,12 @@ from planners.cspace import CSpace
 from planners.graph import WaypointGraph
 
 
-def build_quadtree(cspace: CSpace, rng: np.random.Generator, min_px: int = 1) -> WaypointGraph:
-    """Free quadtree leaves (down to ``min_px`` pixels; smaller mixed squares count blocked)."""
+def build_quadtree(cspace: CSpace, rng: np.random.Generator, min_size: float = 0.0
+                   ) -> WaypointGraph:
+    """Free quadtree leaves (down to ``min_size`` metres, at least one pixel; smaller mixed
+    squares count blocked)."""
     del rng  # deterministic
+    min_px = max(1, int(2 ** np.floor(np.log2(max(min_size / cspace.res, 1.0)))))
     hp, wp = cspace.shape
     size = 1 << int(np.ceil(np.log2(max(hp, wp))))
     free = np.zeros((size, size), dtype=bool)

@@ -177,27 +177,61 @@ GROWERS: dict[str, Callable] = {"rectangle": grow_rectangle, "flood": grow_flood
 class Decomposition:
     """Regions and gateways of the free space.
 
+    The rectangle grower runs compiled (:func:`planners._kernels.decompose`); the flood-fill and
+    line-of-sight growers run here, one region at a time.
+
     Attributes:
         owner: ``(Hp, Wp)`` int32: -1 blocked, else the region index of each free pixel.
-        regions: list of ``(M, 2)`` int pixel arrays.
-        centres: list of ``(2,)`` continuous raster (row, col) points.
-        gateways: list of ``(point, region_a, region_b, pixel_a, pixel_b)``: the continuous
-            raster point on the shared border and the pixels on either side of it.
+        n: number of regions.
+        centres: ``(n, 2)`` continuous raster (row, col) points, one per region.
+        gates: ``(G, 6)`` int ``(region_a, region_b, in_r, in_c, out_r, out_c)``: the pixels of
+            ``a`` and ``b`` on either side of each gateway.
+        points: ``(G, 2)`` continuous raster point of each gateway (the middle of the two pixels).
+        rects: ``(n, 4)`` inclusive ``(r0, r1, c0, c1)`` for rectangles, else None.
     """
 
     def __init__(self, cspace: CSpace, rng: np.random.Generator, grower: str = "rectangle"):
         if grower not in GROWERS:
             raise ValueError(f"unknown region grower {grower!r}; known: {', '.join(GROWERS)}")
         self.cspace = cspace
-        self.grow = GROWERS[grower]
         self.grower = grower
-        self.conn = 4 if grower == "rectangle" else 8  # runs along a rectangle's sides are straight
-        free = cspace.free_px
-        self.owner = np.where(free, 0, -1).astype(np.int32)  # 0 = unclaimed; regions from 1
-        self.regions: list[np.ndarray] = []
-        self.centres: list[np.ndarray] = []
-        self.gateways: list[tuple] = []
-        self._pair_gates: dict[tuple[int, int], list[tuple[int, int]]] = {}
+        self.rects = None
+        if grower == "rectangle":
+            from planners._kernels import decompose
+
+            owner, rects, gates = decompose(cspace.free_px, float(rng.random()))
+            self.owner, self.rects, self.gates = owner, rects, gates.reshape(-1, 6)
+            self.centres = np.stack([(rects[:, 0] + rects[:, 1] + 1) / 2.0,
+                                     (rects[:, 2] + rects[:, 3] + 1) / 2.0], axis=1)
+        else:
+            self._python(cspace, rng, GROWERS[grower])
+        self.n = len(self.centres)
+        g = self.gates
+        self.points = ((g[:, 2:4] + g[:, 4:6]) / 2.0 + 0.5).reshape(-1, 2)
+        self._regions: list[np.ndarray] | None = None
+
+    @property
+    def regions(self) -> list[np.ndarray]:
+        """``(M, 2)`` int pixels of each region (row-major within a region), for drawing."""
+        if self._regions is None:
+            flat = self.owner.ravel()
+            idx = np.flatnonzero(flat >= 0)
+            order = idx[np.argsort(flat[idx], kind="stable")]
+            cuts = np.searchsorted(flat[order], np.arange(1, self.n))
+            w = self.owner.shape[1]
+            pix = np.stack([order // w, order % w], axis=1).astype(np.int32)
+            self._regions = np.split(pix, cuts)
+        return self._regions
+
+    # ------------------------------------------------------------------ python growers
+    def _python(self, cspace: CSpace, rng: np.random.Generator, grow: Callable) -> None:
+        self.grow = grow
+        self.owner = np.where(cspace.free_px, 0, -1).astype(np.int32)  # regions from 1
+        self._pix: list[np.ndarray] = []
+        centres: list[np.ndarray] = []
+        self._centres = centres
+        self._gates: list[tuple] = []
+        self._pair_gates: dict[tuple[int, int], set[tuple[int, int]]] = {}
         while True:
             left = np.argwhere(self.owner == 0)
             if not len(left):
@@ -207,25 +241,26 @@ class Decomposition:
             while queue:
                 queue.extend(self._expand(queue.popleft()))
         self.owner[self.owner > 0] -= 1  # region ids from 0
+        self.centres = np.array(centres, dtype=float).reshape(-1, 2)
+        self.gates = np.array(self._gates, dtype=np.int64).reshape(-1, 6)
+        self._regions = self._pix
 
     def _new_region(self, seed: tuple[int, int]) -> int:
         pix = self.grow(self.owner == 0, seed, self.cspace)
-        k = len(self.regions) + 1
+        k = len(self._pix) + 1
         self.owner[pix[:, 0], pix[:, 1]] = k
-        self.regions.append(pix)
-        if self.grower == "rectangle":
-            centre = (pix.min(axis=0) + pix.max(axis=0) + 1) / 2.0
-        elif self.grower == "los":
+        self._pix.append(pix)
+        if self.grower == "los":
             centre = np.asarray(seed, dtype=float) + 0.5  # every pixel of the region sees it
         else:
             mean = pix.mean(axis=0)
             centre = pix[np.argmin(((pix - mean) ** 2).sum(axis=1))] + 0.5
-        self.centres.append(centre)
+        self._centres.append(centre)
         return k
 
     def _runs(self, k: int) -> list[tuple[int, np.ndarray]]:
         """Runs of free pixels just outside region ``k``: ``(owner, (L, 2) pixels)``."""
-        pix = self.regions[k - 1]
+        pix = self._pix[k - 1]
         a0, a1, b0, b1 = _window(pix, self.owner.shape, 1)
         own = self.owner[a0:a1, b0:b1]
         reg = (own == k).astype(np.uint8)
@@ -233,14 +268,13 @@ class Decomposition:
         runs = []
         for label in np.unique(own[border]):
             n, lab = cv2.connectedComponents((border & (own == label)).astype(np.uint8),
-                                             connectivity=self.conn)
-            # All runs' pixels in one pass, grouped by component (row-major order kept).
+                                             connectivity=8)
             rr, cc = np.nonzero(lab)
             ids = lab[rr, cc]
             order = np.argsort(ids, kind="stable")
-            pix = np.stack([rr[order] + a0, cc[order] + b0], axis=1)
+            px = np.stack([rr[order] + a0, cc[order] + b0], axis=1)
             cuts = np.searchsorted(ids[order], np.arange(2, n))
-            runs.extend((int(label), run) for run in np.split(pix, cuts))
+            runs.extend((int(label), run) for run in np.split(px, cuts))
         return runs
 
     def _expand(self, k: int) -> list[int]:
@@ -254,15 +288,14 @@ class Decomposition:
             runs = self._runs(k)
         for lab, run in runs:
             key = (min(k, lab), max(k, lab))
-            members = {tuple(p) for p in run.tolist()}
-            if any(p in members for p in self._pair_gates.get(key, [])):
+            marks = self._pair_gates.setdefault(key, set())
+            if any(tuple(p) in marks for p in run.tolist()):
                 continue  # this border already has its gateway (made from the other side)
             out = tuple(int(v) for v in _middle(run))
             inside = next((out[0] + dr, out[1] + dc) for dr, dc in _NEIGH4
                           if self.owner[out[0] + dr, out[1] + dc] == k)
-            point = (np.asarray(out) + np.asarray(inside)) / 2.0 + 0.5
-            self.gateways.append((point, k - 1, lab - 1, inside, out))
-            self._pair_gates.setdefault(key, []).extend([inside, out])
+            self._gates.append((k - 1, lab - 1, *inside, *out))
+            marks.update((inside, out))
         return new
 
 
@@ -272,100 +305,171 @@ def _middle(run: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- graphs
-def _gateway_graph(cspace: CSpace, dec: Decomposition, centre_pts: list[np.ndarray],
+def _pairs_within(groups: np.ndarray, members: np.ndarray) -> np.ndarray:
+    """Every unordered pair of ``members`` that share a group; ``groups`` sorted. ``(P, 2)``."""
+    n = len(groups)
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    first = np.r_[0, np.flatnonzero(np.diff(groups)) + 1]
+    size = np.diff(np.r_[first, n])
+    end = np.repeat(first + size, size)
+    idx = np.arange(n)
+    later = end - idx - 1
+    a = np.repeat(idx, later)
+    offs = np.arange(len(a)) - np.repeat(np.cumsum(later) - later, later)
+    b = a + 1 + offs
+    return np.stack([members[a], members[b]], axis=1)
+
+
+def _unique_pairs(pairs: np.ndarray, n: int) -> np.ndarray:
+    """Sorted unique undirected pairs ``(P, 2)`` of node ids below ``n``."""
+    if not len(pairs):
+        return pairs.reshape(0, 2).astype(np.int64)
+    lo, hi = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
+    code = np.unique(lo.astype(np.int64) * n + hi)
+    return np.stack([code // n, code % n], axis=1)
+
+
+def _gateway_graph(cspace: CSpace, dec: Decomposition, pts: np.ndarray, reg_of: np.ndarray,
                    centre_kind: str, name: str, keep_gateways: bool,
                    link_gateways: bool) -> WaypointGraph:
-    """Nodes: per-region points (``centre_pts[i]``: ``(n_i, 2)`` continuous raster) and gateways.
+    """Nodes: region points (``pts`` ``(P, 2)`` continuous raster, region ``reg_of`` each) and
+    gateways.
 
     Each region's points are joined to each other and to the gateways on its border (and, with
     ``link_gateways``, those gateways to each other: a region is convex, so its border points
     see each other). With ``keep_gateways`` false a gateway is left out wherever the points of
-    its two regions see each other directly. Every candidate edge is checked for line of sight
-    in one vectorised call.
+    its two regions see each other directly. Every candidate edge is checked with the exact
+    engine in one vectorised call; a region point that cannot see a gateway of its region
+    steps through the pixel just inside the border instead.
     """
-    nodes = [cspace.to_world(pts) for pts in centre_pts]
-    sizes = np.cumsum([0] + [len(p) for p in centre_pts])
-    ids = [np.arange(sizes[i], sizes[i + 1]) for i in range(len(centre_pts))]
-    kinds = [centre_kind] * int(sizes[-1])
-    members = [list(i) for i in ids]  # node ids in each region's clique
-    cross = []  # (point in a, point in b) pairs that may replace a gateway
-    extra = []  # (gateway node, region, pixel of that region beside the gateway)
-    n = int(sizes[-1])
-    gate_nodes = []
-    for _point, ra, rb, in_a, out_b in dec.gateways:
-        if not keep_gateways:
-            pairs = [(i, j) for i in ids[ra] for j in ids[rb]]
-            cross.append(pairs)
-        gate_nodes.append(n)
-        members[ra].append(n)
-        members[rb].append(n)
-        extra.append(((n, ra, in_a), (n, rb, out_b)))
-        n += 1
-    gate_pts = np.array([g[0] for g in dec.gateways]).reshape(-1, 2)
-    pts = np.vstack(nodes + [cspace.to_world(gate_pts)])
-    kinds += ["gateway"] * len(dec.gateways)
-    point_of = np.zeros(n, dtype=bool)
-    point_of[: int(sizes[-1])] = True
-    cand = []
-    for mem in members:
-        mem = np.array(mem)
-        i, j = np.triu_indices(len(mem), k=1)
-        a, b = mem[i], mem[j]
-        if not link_gateways:  # gateway - gateway pairs only through a region point
-            keep = point_of[a] | point_of[b]
-            a, b = a[keep], b[keep]
-        cand.append(np.stack([a, b], axis=1))
-    flat_cross = [p for ps in cross for p in ps]
-    cand.append(np.array(flat_cross, dtype=int).reshape(-1, 2))
-    cand = np.unique(np.sort(np.vstack(cand), axis=1), axis=0)
-    ok = cspace.line_of_sight(pts[cand[:, 0]], pts[cand[:, 1]]) if len(cand) else np.zeros(0, bool)
-    good = {tuple(e) for e in cand[ok].tolist()}
-    drop = np.zeros(n, dtype=bool)
-    if not keep_gateways:
-        for g, pairs in zip(gate_nodes, cross, strict=True):
-            drop[g] = bool(pairs) and all(tuple(sorted(p)) in good for p in pairs)
-    # Non-rectangular regions: a region point that cannot see its gateway steps through the
-    # pixel just inside the border instead.
-    more_pts, more_edges = [], []
-    for pair in extra:
-        for g, r, pix in pair:
-            if drop[g]:
-                continue
-            for i in ids[r]:
-                if tuple(sorted((int(i), g))) not in good:
-                    h = n + len(more_pts)
-                    more_pts.append(cspace.px_centre(pix))
-                    more_edges += [(int(i), h), (h, g)]
-    edges = [e for e in good if not (drop[e[0]] or drop[e[1]])] + more_edges
-    pts = np.vstack([pts] + [np.array(more_pts).reshape(-1, 2)])
-    kinds += ["gateway"] * len(more_pts)
-    keep = np.r_[~drop, np.ones(len(more_pts), dtype=bool)]
+    n_pts, gates = len(pts), dec.gates
+    n_gate = len(gates)
+    gate_ids = n_pts + np.arange(n_gate)
+    nodes = np.vstack([cspace.to_world(pts), cspace.to_world(dec.points)]).reshape(-1, 2)
+    # members of each region's clique: (region, node, is_point)
+    grp = np.r_[reg_of, gates[:, 0], gates[:, 1]]
+    mem = np.r_[np.arange(n_pts), gate_ids, gate_ids]
+    order = np.lexsort((mem, grp))
+    pairs = _pairs_within(grp[order], mem[order])
+    if not link_gateways:  # gateway - gateway pairs only through a region point
+        pairs = pairs[(pairs < n_pts).any(axis=1)]
+    cross = np.zeros((0, 3), dtype=np.int64)  # (gateway index, point in a, point in b)
+    if not keep_gateways and n_gate:
+        by_reg = np.argsort(reg_of, kind="stable")
+        first = np.searchsorted(reg_of[by_reg], np.arange(dec.n + 1))
+        na = first[gates[:, 0] + 1] - first[gates[:, 0]]
+        nb = first[gates[:, 1] + 1] - first[gates[:, 1]]
+        g_idx = np.repeat(np.arange(n_gate), na * nb)
+        k = np.arange(len(g_idx)) - np.repeat(np.cumsum(na * nb) - na * nb, na * nb)
+        pa = by_reg[first[gates[g_idx, 0]] + k // nb[g_idx]]
+        pb = by_reg[first[gates[g_idx, 1]] + k % nb[g_idx]]
+        cross = np.stack([g_idx, pa, pb], axis=1)
+        pairs = np.vstack([pairs, cross[:, 1:]])
+    pairs = _unique_pairs(pairs, len(nodes))
+    ok = cspace.line_of_sight(nodes[pairs[:, 0]], nodes[pairs[:, 1]]) if len(pairs) else \
+        np.zeros(0, bool)
+    good = pairs[ok]
+    drop = np.zeros(len(nodes), dtype=bool)
+    if len(cross):
+        code = good[:, 0] * len(nodes) + good[:, 1]
+        seen = np.isin(np.minimum(cross[:, 1], cross[:, 2]) * len(nodes)
+                       + np.maximum(cross[:, 1], cross[:, 2]), code)
+        all_seen = np.ones(n_gate, dtype=bool)
+        np.logical_and.at(all_seen, cross[:, 0], seen)
+        has = np.zeros(n_gate, dtype=bool)
+        has[cross[:, 0]] = True
+        drop[gate_ids] = all_seen & has
+    # a region point that cannot see one of its gateways steps through the pixel beside it
+    want = []
+    for side in (0, 1):
+        reg = gates[:, side]
+        by_reg = np.argsort(reg_of, kind="stable")
+        first = np.searchsorted(reg_of[by_reg], np.arange(dec.n + 1))
+        cnt = first[reg + 1] - first[reg]
+        g_idx = np.repeat(np.arange(n_gate), cnt)
+        k = np.arange(len(g_idx)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        p = by_reg[first[reg[g_idx]] + k]
+        want.append(np.stack([g_idx, p, np.full(len(p), side)], axis=1))
+    want = np.vstack(want) if want else np.zeros((0, 3), np.int64)
+    want = want[~drop[n_pts + want[:, 0]]]
+    gnode = n_pts + want[:, 0]
+    lo, hi = np.minimum(gnode, want[:, 1]), np.maximum(gnode, want[:, 1])
+    miss = want[~np.isin(lo * len(nodes) + hi, good[:, 0] * len(nodes) + good[:, 1])]
+    px = np.where(miss[:, 2:3] == 0, gates[miss[:, 0], 2:4], gates[miss[:, 0], 4:6])
+    more = cspace.px_centre(px).reshape(-1, 2)
+    extra = len(nodes) + np.arange(len(miss))
+    more_edges = np.vstack([np.stack([miss[:, 1], extra], axis=1),
+                            np.stack([extra, n_pts + miss[:, 0]], axis=1)])
+    nodes = np.vstack([nodes, more])
+    edges = np.vstack([good[~(drop[good[:, 0]] | drop[good[:, 1]])], more_edges])
+    kinds = np.array([centre_kind] * n_pts + ["gateway"] * (n_gate + len(miss)), dtype=object)
+    keep = np.r_[~drop[: n_pts + n_gate], np.ones(len(miss), dtype=bool)]
     remap = np.cumsum(keep) - 1
-    edges = remap[np.array(edges, dtype=int).reshape(-1, 2)]
-    stats = {"regions": len(dec.regions), "gateways": len(dec.gateways), "grower": dec.grower}
-    kinds = [k for k, f in zip(kinds, keep, strict=True) if f]
-    return WaypointGraph(cspace, pts[keep], edges, kinds, name, stats=stats, regions=dec.regions)
+    stats = {"regions": int(dec.n), "gateways": int(n_gate), "grower": dec.grower,
+             # the candidate edges were checked above; the steps through a border pixel stay
+             # inside a rectangle and between 8-neighbouring free pixels (cspace.py)
+             "edges_checked": dec.rects is not None}
+    g = WaypointGraph(cspace, nodes[keep], remap[edges], kinds[keep].tolist(), name,
+                      stats=stats, regions=None)
+    g.decomposition = dec
+    return g
 
 
-def attraction_points(cspace: CSpace, dec: Decomposition, blur_cells: float = 1.5,
-                      top: float = 0.2) -> list[np.ndarray]:
-    """Algorithm 3: per region, centroids of the brightest ``top`` share of its pixels in the
-    box-blurred free-space image; ``(n_i, 2)`` continuous raster points per region."""
-    size = max(1, int(round(blur_cells * cspace.px_per_cell)) | 1)  # odd box, pixels
-    floor = (cspace.maze.raster(cspace.px_per_cell) == 255).astype(np.float32)
-    bright = cv2.blur(floor, (size, size), borderType=cv2.BORDER_CONSTANT)
-    out = []
-    for pix in dec.regions:
-        vals = bright[pix[:, 0], pix[:, 1]]
-        thr = np.quantile(vals, 1.0 - top)
-        keep = pix[vals >= thr - 1e-6]
-        a0, a1, b0, b1 = _window(keep, cspace.shape, 0)
-        mask = np.zeros((a1 - a0, b1 - b0), dtype=np.uint8)
-        mask[keep[:, 0] - a0, keep[:, 1] - b0] = 1
-        n, _, _, cent = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        # centroids are (x, y) = (col, row) of pixel indices; +0.5 to pixel-centre coordinates
-        out.append(cent[1:, ::-1] + (a0 + 0.5, b0 + 0.5))
-    return out
+def floor_image(cspace: CSpace) -> np.ndarray:
+    """``cspace.shape`` float32: 1 where a pixel's centre is on the floor (off every wall and
+    hole), 0 elsewhere: the overhead map that algorithm 3 blurs."""
+    from maze.geometry import EPS
+
+    return cspace.geometry.fit_raster(cspace.raster, 2 * EPS, 0.0).astype(np.float32)
+
+
+def blurred_floor(cspace: CSpace, blur: float) -> np.ndarray:
+    """Algorithm 3's box blur of :func:`floor_image` with a box of side ``blur`` metres (an odd
+    number of pixels); ``cspace.shape`` float32 in [0, 1]."""
+    size = max(1, int(round(blur / cspace.res)) | 1)
+    return cv2.blur(floor_image(cspace), (size, size), borderType=cv2.BORDER_CONSTANT)
+
+
+def attraction_points(cspace: CSpace, dec: Decomposition, blur: float = 0.03,
+                      top: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+    """Algorithm 3: per region, centroids of the connected blobs of the brightest ``top`` share
+    of its pixels in the box-blurred floor image (box side ``blur`` metres).
+
+    Returns:
+        ``(points, region)``: ``(P, 2)`` continuous raster points and the region of each.
+    """
+    bright = blurred_floor(cspace, blur)
+    own = dec.owner
+    flat = own.ravel()
+    idx = np.flatnonzero(flat >= 0)
+    reg = flat[idx]
+    val = bright.ravel()[idx]
+    order = np.lexsort((-val, reg))  # per region, brightest first
+    reg_s = reg[order]
+    first = np.searchsorted(reg_s, np.arange(dec.n + 1))
+    size = np.diff(first)
+    # the threshold: the value at the (1 - top) quantile of each region (kept: >= it)
+    rank = np.arange(len(order)) - np.repeat(first[:-1], size)
+    cut = np.maximum(np.ceil(top * size).astype(np.int64), 1)
+    thr_pos = first[:-1] + np.minimum(cut, size) - 1
+    thr = np.full(dec.n, np.inf)
+    has = size > 0
+    thr[has] = val[order][thr_pos[has]]
+    keep_mask = np.zeros(own.size, dtype=bool)
+    keep_mask[idx] = val >= thr[reg] - 1e-6
+    del rank
+    mask = keep_mask.reshape(own.shape).astype(np.uint8)
+    n, lab = cv2.connectedComponents(mask, connectivity=8)
+    # a blob may run across a region border: split blobs by region
+    sel = np.flatnonzero(keep_mask)
+    key = lab.ravel()[sel].astype(np.int64) * (dec.n + 1) + flat[sel]
+    uniq, inv = np.unique(key, return_inverse=True)
+    w = own.shape[1]
+    r, c = sel // w, sel % w
+    cnt = np.bincount(inv)
+    pts = np.stack([np.bincount(inv, r) / cnt, np.bincount(inv, c) / cnt], axis=1) + 0.5
+    return pts, (uniq % (dec.n + 1)).astype(np.int64)
 
 
 def build_regions(cspace: CSpace, rng: np.random.Generator, grower: str = "rectangle",
@@ -376,11 +480,11 @@ def build_regions(cspace: CSpace, rng: np.random.Generator, grower: str = "recta
     across the convex region), so a path may cross a region without visiting its centre.
     """
     dec = Decomposition(cspace, rng, grower)
-    return _gateway_graph(cspace, dec, [c[None] for c in dec.centres], "centre", name, True,
+    return _gateway_graph(cspace, dec, dec.centres, np.arange(dec.n), "centre", name, True,
                           bool(link_gateways))
 
 
-def build_attraction(cspace: CSpace, rng: np.random.Generator, blur_cells: float = 1.5,
+def build_attraction(cspace: CSpace, rng: np.random.Generator, blur: float = 0.03,
                      top: float = 0.2, link_gateways: bool = True,
                      keep_gateways: bool = True) -> WaypointGraph:
     """Attraction points instead of geometric centres (algorithm 3 on rectangular regions).
@@ -390,10 +494,14 @@ def build_attraction(cspace: CSpace, rng: np.random.Generator, blur_cells: float
     sides see each other; by default gateways stay, because with ``link_gateways`` they let a
     path cross a room from door to door instead of through its bright spots (on the generated
     room layouts this takes the mean path ratio from about 1.2 to 1.05 for some 20 % more nodes).
+
+    Args:
+        blur: side of algorithm 3's box blur, metres.
+        top: share of each region's brightest pixels kept.
     """
     dec = Decomposition(cspace, rng, "rectangle")
-    pts = attraction_points(cspace, dec, blur_cells, top)
-    g = _gateway_graph(cspace, dec, pts, "attraction", "attraction", bool(keep_gateways),
-                       bool(link_gateways))
-    g.stats.update(blur_cells=blur_cells, top=top)
+    pts, reg_of = attraction_points(cspace, dec, blur, top)
+    g = _gateway_graph(cspace, dec, pts, reg_of, "attraction", "attraction",
+                       bool(keep_gateways), bool(link_gateways))
+    g.stats.update(blur=blur, top=top)
     return g

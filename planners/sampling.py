@@ -3,7 +3,8 @@
 Reference, section 2.7.2 (PRM: uniform samples joined when they see each other; many points in
 a tunnel, few in clutter) and 2.7.4 (RRT: a tree grown towards random points with a maximum step;
 loop-free by construction). Samples are drawn uniformly over the free pixels of the C-space,
-anywhere inside a pixel, so every sample is a place the ball centre may be.
+anywhere inside a pixel, and kept only where the ball centre keeps the clearances exactly; every
+edge is checked with the exact engine.
 """
 
 from __future__ import annotations
@@ -18,38 +19,36 @@ _FRACTIONS = np.array([1.0, 0.5, 0.25])
 
 
 def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
-    """``(n, 2)`` world points uniform over the free pixels (inside each pixel, 0.05 px off its
-    edges so a point never sits on a pixel border)."""
-    free = np.argwhere(cspace.free_px)
-    pick = free[rng.integers(len(free), size=n)]
-    return cspace.to_world(pick + rng.uniform(0.05, 0.95, size=(n, 2)))
+    """``(n, 2)`` world points uniform over the free pixels, each keeping the clearances
+    exactly (:meth:`CSpace.sample`)."""
+    return cspace.sample(rng, n)
 
 
 def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: int = 10,
-              radius_cells: float | None = None) -> WaypointGraph:
+              radius: float | None = None) -> WaypointGraph:
     """PRM: ``samples`` uniform points, each joined to its ``k`` nearest neighbours (and, with
-    ``radius_cells``, to every point that close) when they see each other."""
+    ``radius`` metres, to every point that close) when they see each other."""
     pts = sample_free(cspace, rng, int(samples))
     tree = cKDTree(pts)
     kk = min(int(k) + 1, len(pts))
     _, nn = tree.query(pts, k=kk)
     nn = np.asarray(nn).reshape(len(pts), -1)
     pairs = np.stack([np.repeat(np.arange(len(pts)), kk), nn.ravel()], axis=1)
-    if radius_cells is not None:
-        extra = tree.query_pairs(radius_cells * cspace.maze.cell_size, output_type="ndarray")
+    if radius is not None:
+        extra = tree.query_pairs(float(radius), output_type="ndarray")
         pairs = np.vstack([pairs, extra])
     pairs = np.unique(np.sort(pairs, axis=1), axis=0)
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     ok = cspace.line_of_sight(pts[pairs[:, 0]], pts[pairs[:, 1]])
     return WaypointGraph(cspace, pts, pairs[ok], ["sample"] * len(pts), "prm",
-                         stats={"samples": int(samples), "k": int(k)})
+                         stats={"samples": int(samples), "k": int(k), "edges_checked": True})
 
 
 def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
-              step_cells: float = 2.0) -> WaypointGraph:
-    """RRT from a random root: each iteration draws a free point and steps at most
-    ``step_cells`` from the nearest tree node towards it, as far as line of sight allows."""
-    step = step_cells * cspace.maze.cell_size
+              step: float = 0.04) -> WaypointGraph:
+    """RRT from a random root: each iteration draws a free point and steps at most ``step``
+    metres from the nearest tree node towards it, as far as line of sight allows."""
+    step = float(step)
     n_it = int(iterations)
     nodes = np.empty((n_it + 1, 2))
     nodes[0] = sample_free(cspace, rng, 1)[0]
@@ -72,4 +71,4 @@ def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
             n += 1
     edges = np.stack([parent[1:n], np.arange(1, n)], axis=1)
     return WaypointGraph(cspace, nodes[:n], edges, ["sample"] * n, "rrt",
-                         stats={"iterations": n_it, "tree_nodes": int(n)})
+                         stats={"iterations": n_it, "tree_nodes": int(n), "edges_checked": True})
