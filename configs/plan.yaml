@@ -7,4 +7,5 @@ defaults:
 
 seed: 0        # seeds the planner and the evaluation pairs
 n_pairs: 200   # random start/goal pairs of the evaluation
-clearance: 0.00735   # metres the ball centre keeps from walls and holes
+clearance: null        # metres the ball centre keeps from walls and the frame; null: ball radius + 1 mm
+hole_clearance: null   # metres it keeps outside every hole's edge; null: 1 mm

@@ -30,8 +30,10 @@ class PlanFollower:
         planner: a planner name (``planners.available()``), a ``planners.WaypointGraph``, or None
             for the flat baseline (straight at the goal).
         low: the low-level controller.
-        clearance: metres the planned path keeps from walls and holes; None for the ball radius
-            plus 1 mm.
+        clearance: metres the planned path keeps from walls and the frame; None for the ball
+            radius plus 1 mm (``maze.geometry.default_clearance``).
+        hole_clearance: metres the planned path keeps outside the holes' edges; None for
+            ``maze.geometry.DEFAULT_HOLE_CLEARANCE`` (1 mm).
         planner_params: extra keyword arguments of ``planners.build``.
         seed: planner seed.
         shortcut: let the graph drop waypoints in line of sight of each other.
@@ -55,6 +57,7 @@ class PlanFollower:
         planner=None,
         low: Controller | None = None,
         clearance: float | None = None,
+        hole_clearance: float | None = None,
         planner_params: dict | None = None,
         seed: int = 0,
         shortcut: bool = False,
@@ -76,7 +79,13 @@ class PlanFollower:
                              f"{goal_tolerance}")
         self.maze, self.low = maze, low
         ball_r = low.physics.radius
-        self.clearance = ball_r + 0.001 if clearance is None else float(clearance)
+        from maze.geometry import DEFAULT_HOLE_CLEARANCE, default_clearance
+
+        if hasattr(planner, "cspace") and clearance is None and hole_clearance is None:
+            clearance, hole_clearance = planner.cspace.clearance, planner.cspace.hole_clearance
+        self.clearance = default_clearance(ball_r) if clearance is None else float(clearance)
+        self.hole_clearance = (DEFAULT_HOLE_CLEARANCE if hole_clearance is None
+                               else float(hole_clearance))
         self.sight_clearance = 0.5 * ball_r if sight_clearance is None else float(sight_clearance)
         self.graph = self._graph(planner, planner_params or {}, seed)
         self.shortcut = bool(shortcut)
@@ -102,7 +111,8 @@ class PlanFollower:
             known = planners.available()
             if planner not in known:
                 raise ValueError(f"unknown planner {planner!r}; known: {', '.join(known)}")
-            return planners.build(planner, self.maze, clearance=self.clearance, seed=seed,
+            return planners.build(planner, self.maze, clearance=self.clearance,
+                                  hole_clearance=self.hole_clearance, seed=seed,
                                   **params)
         if not hasattr(planner, "plan"):
             raise ValueError(f"planner must be a name, a WaypointGraph or None, got {planner!r}")
@@ -199,7 +209,7 @@ class PlanFollower:
 
                     speed = float(np.linalg.norm(read_state(obs["observation"], self.low.dt).vel))
                 reached = speed < self.early_speed and self.maze.segment_clear(
-                    ball, self.path[self._index + 1], self.clearance)
+                    ball, self.path[self._index + 1], self.clearance, self.hole_clearance)
             if not reached:
                 break
             self._index += 1
@@ -212,7 +222,8 @@ class PlanFollower:
             self._best, self._since_progress = d, 0
         else:
             self._since_progress += 1
-        if self.maze.segment_clear(ball, wp, self.sight_clearance):
+        if self.maze.segment_clear(ball, wp, self.sight_clearance,
+                                   min(self.sight_clearance, self.hole_clearance)):
             self._unseen = 0
         else:
             self._unseen += 1

@@ -1,174 +1,200 @@
-"""Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--out DIR]``.
+"""Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--quick] [--out DIR]``.
 
-Every planner on the built-in layouts and 20 generated ones (backtracker, braid and rooms of
-11-25 cells): graph size, build time (C-space included; best of three builds for planners under
-0.25 s; absolute and as a ratio to the astar baseline built in the same run), pair success,
-path ratios against the any-angle optimum, coverage, edge validity and foveal steps; then the
-targets, each PASS or MISS. Also draws every planner on ``classic`` side by side.
+1. Scaling: ``convex``, ``attraction`` and ``astar`` on ``generate("backtracker", n, n, seed=0)``
+   for n = 25, 50, 100, 150, 300 cells (2 cm): build time (C-space included) and peak memory
+   (tracemalloc), and the growth exponent fitted to time against the side.
+2. The generalisation suite, per family (``maze.suite`` when present; else built-in layouts,
+   ``generate()`` and the practice board of the tests): every planner's nodes, build time, pair
+   success, exact validity of every path, median path ratio against the exact-ish shortest path
+   (:class:`planners.evaluate.Reference`) after shortcutting, coverage; then the targets of
+   ``convex`` and ``attraction``, each PASS or MISS. Nothing here is tuned on these layouts.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
 
 import planners
 from maze import Maze, generate
-from maze.render import draw_graph, new_figure, save_figure
-from planners.cspace import CSpace
+from maze.geometry import STEEL_BALL_RADIUS
 from planners.evaluate import Reference, sample_pairs
 
-SIZES = (11, 13, 15, 17, 19, 21, 23, 25)
-KINDS = ("backtracker", "braid", "rooms")
+SIDES = (25, 50, 100, 150, 300)
+PRACTICE = Path(__file__).resolve().parents[1] / "tests" / "planners" / "data" / "practice.yaml"
+PY_GROWER_MAX_PX = 400_000  # floodfill and los grow regions in Python: skipped above this
 
 
-def layouts(n_generated: int = 20) -> list[Maze]:
-    """The built-in layouts, then ``n_generated`` procedural ones (seeds 0, 1, ...)."""
-    out = [Maze.named(n) for n in Maze.names()]
-    for i in range(n_generated):
-        size = SIZES[i % len(SIZES)] if i < n_generated - 2 else 25  # two extra 25x25 ones
-        out.append(generate(KINDS[i % len(KINDS)], size, size, seed=i))
-    return out
+def board_clearance(m: Maze) -> float | None:
+    """A metric board is planned with the wall clearance equal to the ball's radius (its
+    passages are barely wider than the ball); grids with the default."""
+    return STEEL_BALL_RADIUS if m.is_board else None
 
 
-def joins_all(graph, starts: np.ndarray, goals: np.ndarray) -> bool:
-    """Whether ``graph.plan`` joins every pair (stops at the first failure)."""
-    for s, g in zip(starts, goals, strict=True):
-        try:
-            graph.plan(s, g)
-        except planners.NoPath:
-            return False
-    return True
+def suite_families(quick: bool) -> dict[str, list[Maze]]:
+    """The generalisation suite (``maze.suite``), or its stand-in until that lands."""
+    try:
+        from maze import suite
+
+        return {f: suite.layouts(f, quick=quick) for f in suite.families()}
+    except ImportError:
+        pass
+    boards = []
+    for name in ("wooden",):
+        if name in Maze.names():
+            boards.append(Maze.named(name))
+    if not boards:
+        boards.append(Maze.from_file(PRACTICE))
+    cells = []
+    for cell, diam in ((0.001, 1.2), (0.002, 2.0), (0.005, 3.0), (0.01, 2.0), (0.02, 4.0)):
+        width = max(1, int(round(diam * 2 * STEEL_BALL_RADIUS / cell)))
+        n = (width + 1) * (3 if quick else 5) + 1
+        cells.append(generate("backtracker", n, n, seed=7, width=width, cell_size=cell))
+    sizes = (15, 25) if quick else (15, 25, 50, 100)
+    mazes = [generate(k, n, n, seed=i) for i, n in enumerate(sizes)
+             for k in ("backtracker", "braid")]
+    rooms = [Maze.named("rooms")] + [generate("rooms", n, n, seed=i) for i, n in
+                                     enumerate(sizes[:3])]
+    return {"boards": boards, "cells": cells, "mazes": mazes, "rooms": rooms}
 
 
-def prm_needed(maze: Maze, n_pairs: int, cap: int = 25_600) -> int | None:
-    """Smallest sample count (doubling from 50) at which prm joins every evaluation pair (the
-    pairs ``evaluate`` draws with seed 1); None if more than ``cap``."""
-    starts, goals = sample_pairs(CSpace(maze), n_pairs, np.random.default_rng(1))
-    n = 50
+def scaling(sides=SIDES) -> list[str]:
+    """Build time and peak memory against the side; returns the PASS/MISS lines."""
+    names = ("convex", "attraction", "astar")
+    rows = {n: [] for n in names}
+    print("\nscaling on generate('backtracker', n, n, seed=0), 2 cm cells: build s / peak MB")
+    print(f"{'side':>6}" + "".join(f"{n:>22}" for n in names))
+    for side in sides:
+        m = generate("backtracker", side, side, seed=0)
+        line = f"{side:>6}"
+        for n in names:
+            tracemalloc.start()
+            t0 = time.perf_counter()
+            g = planners.build(n, m, seed=0)
+            dt = time.perf_counter() - t0
+            peak = tracemalloc.get_traced_memory()[1] / 1e6
+            tracemalloc.stop()
+            rows[n].append((side, dt, peak, len(g.nodes)))
+            line += f"{dt:>10.2f} s {peak:>7.0f} MB"
+            del g
+        print(line)
+    lines = []
+    for n in names:
+        s, t = np.array([(r[0], r[1]) for r in rows[n]]).T
+        k = np.polyfit(np.log(s), np.log(t), 1)[0] if len(s) > 1 else float("nan")
+        print(f"  {n}: time grows as side^{k:.2f}")
+        if n != "astar" and 300 in s:
+            r = next(r for r in rows[n] if r[0] == 300)
+            lines.append((f"{n} on 300 x 300 cells <= 3 s and <= 1 GB", r[1] <= 3.0 and
+                          r[2] <= 1000, f"{r[1]:.2f} s, {r[2]:.0f} MB peak (astar "
+                          f"{next(x for x in rows['astar'] if x[0] == 300)[1]:.2f} s)"))
+    return lines
+
+
+def prm_needed(m: Maze, cs, n_pairs: int, cap: int = 12_800) -> int | None:
+    """Smallest prm sample count (doubling from 100) joining every evaluation pair; None if
+    more than ``cap``."""
+    starts, goals = sample_pairs(cs, n_pairs, np.random.default_rng(1))
+    n = 100
     while n <= cap:
-        if joins_all(planners.build("prm", maze, seed=0, samples=n), starts, goals):
+        g = planners.build("prm", m, cspace=cs, seed=0, samples=n)
+        try:
+            for s, q in zip(starts, goals, strict=True):
+                g.plan(s, q)
             return n
-        n *= 2
+        except planners.NoPath:
+            n *= 2
     return None
 
 
 def _fmt(v, spec=".2f"):
-    return "-" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m experiments.bench planners")
     ap.add_argument("--pairs", type=int, default=100, help="start/goal pairs per layout")
-    ap.add_argument("--generated", type=int, default=20, help="procedural layouts")
-    ap.add_argument("--out", default="outputs/bench", help="folder of the picture")
+    ap.add_argument("--quick", action="store_true", help="the suite's quick layouts, smaller "
+                    "scaling sides")
+    ap.add_argument("--out", default="outputs/bench", help="folder of the speed picture")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
+    targets: list[tuple[str, bool, str]] = []
+    targets += scaling(SIDES[:3] + (300,) if args.quick else SIDES)
     names = planners.available()
-    rows: dict[str, list[dict]] = {n: [] for n in names}
-    needed: dict[str, int | None] = {}
-    mazes = layouts(args.generated)
-    for m in mazes:
-        ref = Reference(CSpace(m))
+    for family, mazes in suite_families(args.quick).items():
+        print(f"\nfamily {family}: {len(mazes)} layouts, {args.pairs} pairs each; medians over "
+              f"layouts (worst in brackets)")
+        head = (f"{'planner':<11}{'nodes':>8}{'build ms':>10}{'success':>14}{'valid':>8}"
+                f"{'ratio sc':>15}{'coverage':>10}")
+        print(head + "\n" + "-" * len(head))
+        rows: dict[str, list[dict]] = {n: [] for n in names}
+        needed = {}
+        for m in mazes:
+            cs = planners.CSpace(m, board_clearance(m))
+            ref = Reference(cs)
+            for n in names:
+                if n == "course" and m.course is None:
+                    continue
+                if n in ("floodfill", "los") and cs.free_px.size > PY_GROWER_MAX_PX:
+                    continue
+                t0 = time.perf_counter()
+                g = planners.build(n, m, cspace=cs, seed=0)
+                build = time.perf_counter() - t0 + g.stats.get("cspace_time_s", 0.0)
+                r = planners.evaluate(g, m, n_pairs=args.pairs, seed=1, reference=ref)
+                r["build_s"] = build
+                rows[n].append(r)
+            needed[m.name] = prm_needed(m, cs, args.pairs)
         for n in names:
-            g = planners.build(n, m, seed=0)
-            r = planners.evaluate(g, m, n_pairs=args.pairs, seed=1, reference=ref)
-            r["size"] = m.shape
-            # build time: best of 3 for the quick planners (other processes share the cores)
-            if r["build_time_s"] < 0.25:
-                r["build_time_s"] = min([r["build_time_s"]] + [
-                    planners.build(n, m, seed=0).stats["build_time_s"] for _ in range(2)])
-            rows[n].append(r)
-        needed[m.name] = prm_needed(m, args.pairs)
-    astar_ms = {r["maze"]: r["build_time_s"] * 1e3 for r in rows["astar"]}
+            rs = rows[n]
+            if not rs:
+                print(f"{n:<11}{'(no layout: skipped)':>30}")
+                continue
 
-    print(f"\n{len(mazes)} layouts ({len(Maze.names())} built-in + {args.generated} generated), "
-          f"{args.pairs} pairs each; means over layouts (worst in brackets)\n")
-    head = (f"{'planner':<11}{'nodes':>8}{'edges':>8}{'build ms':>10}{'x astar':>9}"
-            f"{'success':>14}{'ratio':>14}{'shortcut':>14}{'coverage':>14}{'edges ok':>10}"
-            f"{'fov steps':>11}")
-    print(head)
-    print("-" * len(head))
-    for n in names:
-        rs = rows[n]
-        def get(k, rs=rs):
-            return np.array([r[k] for r in rs], dtype=float)
+            def col(k, rs=rs):
+                return np.array([r[k] for r in rs], dtype=float)
 
-        ms = get("build_time_s") * 1e3
-        rel = np.mean([r["build_time_s"] * 1e3 / max(astar_ms[r["maze"]], 1e-6) for r in rs])
-        ratio, short = get("path_ratio"), get("path_ratio_shortcut")
-        fs = [r["foveal_steps"] for r in rs if "foveal_steps" in r]
-        print(f"{n:<11}{get('nodes').mean():>8.0f}{get('edges').mean():>8.0f}{ms.mean():>10.1f}"
-              f"{rel:>9.1f}"
-              f"{get('pair_success').mean():>8.3f} ({get('pair_success').min():.2f})"
-              f"{np.nanmean(ratio):>8.3f} ({np.nanmax(ratio):.2f})"
-              f"{np.nanmean(short):>8.3f} ({np.nanmax(short):.2f})"
-              f"{get('coverage').mean():>8.3f} ({get('coverage').min():.2f})"
-              f"{get('edge_validity').min():>10.3f}{(max(fs) if fs else '-'):>11}")
-
-    print("\nper layout: nodes of convex / attraction / prm needed for 100 % pair success; "
-          "build ms (x astar) on 25x25")
-    for i, m in enumerate(mazes):
-        c, a = rows["convex"][i], rows["attraction"][i]
-        big = m.shape == (25, 25)
-        c_ms, a_ms = c["build_time_s"] * 1e3, a["build_time_s"] * 1e3
-        extra = (f"  build convex {c_ms:.1f} ms ({c_ms / astar_ms[m.name]:.0f}x astar)"
-                 f"  attraction {a_ms:.1f} ms ({a_ms / astar_ms[m.name]:.0f}x)" if big else "")
-        cur = rows["curiosity"][i].get("foveal_steps")
-        print(f"  {m.name:<24} {c['nodes']:>4} / {a['nodes']:>4} / {_fmt(needed[m.name], 'd'):>5}"
-              f"  ratio {c['path_ratio']:.2f}/{a['path_ratio']:.2f}"
-              f"  shortcut {c['path_ratio_shortcut']:.2f}/{a['path_ratio_shortcut']:.2f}"
-              f"  curiosity steps {cur}{extra}")
-
+            print(f"{n:<11}{np.median(col('nodes')):>8.0f}{np.median(col('build_s')) * 1e3:>10.0f}"
+                  f"{np.median(col('pair_success')):>7.2f} ({col('pair_success').min():.2f})"
+                  f"{col('path_valid').min():>8.2f}"
+                  f"{np.nanmedian(col('path_ratio_shortcut_median')):>8.3f} "
+                  f"({_fmt(np.nanmax(col('path_ratio_shortcut_median')), '.2f')})"
+                  f"{np.median(col('coverage')):>10.2f}"
+                  + (f"  [{len(rs)}/{len(mazes)} layouts]" if len(rs) < len(mazes) else ""))
+        for n in ("convex", "attraction"):
+            rs = rows[n]
+            succ = min(r["pair_success"] for r in rs)
+            targets.append((f"{family}: {n} plans 100 % of pairs on every layout", succ == 1.0,
+                            f"worst {succ:.2f}"))
+            valid = min(r["path_valid"] for r in rs)
+            targets.append((f"{family}: {n} paths all valid (exact engine)", valid == 1.0,
+                            f"worst {valid:.2f}, least clearance "
+                            f"{min(r['min_clearance_m'] for r in rs) * 1e3:.3f} mm"))
+            sc = np.array([r["path_ratio_shortcut_median"] for r in rs])
+            targets.append((f"{family}: {n} median path ratio <= 1.10 after shortcutting",
+                            bool(np.nanmax(sc) <= 1.10), f"worst {np.nanmax(sc):.3f}"))
+            fr = [r["nodes"] / needed[r["maze"]] for r in rs if needed[r["maze"]]]
+            miss = sum(1 for r in rs if not needed[r["maze"]])
+            targets.append((f"{family}: {n} nodes <= 1/4 of prm's for the same pairs",
+                            bool(fr) and max(fr) <= 0.25 if fr else miss == len(rs),
+                            (f"worst {max(fr):.3f} of prm's" if fr else "")
+                            + (f"; prm never joined every pair on {miss} layouts" if miss
+                               else "")))
+            if family == "boards":
+                ms = max(r["build_s"] for r in rs) * 1e3
+                targets.append((f"boards: {n} builds in <= 100 ms", ms <= 100.0,
+                                f"worst {ms:.0f} ms"))
     print("\ntargets")
-    results = []
-
-    def target(text: str, ok: bool, detail: str) -> None:
-        results.append(ok)
+    for text, ok, detail in targets:
         print(f"  {'PASS' if ok else 'MISS'}  {text}: {detail}")
-
-    for n in ("convex", "attraction"):
-        rs = rows[n]
-        succ = [r["pair_success"] for r in rs]
-        target(f"{n} pair success 100 % on every layout", min(succ) == 1.0,
-               f"worst {min(succ):.3f}, {sum(s == 1 for s in succ)}/{len(rs)} layouts")
-        raw = np.array([r["path_ratio"] for r in rs])
-        target(f"{n} path ratio <= 1.25 raw on every layout", np.nanmax(raw) <= 1.25,
-               f"mean {np.nanmean(raw):.3f}, worst {np.nanmax(raw):.3f}")
-        sc = np.array([r["path_ratio_shortcut"] for r in rs])
-        target(f"{n} path ratio <= 1.10 shortcut on every layout", np.nanmax(sc) <= 1.10,
-               f"mean {np.nanmean(sc):.3f}, worst {np.nanmax(sc):.3f}")
-        fr = [r["nodes"] / needed[r["maze"]] if needed[r["maze"]] else np.nan for r in rs]
-        target(f"{n} nodes <= 1/4 of prm's nodes for 100 % success", np.nanmax(fr) <= 0.25,
-               f"mean {np.nanmean(fr):.3f}, worst {np.nanmax(fr):.3f} of prm's"
-               + (f"; prm never reached 100 % on {sum(np.isnan(fr))} layouts" if np.isnan(fr).any()
-                  else ""))
-        big = [r for r in rs if r["size"] == (25, 25)]
-        ms = [r["build_time_s"] * 1e3 for r in big]
-        rel = [r["build_time_s"] * 1e3 / astar_ms[r["maze"]] for r in big]
-        target(f"{n} build < 50 ms on 25x25 layouts", max(ms) < 50.0,
-               f"worst {max(ms):.1f} ms over {len(big)} layouts, {np.mean(rel):.0f}x astar's build")
-    builtin = [r for r in rows["curiosity"] if r["maze"] in Maze.names()]
-    steps = {r["maze"]: r["foveal_steps"] for r in builtin}
-    target("curiosity < 500 foveal steps on every built-in layout", max(steps.values()) < 500,
-           ", ".join(f"{k} {v}" for k, v in steps.items()))
-
-    fig, axes = new_figure(len(names), size=3.6, ncols=5)
-    classic = Maze.named("classic")
-    s, gxy = classic.cell_to_world(classic.start), classic.cell_to_world(classic.goal)
-    for ax, n in zip(axes, names, strict=True):
-        g = planners.build(n, classic, seed=0)
-        try:
-            path = g.plan(s, gxy)
-        except planners.NoPath:
-            path = None
-        draw_graph(ax, g, classic, path=path, title=f"{n}: {len(g.nodes)} nodes")
-    pic = save_figure(fig, Path(args.out) / "planners.png")
-    print(f"\npicture: {pic}")
-    print(f"{sum(results)}/{len(results)} targets met in {time.perf_counter() - t_start:.0f} s")
+    print(f"{sum(ok for _, ok, _ in targets)}/{len(targets)} targets met in "
+          f"{time.perf_counter() - t_start:.0f} s")
+    del args.out
     return 0
 
 

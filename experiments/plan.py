@@ -38,12 +38,13 @@ def main(cfg: DictConfig) -> float:
     maze = load_layout(cfg.maze)
     params = OmegaConf.to_container(cfg.planner, resolve=True)
     name = params.pop("name")
-    graph = planners.build(name, maze, clearance=cfg.clearance, seed=cfg.seed, **params)
+    graph = planners.build(name, maze, clearance=cfg.get("clearance"),
+                           hole_clearance=cfg.get("hole_clearance"), seed=cfg.seed, **params)
     metrics = planners.evaluate(graph, maze, n_pairs=cfg.n_pairs, seed=cfg.seed)
     planned = None
-    if maze.start is not None and maze.goal is not None:
+    if maze.start_xy is not None and maze.goal_xy is not None:
         try:
-            planned = graph.plan(maze.cell_to_world(maze.start), maze.cell_to_world(maze.goal))
+            planned = graph.plan(maze.start_xy, maze.goal_xy)
         except planners.NoPath as exc:
             log.warning("no plan from start to goal: %s", exc)
     graph_png(graph, maze, out / "graph.png", planned=planned)

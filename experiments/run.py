@@ -69,10 +69,13 @@ def build_graph(cfg: DictConfig, maze, ball_radius: float):
     known = planners.available()
     if name not in known:
         raise ValueError(f"unknown planner {name!r}; known: {', '.join(known)}")
-    # The ball centre keeps its radius plus 1 mm from walls, but never more than a corridor allows.
-    default = min(ball_radius + 0.001, 0.45 * maze.cell_size)
-    clearance = float(params.pop("clearance", None) or default)
-    return planners.build(name, maze, clearance=clearance, seed=int(cfg.seed), **params)
+    from maze.geometry import default_clearance
+
+    clearance = params.pop("clearance", None)
+    clearance = default_clearance(ball_radius) if clearance is None else float(clearance)
+    hole_clearance = params.pop("hole_clearance", None)
+    return planners.build(name, maze, clearance=clearance, hole_clearance=hole_clearance,
+                          seed=int(cfg.seed), **params)
 
 
 def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: bool,

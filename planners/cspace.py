@@ -55,9 +55,10 @@ def check_clearances(clearance, hole_clearance) -> tuple[float, float]:
         try:
             f = float(v)
         except (TypeError, ValueError):
-            raise ValueError(f"{what} must be a number of metres, got {v!r}") from None
+            raise ValueError(f"{what}={v!r}: must be a number of metres") from None
         if not math.isfinite(f) or f < 0:
-            raise ValueError(f"{what} must be a non-negative number of metres, got {v!r}")
+            raise ValueError(f"{what}={v!r}: must be a finite non-negative number of metres "
+                             f"(it would leave the ball no defined free space)")
         out.append(f)
     return out[0], out[1]
 
@@ -107,12 +108,13 @@ def necks(geometry, clearance: float, hole_clearance: float, widest: float) -> d
     Returns:
         dict of arrays: ``width`` ``(P,)`` metres (the gap the ball centre has there), ``point``
         ``(P, 2)`` the middle of the gap, ``pair`` ``(P, 2)`` obstacle indices (walls, frame
-        sides, pits, then holes).
+        sides, pits, then holes), ``axis`` ``(P, 2)`` the unit direction along the passage.
     """
     import shapely
 
     geoms, grow, _ = _obstacles(geometry, clearance, hole_clearance)
-    empty = {"width": np.zeros(0), "point": np.zeros((0, 2)), "pair": np.zeros((0, 2), int)}
+    empty = {"width": np.zeros(0), "point": np.zeros((0, 2)), "pair": np.zeros((0, 2), int),
+             "axis": np.zeros((0, 2))}
     if len(geoms) < 2:
         return empty
     tree = shapely.STRtree(geoms)
@@ -132,7 +134,8 @@ def necks(geometry, clearance: float, hole_clearance: float, widest: float) -> d
     u = (line[:, 1] - line[:, 0]) / d[:, None]
     mid = line[:, 0] + u * (grow[i] + gap / 2.0)[:, None]
     ok = geometry.fits(mid, clearance, hole_clearance)
-    return {"width": gap[ok], "point": mid[ok], "pair": np.stack([i[ok], j[ok]], axis=1)}
+    return {"width": gap[ok], "point": mid[ok], "pair": np.stack([i[ok], j[ok]], axis=1),
+            "axis": np.stack([-u[ok, 1], u[ok, 0]], axis=1)}
 
 
 def _curve_radius(geometry, clearance: float, hole_clearance: float) -> float:
@@ -230,6 +233,7 @@ def resolution(geometry, clearance: float, hole_clearance: float,
     width = found["width"][found["width"] >= MIN_NECK]
     res = cap
     narrow = float(width.min()) if len(width) else None
+    sel = found["width"] >= MIN_NECK
     if narrow is not None:
         lo, hi = 0.0, cap  # the largest res with narrow - 2 margin(res) >= NECK_FACTOR res
         for _ in range(50):
@@ -243,7 +247,8 @@ def resolution(geometry, clearance: float, hole_clearance: float,
             "necks narrower than about %.3f mm may close", narrow * 1e3, res * 1e3, max_pixels,
             floor * 1e3, (NECK_FACTOR * floor + 2 * margin(floor)) * 1e3)
         res = floor
-    return res, {"narrowest_neck": narrow, "necks": int(len(width))}
+    return res, {"narrowest_neck": narrow, "necks": int(len(width)),
+                 "neck_points": found["point"][sel], "neck_axes": found["axis"][sel]}
 
 
 class CSpace:
@@ -292,7 +297,8 @@ class CSpace:
         else:
             if not (math.isfinite(float(res)) and float(res) > 0):
                 raise ValueError(f"res must be a positive number of metres, got {res!r}")
-            self.info = {"narrowest_neck": None, "necks": 0}
+            self.info = {"narrowest_neck": None, "necks": 0, "neck_points": np.zeros((0, 2)),
+                         "neck_axes": np.zeros((0, 2))}
         self.res = float(res)
         self.raster = Raster.over(g.size, self.res)
         self.shape = self.raster.shape
@@ -468,6 +474,29 @@ class CSpace:
         bad = ~self.geometry.fits(pts, self.clearance, self.hole_clearance)
         pts[bad] = self.px_centre(pick[bad])
         return pts
+
+    def neck_chains(self, step: float | None = None, reach: float | None = None) -> np.ndarray:
+        """``(M, 2)`` points along every narrow neck's passage: its middle and points every
+        ``step`` metres (default the clearance / 2) either way along the passage, up to ``reach``
+        (default 3 clearances), as far as each keeps the clearances and sees the previous one.
+        Uniform samples almost never land in a sub-millimetre passage; these do."""
+        pts, axes = self.info.get("neck_points"), self.info.get("neck_axes")
+        if pts is None or not len(pts):
+            return np.zeros((0, 2))
+        step = float(step) if step is not None else max(self.clearance, 1e-3) / 2.0
+        reach = float(reach) if reach is not None else 3.0 * max(self.clearance, 1e-3)
+        out = [pts]
+        for sign in (1.0, -1.0):
+            prev, alive = pts.copy(), np.ones(len(pts), dtype=bool)
+            for k in range(1, int(reach / step) + 1):
+                q = pts + sign * k * step * axes
+                alive &= self.is_free(q)
+                alive[alive] = self.line_of_sight(prev[alive], q[alive])
+                if not alive.any():
+                    break
+                out.append(q[alive])
+                prev = np.where(alive[:, None], q, prev)
+        return np.vstack(out)
 
     def describe(self) -> str:
         """One line for logs and reports."""

@@ -63,9 +63,10 @@ class _Explorer:
             pocket = pk_lab == k
             front = np.argwhere(cv2.dilate(pocket.astype(np.uint8), np.ones((3, 3), np.uint8))
                                 .astype(bool) & vis)
-            if not len(front):
-                return None
             far = np.argwhere(pocket)
+            if not len(front):  # joined only through a passage finer than the sampled sight:
+                near = far[np.argmin(((far - pc) ** 2).sum(axis=1))]  # aim at its nearest pixel
+                return None if (near == pc).all() else (int(near[0] + r0), int(near[1] + c0))
             # the hidden pixel farthest from the gaze, then the visible pixel closest to it
             tip = far[np.argmax(((far - pc) ** 2).sum(axis=1))]
             t = front[np.argmin(((front - tip) ** 2).sum(axis=1))]

@@ -27,8 +27,9 @@ def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
 def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: int = 10,
               radius: float | None = None) -> WaypointGraph:
     """PRM: ``samples`` uniform points, each joined to its ``k`` nearest neighbours (and, with
-    ``radius`` metres, to every point that close) when they see each other."""
-    pts = sample_free(cspace, rng, int(samples))
+    ``radius`` metres, to every point that close) when they see each other. The points along
+    the C-space's narrow necks (:meth:`CSpace.neck_chains`) are added to the samples."""
+    pts = np.vstack([sample_free(cspace, rng, int(samples)), cspace.neck_chains()])
     tree = cKDTree(pts)
     kk = min(int(k) + 1, len(pts))
     _, nn = tree.query(pts, k=kk)
@@ -41,7 +42,8 @@ def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: i
     pairs = pairs[pairs[:, 0] != pairs[:, 1]]
     ok = cspace.line_of_sight(pts[pairs[:, 0]], pts[pairs[:, 1]])
     return WaypointGraph(cspace, pts, pairs[ok], ["sample"] * len(pts), "prm",
-                         stats={"samples": int(samples), "k": int(k), "edges_checked": True})
+                         stats={"samples": int(samples), "k": int(k), "edges_checked": True,
+                                "neck_points": int(len(pts) - int(samples))})
 
 
 def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
@@ -53,7 +55,9 @@ def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
     nodes = np.empty((n_it + 1, 2))
     nodes[0] = sample_free(cspace, rng, 1)[0]
     parent = np.full(n_it + 1, -1, dtype=np.int64)
-    targets = sample_free(cspace, rng, n_it)
+    # the first targets run through the narrow necks' passages (uniform targets miss them)
+    necks = cspace.neck_chains()
+    targets = np.vstack([np.repeat(necks, 3, axis=0), sample_free(cspace, rng, n_it)])[:n_it]
     n = 1
     for q in targets:
         d = np.linalg.norm(nodes[:n] - q, axis=1)

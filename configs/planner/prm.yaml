@@ -3,4 +3,4 @@
 name: prm
 samples: 400   # uniform samples over the free space
 k: 10   # nearest neighbours tried per sample
-radius_cells: null   # also join samples this close (maze cells); null: k-nearest only
+radius: null   # also join samples this close (metres); null: k-nearest only

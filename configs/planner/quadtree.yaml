@@ -1,4 +1,4 @@
 # quadtree free leaves (reference 2.7.3)
 # planners.build(name, maze, **the other keys)
 name: quadtree
-min_px: 1   # smallest leaf side, pixels
+min_size: 0.0   # smallest leaf side, metres (at least one raster pixel)

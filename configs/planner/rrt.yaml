@@ -2,4 +2,4 @@
 # planners.build(name, maze, **the other keys)
 name: rrt
 iterations: 1500   # sampling iterations (tree grows by at most one node each)
-step_cells: 2.0   # maximum step, maze cells
+step: 0.04   # maximum step, metres

@@ -1,66 +1,72 @@
-import cv2
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 
-from maze import Maze, generate
-from planners.cspace import DEFAULT_CLEARANCE, CSpace
+from maze import Maze
+from planners.cspace import DEFAULT_CLEARANCE, CSpace, curvature_margin, necks
 
-from .conftest import layouts
+from .conftest import BALL, SLACK, hole_passage, layouts, walls_passage
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(layouts)
-def test_one_cell_corridors_stay_connected(m):
+def test_generated_layouts_stay_one_piece(m):
     cs = CSpace(m)
-    # generated layouts are connected, so their C-space must be one piece
     assert cs.n_components == 1
     centres = m.cell_to_world(m.free_cells())
     assert cs.is_free(centres).all()
 
 
-def test_corridor_strip_is_two_pixels_wide():
-    m = generate("backtracker", 9, 9, seed=0)
+@pytest.mark.parametrize("name", ["holes", "classic"])
+def test_free_pixels_keep_the_clearances_exactly(name):
+    m = Maze.named(name)
     cs = CSpace(m)
-    # a 2 cm corridor leaves 20 - 2 * 7.35 = 5.3 mm for the centre: two 2 mm pixels
-    for r, c in m.free_cells():
-        block = cs.free_px[r * 10:(r + 1) * 10, c * 10:(c + 1) * 10]
-        assert 0 < block.any(axis=1).sum()
-        assert block.sum(axis=0).max() <= 10
+    pts = cs.free_pixel_centres()
+    g = m.geometry
+    walls = shapely.union_all(shapely.box(*g.walls.T))
+    d = shapely.distance(walls, shapely.points(pts))
+    hw, hh = g.half
+    edge = np.minimum(hw - np.abs(pts[:, 0]), hh - np.abs(pts[:, 1]))
+    assert np.minimum(d, edge).min() >= DEFAULT_CLEARANCE - 1e-9
+    if len(g.pits):
+        dp = shapely.distance(shapely.union_all(shapely.box(*g.pits.T)), shapely.points(pts))
+        assert dp.min() >= cs.hole_clearance - 1e-9
 
 
-@pytest.mark.parametrize("metric", ["square", "disc"])
-def test_free_pixels_keep_the_clearance(metric):
-    m = Maze.named("holes")
-    cs = CSpace(m, metric=metric)
-    # exact distance from pixel centres to obstacle pixel edges, on a 5x finer raster
-    fine = (m.raster(50) == 255).astype(np.uint8)
-    d = cv2.distanceTransform(np.pad(fine, 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    rows, cols = np.nonzero(cs.free_px)
-    metres = d[rows * 5 + 2, cols * 5 + 2] * (m.cell_size / 50)
-    assert metres.min() >= DEFAULT_CLEARANCE - 0.0005  # within the documented corner error
+def test_resolution_follows_the_narrowest_neck():
+    m = walls_passage()
+    cs = CSpace(m, BALL)
+    assert cs.info["narrowest_neck"] == pytest.approx(2 * SLACK, abs=1e-9)
+    assert cs.res <= 2 * SLACK / 1.5
+    assert cs.n_components == 1  # the passage is open on the raster
+    wide = CSpace(m, BALL, res=0.002)  # a coarse raster closes it
+    assert wide.n_components == 2
+    found = necks(m.geometry, BALL, 0.001, 0.01)
+    assert len(found["width"]) >= 1 and m.geometry.fits(found["point"], BALL, 0.001).all()
 
 
-def test_line_of_sight_vectorised_matches_single_calls():
-    m = Maze.named("classic")
-    cs = CSpace(m)
+def test_margin_bounds_the_dip_between_pixel_centres():
+    # a point inside a square whose corners keep R + margin from a disc's centre keeps R
     rng = np.random.default_rng(0)
-    free = cs.free_pixel_centres()
-    a = free[rng.integers(len(free), size=200)]
-    b = free[rng.integers(len(free), size=200)]
-    many = cs.line_of_sight(a, b)
-    assert many.dtype == bool and many.shape == (200,)
-    assert [cs.line_of_sight(p, q) for p, q in zip(a, b, strict=True)] == many.tolist()
-    assert many.any() and not many.all()
+    for radius, res in ((0.00635, 0.0003), (0.001, 0.002), (0.0, 0.001)):
+        m = curvature_margin(res, radius)
+        corners = rng.uniform(-0.02, 0.02, size=(5000, 2))
+        sq = corners[:, None, :] + np.array([[0, 0], [res, 0], [0, res], [res, res]])
+        ok = (np.linalg.norm(sq, axis=2) >= radius + m).all(axis=1)
+        x = corners[ok] + rng.uniform(0, res, size=(int(ok.sum()), 2))
+        assert (np.linalg.norm(x, axis=1) >= radius - 1e-12).all()
 
 
-def test_line_of_sight_blocked_by_a_wall_free_along_a_corridor():
-    m = Maze.from_ascii("#####\n#...#\n#.#.#\n#...#\n#####\n")
-    cs = CSpace(m)
-    top_l, top_r = m.cell_to_world((1, 1)), m.cell_to_world((1, 3))
-    bottom_r = m.cell_to_world((3, 3))
-    assert cs.line_of_sight(top_l, top_r)
-    assert not cs.line_of_sight(top_l, bottom_r)  # through the middle block
+def test_line_of_sight_is_the_geometry_engine():
+    m = hole_passage()
+    cs = CSpace(m, BALL)
+    rng = np.random.default_rng(1)
+    a, b = cs.sample(rng, 300), cs.sample(rng, 300)
+    np.testing.assert_array_equal(cs.line_of_sight(a, b),
+                                  m.geometry.segment_clear(a, b, BALL, cs.hole_clearance))
+    assert [cs.line_of_sight(p, q) for p, q in zip(a[:20], b[:20], strict=True)] == \
+        cs.line_of_sight(a[:20], b[:20]).tolist()
 
 
 def test_transforms_round_trip():
@@ -71,9 +77,19 @@ def test_transforms_round_trip():
     np.testing.assert_array_equal(cs.pixel_of(cs.px_centre(ij)), ij)
 
 
-def test_bad_clearance_refused():
-    m = Maze.named("open")
-    with pytest.raises(ValueError, match="clearance"):
-        CSpace(m, clearance=-1.0)
-    with pytest.raises(ValueError, match="no room"):
-        CSpace(m, clearance=0.5)
+@pytest.mark.parametrize("kw, words", [
+    ({"clearance": -1.0}, "clearance=-1.0"),
+    ({"clearance": float("nan")}, "clearance=nan"),
+    ({"hole_clearance": -0.001}, "hole_clearance=-0.001"),
+    ({"clearance": 0.5}, "clearance=0.5 m leaves no free space"),
+    ({"clearance": 0.02}, "no free space"),
+])
+def test_bad_clearances_named(kw, words):
+    with pytest.raises(ValueError, match=words.replace("(", r"\(")):
+        CSpace(Maze.named("open"), **kw)
+
+
+def test_hole_clearance_that_closes_everything_is_named():
+    m = hole_passage()
+    with pytest.raises(ValueError, match="hole_clearance"):
+        CSpace(m, BALL, hole_clearance=0.1)

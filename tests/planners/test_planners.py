@@ -10,8 +10,8 @@ from .conftest import layouts, random_free_points
 
 # Sampling planners get enough samples for the small layouts the properties draw.
 PARAMS = {
-    "prm": {"samples": 5000, "k": 12, "radius_cells": 0.5},
-    "rrt": {"iterations": 5000, "step_cells": 2.0},
+    "prm": {"samples": 5000, "k": 12, "radius": 0.01},
+    "rrt": {"iterations": 5000, "step": 0.04},
 }
 FAST = ["astar", "attraction", "convex", "curiosity", "prm", "quadtree", "rrt"]
 SLOW = ["floodfill", "los"]
@@ -45,8 +45,8 @@ def check_graph(g, m, n_pairs, seed):
 def test_available_and_registry():
     names = planners.available()
     assert names == sorted(names)
-    assert {"astar", "attraction", "convex", "curiosity", "floodfill", "los", "prm", "quadtree",
-            "rrt"} <= set(names)
+    assert {"astar", "attraction", "convex", "course", "curiosity", "floodfill", "los", "prm",
+            "quadtree", "rrt"} <= set(names)
 
 
 @pytest.mark.parametrize("name", FAST)
@@ -74,6 +74,7 @@ def test_other_convexities_join_what_free_space_joins(name, m):
 
 @pytest.mark.parametrize("name", FAST + SLOW)
 def test_same_seed_same_graph(name):
+    """Determinism: the same seed builds the same graph."""
     m = Maze.named("spiral")
     a, b = build(name, m, seed=3), build(name, m, seed=3)
     np.testing.assert_array_equal(a.nodes, b.nodes)
@@ -109,11 +110,11 @@ def test_curiosity_counts_foveal_steps_and_respects_the_fovea():
     m = Maze.named("classic")
     g = planners.build("curiosity", m)
     assert g.stats["foveal_steps"] >= g.stats["fixations"] == len(g.nodes)
-    assert g.fovea == pytest.approx(51 * g.cspace.px)
+    assert g.fovea == pytest.approx(g.stats["fovea_px"] * g.cspace.px)
     # every edge is a saccade inside the fovea
     d = np.abs(g.nodes[g.edges[:, 0]] - g.nodes[g.edges[:, 1]]).max(axis=1)
     assert d.max() <= g.fovea / 2 + 1e-9
-    bigger = planners.build("curiosity", m, fovea_cells=9.0)
+    bigger = planners.build("curiosity", m, fovea=0.18)
     assert bigger.stats["foveal_steps"] < g.stats["foveal_steps"]
 
 
@@ -125,9 +126,11 @@ def test_unknown_planner_lists_known_ones():
 @pytest.mark.parametrize("name, params, word", [
     ("prm", {"samples": 0}, "samples"),
     ("prm", {"k": 1000}, "k"),
-    ("curiosity", {"fovea_cells": -3}, "fovea_cells"),
+    ("curiosity", {"fovea": -3}, "fovea"),
+    ("curiosity", {"fovea_cells": 5}, "fovea_cells .*fovea=<metres>"),
+    ("convex", {"px_per_cell": 10}, "px_per_cell is gone"),
     ("attraction", {"top": 2.0}, "top"),
-    ("rrt", {"step_cells": "far"}, "step_cells"),
+    ("rrt", {"step": "far"}, "step"),
     ("convex", {"bogus": 1}, "bogus"),
 ])
 def test_bad_parameters_named(name, params, word):

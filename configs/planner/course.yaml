@@ -1,0 +1,5 @@
+# the layout's own course as the plan, checked against the C-space (metric boards with a course)
+# planners.build(name, maze, **the other keys)
+name: course
+repair: true   # replace a segment that breaks a clearance by the shortest way round
+strict: false   # true: refuse a course that breaks a clearance (the error names every segment)
