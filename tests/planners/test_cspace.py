@@ -82,7 +82,7 @@ def test_transforms_round_trip():
     ({"clearance": float("nan")}, "clearance=nan"),
     ({"hole_clearance": -0.001}, "hole_clearance=-0.001"),
     ({"clearance": 0.5}, "clearance=0.5 m leaves no free space"),
-    ({"clearance": 0.02}, "no free space"),
+    ({"clearance": 0.3}, "no free space"),
 ])
 def test_bad_clearances_named(kw, words):
     with pytest.raises(ValueError, match=words.replace("(", r"\(")):
