@@ -8,7 +8,7 @@ Every controller has ``reset(obs)`` and ``act(obs, target_xy) -> action`` in ``[
 
 Controllers (reference, section 4.2): ``direction`` (4.2.1), ``knn`` (4.2.2), ``pid`` (4.2.3),
 ``mpc`` (an LQR on an identified model, the low-velocity arrival asked for in 5.3), ``cmpc`` (a
-constrained MPC that tracks the plan's moving reference, OSQP) and ``ddpg`` (4.2.4, a trained
+constrained MPC that tracks the plan's moving reference, DAQP) and ``ddpg`` (4.2.4, a trained
 policy).
 """
 

@@ -1,4 +1,4 @@
-"""A constrained model-predictive controller that tracks a moving reference (OSQP).
+"""A constrained model-predictive controller that tracks a moving reference (DAQP).
 
 The plan follower (:mod:`controllers.follow`) asks for a *moving* reference: where the ball should
 be and how fast, over the next ``horizon`` control steps, along the plan and its speed profile.
@@ -16,9 +16,13 @@ This controller tracks it with a quadratic program solved every step:
   (rectangles) and holes (discs) give ``n . p >= n . q + clearance``. These are linear, exact for
   the geometry at the linearisation point, and keep the problem a QP; a slack per step with a
   large penalty keeps it feasible when the ball is already too close (it then pushes away).
-- **Solver.** OSQP (sparse ADMM QP solver; warm-started, with a time limit), chosen because the
-  problem is a small convex QP with a fixed sparsity pattern: only the linear cost, the bounds and
-  the half-plane coefficients change between steps (``OSQP.update``).
+- **Solver.** DAQP, a dual active-set solver for small dense QPs, chosen by measurement: on 1200
+  QPs recorded from episodes on ``classic`` and ``large`` (90 variables, 150 constraints) it took
+  1.2 ms median / 3.2 ms p99 per solve with an objective within 1e-8 of an interior-point
+  reference (Clarabel, 4.2 ms), against OSQP's 3.2-6.9 ms median / 33 ms p99 and objective gaps
+  up to 10-50 % at its iteration limit, quadprog's 2.0 / 12.8 ms and ProxQP's 3.6 / 89 ms (all
+  on the same loaded 2-core machine). The u and slack bounds are DAQP's simple bounds; the rate
+  and obstacle rows are the general constraints, refilled each step.
 
 If a solve fails (numerical trouble, time limit with an unusable iterate) the controller falls
 back to the LQR law of :class:`controllers.mpc.MpcController` towards the reference and counts
@@ -35,16 +39,15 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from controllers.base import Controller, Physics, read_state
 from controllers.dynamics import SamplePlan, load_or_collect
 from controllers.mpc import AxisModel, identify, lqr_gain
 
 try:  # the solver is an optional extra: pip install -e .[mpc]
-    import osqp
+    import daqp
 except ImportError:  # pragma: no cover - exercised by a test that hides the module
-    osqp = None
+    daqp = None
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,7 @@ class Reference:
         return Reference(pos, vel)
 
 
+_INF = 1e30  # DAQP's infinite bound
 CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
 CREEP_DISTANCE = 0.015  # m before the goal where the cap applies (beyond a 1 cm tolerance)
 
@@ -125,7 +129,7 @@ def straight_reference(start, goal, speed0: float, max_speed: float, max_accel: 
 
 
 class ConstrainedMpcController(Controller):
-    """Tracks a moving reference under tilt, tilt-rate, wall and hole constraints (OSQP).
+    """Tracks a moving reference under tilt, tilt-rate, wall and hole constraints (DAQP).
 
     Args:
         physics: the board's physics (dt, full-scale tilt, ball radius, actuator limits).
@@ -156,7 +160,7 @@ class ConstrainedMpcController(Controller):
             :meth:`set_geometry`; without one only the tilt constraints apply.
 
     Raises:
-        ImportError: OSQP is not installed (``pip install osqp``, or ``pip install -e .[mpc]``).
+        ImportError: DAQP is not installed (``pip install daqp``, or ``pip install -e .[mpc]``).
     """
 
     name = "cmpc"
@@ -186,8 +190,8 @@ class ConstrainedMpcController(Controller):
         model: AxisModel | None = None,
         geometry=None,
     ) -> None:
-        if osqp is None:
-            raise ImportError("the cmpc controller needs the OSQP solver: pip install osqp "
+        if daqp is None:
+            raise ImportError("the cmpc controller needs the DAQP solver: pip install daqp "
                               "(or pip install -e .[mpc])")
         super().__init__(physics)
         from maze.actuator import DEFAULT_MAX_LIFT_SPEED
@@ -219,7 +223,8 @@ class ConstrainedMpcController(Controller):
         self.geometry = geometry
         self.fallbacks = 0
         self.solves = 0
-        self.solve_times: list[float] = []
+        self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
+        self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
         self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, time_limit)
         self.reset(None)
@@ -251,70 +256,32 @@ class ConstrainedMpcController(Controller):
         self._D, self._r_rate = D, r_rate
         n_u, n_s = 2 * h, h
         self.n_var = n_u + n_s
-        P = np.zeros((self.n_var, self.n_var))
-        P[:h, :h] = P[h:n_u, h:n_u] = H1
-        P[n_u:, n_u:] = np.eye(n_s) * slack_weight * 10.0
+        H = np.zeros((self.n_var, self.n_var))
+        H[:h, :h] = H[h:n_u, h:n_u] = H1
+        H[n_u:, n_u:] = np.eye(n_s) * slack_weight * 10.0
+        self._H = H
         self._q_slack = np.full(n_s, slack_weight)
-        # Constraint rows: u bounds (2h), rate (2h), slack >= 0 (h), obstacles (h * n_obs).
-        rows, cols, vals = [], [], []
-
-        def add(r_, c_, v_):
-            rows.append(r_)
-            cols.append(c_)
-            vals.append(v_)
-
-        for i in range(n_u):
-            add(i, i, 1.0)
+        # Simple bounds (u and slack, DAQP's first n_var bounds), then the general rows:
+        # the rate of each axis (2h) and the obstacle slots (h * n_obs).
+        n_gen = n_u + h * self.n_obs
+        A = np.zeros((n_gen, self.n_var))
         for axis in (0, 1):
             for k in range(h):
-                rr = n_u + axis * h + k
-                add(rr, axis * h + k, 1.0)
+                A[axis * h + k, axis * h + k] = 1.0
                 if k > 0:
-                    add(rr, axis * h + k - 1, -1.0)
-        for k in range(n_s):
-            add(2 * n_u + k, n_u + k, 1.0)
-        self._obs_row0 = 2 * n_u + n_s
-        start = len(vals)
-        # Obstacle slot (k, m): n_x * Gp[k, :k+1] . u_x + n_y * Gp[k, :k+1] . u_y + s_k >= b.
-        src_k, src_j, src_axis = [], [], []
-        for k in range(h):
-            for m in range(self.n_obs):
-                rr = self._obs_row0 + k * self.n_obs + m
-                for axis in (0, 1):
-                    for j in range(k + 1):
-                        add(rr, axis * h + j, 1.0)
-                        src_k.append(k)
-                        src_j.append(j)
-                        src_axis.append(axis)
-                add(rr, n_u + k, 1.0)
-                src_k.append(-1)
-                src_j.append(-1)
-                src_axis.append(-1)
-        self.n_con = self._obs_row0 + h * self.n_obs
-        Acon = sp.csc_matrix((vals, (rows, cols)), shape=(self.n_con, self.n_var))
-        # Map the obstacle entries' positions in CSC data order to their sources.
-        coo_index = np.full((self.n_con, self.n_var), -1, dtype=np.int64)
-        coo_index[np.array(rows[start:]), np.array(cols[start:])] = np.arange(len(vals) - start)
-        Acsc = Acon.tocsc()
-        Acsc.sort_indices()
-        col_of = np.repeat(np.arange(self.n_var), np.diff(Acsc.indptr))
-        order = coo_index[Acsc.indices, col_of]  # -1 for fixed entries
-        self._ax = Acsc.data.copy()
-        self._ax_pos = np.flatnonzero(order >= 0)
-        src = order[self._ax_pos]
-        self._src_k = np.array(src_k)[src]
-        self._src_j = np.array(src_j)[src]
-        self._src_axis = np.array(src_axis)[src]
-        self._slot = (np.array(rows[start:])[src] - self._obs_row0)
-        self._P = sp.triu(sp.csc_matrix(P)).tocsc()
-        self._H1 = H1
-        self._solver = osqp.OSQP(raise_error=False)
-        self._l = np.full(self.n_con, -np.inf)
-        self._u = np.full(self.n_con, np.inf)
-        self._solver.setup(self._P, np.zeros(self.n_var), Acsc, self._l, self._u,
-                           verbose=False, warm_starting=True, polishing=False, eps_abs=1e-5,
-                           eps_rel=1e-5, max_iter=400, time_limit=float(time_limit),
-                           check_termination=10)
+                    A[axis * h + k, axis * h + k - 1] = -1.0
+        self._A = A
+        self._obs_row0 = n_u
+        # Obstacle slot (k, m): n_x * Gp[k] . u_x + n_y * Gp[k] . u_y + s_k >= b.
+        slot_k = np.repeat(np.arange(h), self.n_obs)
+        self._slot_rows = n_u + np.arange(h * self.n_obs)
+        self._slot_gp = self._Gp[slot_k]  # (h * n_obs, h)
+        A[self._slot_rows, n_u + slot_k] = 1.0
+        self.n_con = self.n_var + n_gen
+        self._up = np.full(self.n_con, _INF)
+        self._lo = np.full(self.n_con, -_INF)
+        self._sense = np.zeros(self.n_con, dtype=np.intc)
+        self._time_limit = float(time_limit)
 
     # ------------------------------------------------------------------ control
     def reset(self, obs: dict | None) -> None:
@@ -336,9 +303,10 @@ class ConstrainedMpcController(Controller):
             reference = straight_reference(state.pos, target, float(np.hypot(*state.vel)),
                                            self.max_speed, self.max_accel, self.dt, self.h)
         ref = reference.padded(self.h)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         u = self._solve(state, ref)
         self.solve_times.append(time.perf_counter() - t0)
+        self.solve_cpu.append(time.thread_time() - c0)
         self.solves += 1
         if u is None:
             self.fallbacks += 1
@@ -365,37 +333,36 @@ class ConstrainedMpcController(Controller):
             lin[0] -= self._r_rate * self._u_prev[axis]  # the change from the last command
             q[axis * h:(axis + 1) * h] = lin
         q[2 * h:] = self._q_slack
-        lo, hi = self._l, self._u
-        lo[:2 * h], hi[:2 * h] = -self.u_max, self.u_max
+        up, lo = self._up, self._lo
+        n_u = 2 * h
+        up[:n_u], lo[:n_u] = self.u_max, -self.u_max
+        up[n_u:self.n_var], lo[n_u:self.n_var] = _INF, 0.0
         step = self._rate_limit(state.pos)
-        lo[2 * h:4 * h], hi[2 * h:4 * h] = -step, step
+        rate = slice(self.n_var, self.n_var + n_u)
+        up[rate], lo[rate] = step, -step
         for axis in (0, 1):
-            lo[2 * h + axis * h] = self._u_prev[axis] - step
-            hi[2 * h + axis * h] = self._u_prev[axis] + step
-        lo[4 * h:5 * h], hi[4 * h:5 * h] = 0.0, np.inf
+            up[self.n_var + axis * h] = self._u_prev[axis] + step
+            lo[self.n_var + axis * h] = self._u_prev[axis] - step
         normals, bounds = self._obstacles(ref, p0)
-        # b - n . p_free, with the slot inactive where there is no obstacle.
+        # n . (p_free + Gp u) + s >= b  ->  n_x Gp u_x + n_y Gp u_y + s >= b - n . p_free
         nk = normals.reshape(h, self.n_obs, 2)
         rhs = bounds.reshape(h, self.n_obs) - (nk[:, :, 0] * p0[0][:, None]
                                                + nk[:, :, 1] * p0[1][:, None])
-        active = np.isfinite(bounds.reshape(h, self.n_obs))
-        lo[self._obs_row0:] = np.where(active, rhs, -np.inf).ravel()
-        hi[self._obs_row0:] = np.inf
-        ax = self._ax
-        n_axis = np.where(self._src_axis == 0, normals[self._slot, 0], normals[self._slot, 1])
-        ax[self._ax_pos] = np.where(self._src_k >= 0,
-                                    n_axis * self._Gp[self._src_k, self._src_j], 1.0)
-        self._solver.update(q=q, l=lo, u=hi, Ax=ax)
-        res = self._solver.solve()
-        status = res.info.status_val
-        usable = status in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
-        if not usable and status in (osqp.SolverStatus.OSQP_MAX_ITER_REACHED,
-                                     osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED):
-            usable = res.x is not None and np.isfinite(res.x).all() and res.info.prim_res < 1e-3
-        if not usable or res.x is None or not np.isfinite(res.x[:2 * h]).all():
+        active = np.isfinite(bounds)
+        A = self._A
+        rows = self._slot_rows
+        A[rows, :h] = normals[:, :1] * self._slot_gp
+        A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
+        obs_rows = slice(self.n_var + n_u, self.n_con)
+        lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
+        up[obs_rows] = _INF
+        x, _, exitflag, _ = daqp.solve(self._H, q, A, up, lo, self._sense,
+                                       time_limit=self._time_limit)
+        x = np.asarray(x)
+        if exitflag < 1 or not np.isfinite(x[:n_u]).all():
             self._pred = None
             return None
-        ux, uy = res.x[:h], res.x[h:2 * h]
+        ux, uy = x[:h], x[h:n_u]
         self._pred = np.stack([p0[0] + self._Gp @ ux, p0[1] + self._Gp @ uy], axis=1)
         u = np.array([ux[0], uy[0]])
         return np.clip(u, -self.u_max, self.u_max)
@@ -482,7 +449,11 @@ class ConstrainedMpcController(Controller):
 
     @property
     def solve_time_stats(self) -> dict:
-        """Median, p99 and max solve time per step (s), solves and fallbacks so far."""
+        """Median, p99 and max time per step (s; wall clock, and CPU of this thread, which a
+        busy machine does not inflate), solves and fallbacks so far."""
         t = np.asarray(self.solve_times) if self.solve_times else np.zeros(1)
+        c = np.asarray(self.solve_cpu) if self.solve_cpu else np.zeros(1)
         return {"median_s": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
-                "max_s": float(t.max()), "solves": self.solves, "fallbacks": self.fallbacks}
+                "max_s": float(t.max()), "cpu_median_s": float(np.median(c)),
+                "cpu_p99_s": float(np.percentile(c, 99)), "solves": self.solves,
+                "fallbacks": self.fallbacks}

@@ -8,11 +8,23 @@ within ``radius`` of it, or earlier when the next one is already in line of sigh
 slow (the reference's "changing the waypoint prematurely", section 4.2.1). The last waypoint is the
 goal, reached within ``goal_tolerance``. With no planner the path is the straight line to the goal
 (the flat baseline, which the reference found fails on whole mazes).
+
+A low level that tracks a *moving reference* (its ``act`` takes a ``reference`` keyword, as
+``cmpc`` does) is not handed waypoints to stop at. The follower gives the plan a speed profile
+(:func:`planners.speed_profile`: the ball's acceleration on the tilted board, the turn at each
+corner, rest at the goal), projects the ball onto the plan every step and hands the low level the
+next ``horizon`` steps of position and velocity along it (:class:`controllers.reference.
+PathReference`): intermediate waypoints are passed at their planned speed and the goal is reached
+slowly. It replans from the ball when the ball leaves the plan's corridor, loses sight of it, stops
+progressing along it, or keeps hitting walls. Other low levels get waypoints as before (a zero
+speed profile: they stop at each).
 """
 
 from __future__ import annotations
 
+import inspect
 import logging
+import math
 
 import numpy as np
 
@@ -57,6 +69,16 @@ class PlanFollower:
         max_hits: replan after this many new wall contacts within ``hit_window`` steps.
         hit_window: steps over which wall contacts are counted.
         max_replans: stop replanning after this many replans in an episode.
+        speed_profile: follow the plan with a speed profile and a moving reference; None: when
+            the low level's ``act`` takes a ``reference`` (it can track one).
+        max_speed: the profile's top speed, m/s.
+        max_accel: the profile's acceleration, m/s^2; None: ``accel_share`` of what the env's
+            full-scale tilt gives a rolling ball (5/7 g sin(tilt)).
+        accel_share: see ``max_accel``; the rest is the low level's margin to correct errors.
+        horizon: reference steps handed to the low level; None: the low level's own ``h``
+            (its prediction horizon) or 30.
+        corridor: replan when the ball is farther than this from the plan for ``lost_steps``
+            steps, m; None: 1.5 ball radii.
     """
 
     def __init__(
@@ -82,6 +104,12 @@ class PlanFollower:
         ball_radius: float | None = None,
         dt: float | None = None,
         env=None,
+        speed_profile: bool | None = None,
+        max_speed: float = 0.5,
+        max_accel: float | None = None,
+        accel_share: float = 0.6,
+        horizon: int | None = None,
+        corridor: float | None = None,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -113,11 +141,36 @@ class PlanFollower:
         self.progress = float(progress)
         self.max_hits, self.hit_window = int(max_hits), int(hit_window)
         self.max_replans = int(max_replans)
+        self.tracking = (_takes_reference(low) if speed_profile is None
+                         else bool(speed_profile))
+        if self.tracking and not _takes_reference(low):
+            raise ValueError(f"PlanFollower: speed_profile=True needs a low level whose act() "
+                             f"takes a reference; {type(low).__name__}.act does not")
+        for key, v in (("max_speed", max_speed), ("accel_share", accel_share)):
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"PlanFollower: {key} must be a positive number, got {v!r}")
+        self.max_speed = float(max_speed)
+        if max_accel is None:
+            from planners.profile import max_accel_for_tilt
+
+            tilt = getattr(low, "max_tilt", None)
+            if tilt is None and env is not None:
+                tilt = env.unwrapped.max_tilt
+            max_accel = float(accel_share) * max_accel_for_tilt(
+                float(tilt) if tilt is not None else math.radians(5.0))
+        if not (math.isfinite(max_accel) and max_accel > 0):
+            raise ValueError(f"PlanFollower: max_accel must be a positive number, got "
+                             f"{max_accel!r}")
+        self.max_accel = float(max_accel)
+        self.horizon = int(horizon if horizon is not None else getattr(low, "h", 30))
+        self.corridor = 1.5 * ball_r if corridor is None else float(corridor)
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
+        self.profiles: list = []
         self.replan_reasons: list[str] = []
         self._executed: list[np.ndarray] = []
         self._index = 0
+        self._ref = None
         self.goal = np.zeros(2)
 
     def _graph(self, planner, params: dict, seed: int):
@@ -171,11 +224,14 @@ class PlanFollower:
             planners.NoPath: the planner cannot reach the goal.
         """
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
-        self.paths, self.replan_reasons, self._executed = [], [], []
+        self.paths, self.profiles, self.replan_reasons, self._executed = [], [], [], []
         self.low.reset(obs)
-        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64))
+        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64), self._speed(obs))
 
-    def _plan(self, start: np.ndarray) -> None:
+    def _speed(self, obs: dict) -> float:
+        return float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
+
+    def _plan(self, start: np.ndarray, speed: float = 0.0) -> None:
         if self.graph is None:
             path = np.stack([start, self.goal])
         else:
@@ -186,34 +242,101 @@ class PlanFollower:
         self._best = np.inf
         self._since_progress = 0
         self._unseen = 0
+        self._off = 0
+        self._best_s = -np.inf
         self._hits: list[int] = []
         self._steps = 0
+        if self.tracking:
+            import planners
+            from controllers.reference import PathReference
 
-    def _replan(self, ball: np.ndarray, reason: str) -> None:
+            profile = planners.speed_profile(
+                path, self.max_accel, self.max_speed, end_speed=0.0,
+                start_speed=min(speed, self.max_speed),
+                cspace=self.graph.cspace if self.graph is not None else None)
+            self.profiles.append(profile)
+            self._ref = PathReference(path, profile.speed_at, self.dt)
+
+    def _replan(self, ball: np.ndarray, reason: str, speed: float = 0.0) -> None:
         if self.graph is None or self.replans >= self.max_replans:
             return
         import planners
 
         try:
-            self._plan(ball)
+            self._plan(ball, speed)
         except (planners.NoPath, ValueError) as exc:
             logger.warning("replan (%s) from %s failed: %s", reason, plain(ball), exc)
-            self._since_progress, self._unseen, self._hits = 0, 0, []
+            self._since_progress, self._unseen, self._hits, self._off = 0, 0, [], 0
             return
         self.replan_reasons.append(reason)
         logger.debug("replanned (%s) from %s", reason, plain(ball))
+
+    @property
+    def reference_path(self):
+        """The :class:`controllers.reference.PathReference` being followed, or None."""
+        return self._ref
 
     def act(self, obs: dict, info: dict | None = None) -> np.ndarray:
         """The action for this step; ``info`` (the env's last step info) lets wall hits count."""
         ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
         self._executed.append(ball.copy())
         self._steps += 1
+        if self.tracking:
+            return self._act_tracking(obs, ball, info)
         self._advance(ball, obs)
         reason = self._trigger(ball, info)
         if reason is not None:
             self._replan(ball, reason)
             self._advance(ball, obs)
         return self.low.act(obs, self.waypoint)
+
+    def _act_tracking(self, obs: dict, ball: np.ndarray, info: dict | None) -> np.ndarray:
+        """Project the ball onto the plan, check the triggers, hand over the moving reference."""
+        speed = self._speed(obs)
+        self._project(ball, speed)
+        reason = self._trigger_tracking(ball, info)
+        if reason is not None:
+            self._replan(ball, reason, speed)
+            self._project(ball, speed)
+        ref = self._ref.reference(self.horizon, speed_now=speed)
+        return self.low.act(obs, self.waypoint, reference=ref)
+
+    def _project(self, ball: np.ndarray, speed: float) -> None:
+        """Progress along the plan (at most a few steps of travel ahead) and the waypoint index
+        (the first vertex ahead of it)."""
+        ref = self._ref
+        ref.project(ball, max_advance=4 * speed * self.dt + 0.002)
+        self._index = min(int(np.searchsorted(ref.s, ref.progress, side="right")),
+                          len(self.path) - 1)
+        if ref.progress > self._best_s + self.progress or ref.done:
+            self._best_s, self._since_progress = ref.progress, 0
+        else:
+            self._since_progress += 1
+
+    def _trigger_tracking(self, ball: np.ndarray, info: dict | None) -> str | None:
+        ref = self._ref
+        near, _ = ref.point(ref.progress)
+        if ref.distance(ball) > self.corridor:
+            self._off += 1
+        else:
+            self._off = 0
+        if self.maze.segment_clear(ball, near, self.sight_clearance,
+                                   min(self.sight_clearance, self.hole_clearance)):
+            self._unseen = 0
+        else:
+            self._unseen += 1
+        if info is not None and info.get("collisions_step", 0):
+            self._hits.append(self._steps)
+        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
+        if self._off >= self.lost_steps:
+            return "left the corridor"
+        if self._unseen >= self.lost_steps:
+            return "lost sight"
+        if len(self._hits) >= self.max_hits:
+            return "wall hits"
+        if self._since_progress >= self.stall_steps and not ref.done:
+            return "no progress"
+        return None
 
     def _advance(self, ball: np.ndarray, obs: dict) -> None:
         last = len(self.path) - 1
@@ -253,6 +376,14 @@ class PlanFollower:
         if self._since_progress >= self.stall_steps:
             return "no progress"
         return None
+
+
+def _takes_reference(low) -> bool:
+    """Whether ``low.act`` accepts a ``reference`` keyword (it tracks a moving reference)."""
+    try:
+        return "reference" in inspect.signature(low.act).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 def _known(key: str, value: float | None, low, env) -> float:

@@ -254,6 +254,7 @@ NODE_STYLES = {
     "sample": dict(color="#4c72b0", size=10.0, marker="o"),
     "cell": dict(color="#4c72b0", size=6.0, marker="s"),
     "fixation": dict(color="#8e44ad", size=22.0, marker="o"),
+    "course": dict(color="#e377c2", size=14.0, marker="o"),
 }
 
 

@@ -1,6 +1,6 @@
-# Constrained MPC (OSQP): tracks the plan follower's moving reference (position and velocity
+# Constrained MPC (DAQP): tracks the plan follower's moving reference (position and velocity
 # along the plan's speed profile) under the tilt and tilt-rate limits, keeping the ball off the
-# walls and out of the holes near its predicted path. Needs the `mpc` extra (osqp).
+# walls and out of the holes near its predicted path. Needs the `mpc` extra (daqp).
 name: cmpc
 horizon: 30          # prediction steps of 10 ms
 q_pos: 1.0           # 1/m^2

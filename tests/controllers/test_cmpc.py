@@ -129,8 +129,8 @@ def test_bad_references_are_refused():
 def test_missing_solver_names_the_package(monkeypatch):
     import controllers.cmpc as cmpc
 
-    monkeypatch.setattr(cmpc, "osqp", None)
-    with pytest.raises(ImportError, match=r"pip install osqp .*\[mpc\]"):
+    monkeypatch.setattr(cmpc, "daqp", None)
+    with pytest.raises(ImportError, match=r"pip install daqp .*\[mpc\]"):
         cmpc.ConstrainedMpcController(Physics.default())
 
 

@@ -124,3 +124,82 @@ def test_a_policy_without_physics_needs_its_ball_radius(classic):
     with pytest.raises(ValueError, match="radius must be a positive number of metres"):
         PlanFollower(maze=m, planner=graph, low=SteerPolicy(), ball_radius=0.00635, dt=0.01,
                      radius=-1.0)
+
+
+# ---------------------------------------------------------------------- the moving reference
+@pytest.fixture(scope="module")
+def tracked(classic):
+    """One episode of cmpc following classic's plan with its speed profile."""
+    m, env, graph = classic
+    c = make_controller("cmpc", env=env, n_commands=N_COMMANDS)
+    f = PlanFollower(maze=m, planner=graph, low=c)
+    assert f.tracking  # cmpc takes a reference, so the follower hands it one
+    obs, info = env.reset(seed=0)
+    f.reset(obs)
+    refs, speeds = [], []
+    orig = c.act
+
+    def spy(obs, target_xy, reference=None):
+        refs.append(reference)
+        return orig(obs, target_xy, reference=reference)
+
+    c.act = spy
+    for _ in range(3000):
+        obs, _, term, trunc, info = env.step(f.act(obs, info))
+        speeds.append(info["speed"])
+        if term or trunc:
+            break
+    return f, refs, np.array(speeds), info
+
+
+def test_tracking_passes_waypoints_at_speed_and_arrives_slowly(tracked):
+    f, refs, speeds, info = tracked
+    assert info["is_success"]
+    assert info["speed"] <= 0.02  # the goal is reached slowly
+    ex = f.executed
+    path = f.paths[0]
+    inner = path[1:-1]
+    # At the step nearest to each inner waypoint the ball was moving: no stop at waypoints.
+    nearest = np.linalg.norm(ex[:, None, :] - inner[None], axis=2).argmin(axis=0)
+    passing = speeds[np.clip(nearest, 0, len(speeds) - 1)]
+    assert np.median(passing) > 0.04
+
+
+def test_the_reference_follows_the_plan_and_its_profile(tracked):
+    f, refs, _, _ = tracked
+    assert all(r is not None for r in refs)
+    ref = refs[len(refs) // 3]
+    assert ref.pos.shape == (f.horizon, 2) and ref.vel.shape == (f.horizon, 2)
+    # Every reference point lies on a plan of the episode, never faster than its top speed.
+    dense = np.vstack([np.vstack([a + t[:, None] * (b - a) for a, b in zip(p[:-1], p[1:],
+                                                                           strict=True)])
+                       for p in f.paths for t in [np.linspace(0.0, 1.0, 200)]])
+    for p in ref.pos:
+        assert np.linalg.norm(dense - p, axis=1).min() < 1e-3
+    assert np.hypot(*ref.vel.T).max() <= f.max_speed + 1e-9
+
+
+def test_tracking_replans_when_the_ball_leaves_the_corridor(classic):
+    m, env, graph = classic
+    c = make_controller("cmpc", env=env, n_commands=N_COMMANDS)
+    f = PlanFollower(maze=m, planner=graph, low=c, lost_steps=5)
+    obs, info = env.reset(seed=0)
+    f.reset(obs)
+    obs, info = run(env, f, 60, obs)
+    elsewhere = m.cell_to_world((7, 12))  # a corridor on the east side, off the plan
+    env.board.reset(elsewhere, goal_xy=env.goal)
+    obs, info = run(env, f, 20, obs, info)
+    assert f.replans >= 1
+    assert f.replan_reasons[0] in ("left the corridor", "lost sight")
+    assert np.linalg.norm(f.paths[-1][0] - elsewhere) < 0.02
+
+
+def test_controllers_that_cannot_track_get_waypoints(classic):
+    m, env, graph = classic
+    f = PlanFollower(maze=m, planner=graph, low=make_controller("pid", env=env,
+                                                                n_commands=N_COMMANDS))
+    assert not f.tracking and f.profiles == []
+    with pytest.raises(ValueError, match="speed_profile=True needs a low level"):
+        PlanFollower(maze=m, planner=graph, low=make_controller("pid", env=env,
+                                                                n_commands=N_COMMANDS),
+                     speed_profile=True)
