@@ -314,6 +314,18 @@ class ConstrainedMpcController(Controller):
         self._u_prev = u
         return self.tilt_to_action(u)
 
+    def lag_at(self, xy) -> np.ndarray:
+        """Seconds this controller needs to swing the tilt across its whole range at board
+        point(s) ``(..., 2)``: the rate limit there (which the lift limit lowers away from the
+        axes) plus the actuator's settling (about 30 ms). The plan follower gives it to the speed
+        profile, so corners are taken no faster than the board can be turned."""
+        xy = np.asarray(xy, dtype=float)
+        lever = np.maximum(np.abs(xy[..., 0]) + np.abs(xy[..., 1]), 1e-3)
+        rate = np.full(lever.shape, self.rate_max)
+        if self.lift_speed is not None:
+            rate = np.minimum(rate, self.lift_speed / lever)
+        return 2.0 * self.u_max / rate + 0.03
+
     def _rate_limit(self, pos: np.ndarray) -> float:
         lever = max(abs(pos[0]) + abs(pos[1]), 1e-3)
         rate = self.rate_max if self.lift_speed is None else min(self.rate_max,

@@ -51,9 +51,9 @@ class PlanFollower:
         env: the env the follower runs in; where ``ball_radius`` or ``dt`` is None and ``low``
             does not know it, it is read from the env's board.
         clearance: metres the planned path keeps from walls and the frame; None for the ball
-            radius plus 1 mm (``maze.geometry.default_clearance``).
+            radius plus the layout's margin (``maze.geometry.default_clearance``).
         hole_clearance: metres the planned path keeps outside the holes' edges; None for
-            ``maze.geometry.DEFAULT_HOLE_CLEARANCE`` (1 mm).
+            the layout's hole margin (``maze.Maze.hole_margin``, 1 mm by default).
         planner_params: extra keyword arguments of ``planners.build``.
         seed: planner seed.
         shortcut: let the graph drop waypoints in line of sight of each other.
@@ -79,6 +79,9 @@ class PlanFollower:
             (its prediction horizon) or 30.
         corridor: replan when the ball is farther than this from the plan for ``lost_steps``
             steps, m; None: 1.5 ball radii.
+        lag: the low level's lag in turning the tilt, s, for the profile's corner speeds
+            (:func:`planners.speed_profile`); None: the low level's own ``lag_at(points)`` (the
+            tilt's swing time there) or 0.1 s.
     """
 
     def __init__(
@@ -110,6 +113,7 @@ class PlanFollower:
         accel_share: float = 0.6,
         horizon: int | None = None,
         corridor: float | None = None,
+        lag: float | None = None,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -125,13 +129,14 @@ class PlanFollower:
         self.maze, self.low = maze, low
         ball_r = _known("ball_radius", ball_radius, low, env)
         self.dt = _known("dt", dt, low, env)
-        from maze.geometry import DEFAULT_HOLE_CLEARANCE, default_clearance
+        from maze.geometry import default_clearance
 
         if hasattr(planner, "cspace") and clearance is None and hole_clearance is None:
             clearance, hole_clearance = planner.cspace.clearance, planner.cspace.hole_clearance
-        self.clearance = default_clearance(ball_r) if clearance is None else float(clearance)
-        self.hole_clearance = (DEFAULT_HOLE_CLEARANCE if hole_clearance is None
-                               else float(hole_clearance))
+        self.clearance = (default_clearance(ball_r, maze.margin) if clearance is None
+                          else float(clearance))
+        self.hole_clearance = maze.hole_margin if hole_clearance is None else float(
+            hole_clearance)
         self.sight_clearance = 0.5 * ball_r if sight_clearance is None else float(sight_clearance)
         self.graph = self._graph(planner, planner_params or {}, seed)
         self.shortcut = bool(shortcut)
@@ -164,6 +169,7 @@ class PlanFollower:
         self.max_accel = float(max_accel)
         self.horizon = int(horizon if horizon is not None else getattr(low, "h", 30))
         self.corridor = 1.5 * ball_r if corridor is None else float(corridor)
+        self.lag = None if lag is None else float(lag)
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
         self.profiles: list = []
@@ -253,9 +259,16 @@ class PlanFollower:
             profile = planners.speed_profile(
                 path, self.max_accel, self.max_speed, end_speed=0.0,
                 start_speed=min(speed, self.max_speed),
-                cspace=self.graph.cspace if self.graph is not None else None)
+                cspace=self.graph.cspace if self.graph is not None else None,
+                lag=self._lag(path))
             self.profiles.append(profile)
             self._ref = PathReference(path, profile.speed_at, self.dt)
+
+    def _lag(self, path: np.ndarray):
+        if self.lag is not None:
+            return self.lag
+        lag_at = getattr(self.low, "lag_at", None)
+        return lag_at(path) if callable(lag_at) else 0.1
 
     def _replan(self, ball: np.ndarray, reason: str, speed: float = 0.0) -> None:
         if self.graph is None or self.replans >= self.max_replans:

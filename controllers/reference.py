@@ -56,10 +56,13 @@ class PathReference:
         return self.path[i] + (s - self.s[i])[..., None] * t, t
 
     def speed(self, s) -> np.ndarray:
-        """The reference speed at arc length(s) ``s``: the profile, capped near the goal."""
+        """The reference speed at arc length(s) ``s``: the profile, capped near the goal; away
+        from the goal never below the creep speed (a corner with no room, where the profile
+        would stop the ball, is crept round instead of stalling the plan)."""
         s = np.asarray(s, dtype=np.float64)
         v = np.asarray(self.speed_at(np.clip(s, 0.0, self.length)), dtype=np.float64)
-        v = np.where(self.length - s < self.creep_distance, np.minimum(v, self.creep_speed), v)
+        near_goal = self.length - s < self.creep_distance
+        v = np.where(near_goal, np.minimum(v, self.creep_speed), np.maximum(v, self.creep_speed))
         return np.where(s >= self.length, 0.0, np.maximum(v, 0.0))
 
     def project(self, xy, max_advance: float) -> float:
@@ -83,23 +86,25 @@ class PathReference:
     def reference(self, h: int, speed_now: float | None = None) -> Reference:
         """The next ``h`` steps from the current progress.
 
+        Each step the speed rises by at most one step of the profile's acceleration and is
+        capped by the profile where the step lands (so a profile that starts at rest, ``v(0) =
+        0``, still gets the ball going).
+
         Args:
             h: steps.
-            speed_now: the ball's speed; the reference starts no faster than it plus what one
-                step of the profile's acceleration adds (None: the profile's speed).
+            speed_now: the ball's speed, where the reference starts (None: the profile's
+                speed at the progress).
         """
         s = self.progress
+        a_dt = self._accel_step()
+        v = float(self.speed(s)) if speed_now is None else float(speed_now)
         pos, vel = np.zeros((h, 2)), np.zeros((h, 2))
-        v_prev = None if speed_now is None else float(speed_now)
         for k in range(h):
-            v = float(self.speed(s))
-            if v_prev is not None:
-                v = min(v, v_prev + self._accel_step())
+            v = min(v + a_dt, float(self.speed(min(s + (v + a_dt) * self.dt, self.length))))
             s = min(s + v * self.dt, self.length)
             p, t = self.point(s)
             pos[k] = p
-            vel[k] = t * (float(self.speed(s)) if s < self.length else 0.0)
-            v_prev = v
+            vel[k] = t * (v if s < self.length else 0.0)
         return Reference(pos, vel)
 
     def _accel_step(self) -> float:

@@ -183,7 +183,8 @@ def build_graph(cfg: DictConfig, maze, ball_radius: float):
     from maze.geometry import default_clearance
 
     clearance = params.pop("clearance", None)
-    clearance = default_clearance(ball_radius) if clearance is None else float(clearance)
+    clearance = (default_clearance(ball_radius, maze.margin) if clearance is None
+                 else float(clearance))
     hole_clearance = params.pop("hole_clearance", None)
     return planners.build(name, maze, clearance=clearance, hole_clearance=hole_clearance,
                           seed=int(cfg.seed), **params)

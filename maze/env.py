@@ -46,7 +46,9 @@ logger = logging.getLogger(__name__)
 HISTORY = 4  # positions and tilts kept in the observation (reference, section 4.2.4)
 PLACE_MARGIN = 2e-4  # m beyond the ball's radius from walls where a ball is put down
 BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
-PACE = 3.0  # s per metre of the longest route
+# s per metre of the longest route: 0.1 m/s on average, the pace of a ball that slows for every
+# turn of a 2 cm corridor at 5 degrees of tilt (the board needs ~0.1-0.3 s to swing its tilt).
+PACE = 10.0
 
 
 class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -70,7 +72,7 @@ class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
 
 def default_max_steps(maze: Maze, ball_radius: float, dt: float) -> int:
-    """An episode limit that fits the layout: ``10 s + 3 s/m`` times the longest route a ball
+    """An episode limit that fits the layout: ``10 s + 10 s/m`` times the longest route a ball
     centre may need (:meth:`maze.geometry.Geometry.route_length_bound`), in steps of ``dt``."""
     length = maze.geometry.route_length_bound(ball_radius)
     return int(math.ceil((BASE_TIME + PACE * length) / dt))

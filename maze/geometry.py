@@ -46,13 +46,15 @@ class LayoutError(ValueError):
     """A layout or board (text, array, image, YAML or geometry) that cannot be a maze."""
 
 
-def default_clearance(ball_radius: float = STEEL_BALL_RADIUS) -> float:
-    """The wall clearance a plan keeps by default: the ball's radius plus 1 mm, metres.
+def default_clearance(ball_radius: float = STEEL_BALL_RADIUS, margin: float | None = None
+                      ) -> float:
+    """The wall clearance a plan keeps by default: the ball's radius plus a margin, metres.
 
-    This is the one place the rule is written; callers that want a layout-dependent value (a
-    board whose route passes a gap barely wider than the ball) shrink it explicitly.
+    This is the one place the rule is written. The margin is 1 mm unless the layout declares a
+    smaller one (:attr:`maze.layout.Maze.margin`: a board whose route passes gaps barely wider
+    than the ball says how much room they leave).
     """
-    return float(ball_radius) + DEFAULT_MARGIN
+    return float(ball_radius) + (DEFAULT_MARGIN if margin is None else float(margin))
 
 
 def _fmt(v: float) -> str:

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from maze.geometry import (
+    DEFAULT_HOLE_CLEARANCE,
+    DEFAULT_MARGIN,
     STEEL_BALL_RADIUS,
     Geometry,
     LayoutError,
@@ -186,6 +188,18 @@ class Maze:
         return None if self.goal is None else self.cell_to_world(self.goal)
 
     @property
+    def margin(self) -> float:
+        """What a plan keeps beyond the ball's radius from walls on this layout, metres: the
+        board file's ``margin``, else 1 mm (:func:`maze.geometry.default_clearance`)."""
+        return float(self.meta.get("margin", DEFAULT_MARGIN))
+
+    @property
+    def hole_margin(self) -> float:
+        """What a plan keeps outside the holes' edges on this layout, metres: the board file's
+        ``hole_margin``, else 1 mm."""
+        return float(self.meta.get("hole_margin", DEFAULT_HOLE_CLEARANCE))
+
+    @property
     def course(self) -> np.ndarray | None:
         """``(M, 2)`` the layout's own course (ordered waypoints, metres), or None."""
         return self.geometry.course
@@ -340,6 +354,9 @@ class Maze:
                 d[key] = [float(v) for v in p]
         if g.course is not None:
             d["course"] = g.course.tolist()
+        for key in ("margin", "hole_margin"):
+            if key in self.meta:
+                d[key] = float(self.meta[key])
         return yaml.safe_dump(d, sort_keys=False, default_flow_style=None)
 
     def with_start_goal(self, start: Cell | None, goal: Cell | None) -> Maze:
@@ -358,7 +375,8 @@ class Maze:
         g = self.board
         return Maze.from_geometry(g.size, g.walls, g.holes, start_xy, goal_xy, g.course,
                                   self.name, pits=g.pits, grid_cell=self.cell_size,
-                                  source=g.source)
+                                  source=g.source, margin=self.meta.get("margin"),
+                                  hole_margin=self.meta.get("hole_margin"))
 
     def __repr__(self) -> str:
         if self.is_board:
@@ -389,6 +407,8 @@ class Maze:
         grid_cell: float = BOARD_GRID_CELL,
         source: str = "<geometry>",
         lines: dict | None = None,
+        margin: float | None = None,
+        hole_margin: float | None = None,
     ) -> Maze:
         """A metric board: everything in metres, world frame, origin at the area's centre.
 
@@ -405,6 +425,9 @@ class Maze:
             grid_cell: cell of the grid view (:attr:`walls`, :attr:`holes`), metres.
             source: the file it came from, for messages.
             lines: line numbers of the file's items, for messages (see :class:`Geometry`).
+            margin: what a plan keeps beyond the ball's radius from walls on this board, m
+                (None: 1 mm); give less where the route's passages leave less.
+            hole_margin: what a plan keeps outside the holes' edges, m (None: 1 mm).
 
         Raises:
             LayoutError: naming the source, the field and the index of the offending item.
@@ -437,7 +460,16 @@ class Maze:
                 cells[what] = None
         label = name if name is not None else (
             Path(source).stem if source not in ("<geometry>", "") else "board")
-        return cls(wall_grid, hole_grid, cells["start"], cells["goal"], grid_cell, label, {},
+        meta = {}
+        for what, value in (("margin", margin), ("hole_margin", hole_margin)):
+            if value is not None:
+                v = float(np.asarray(value, dtype=float).reshape(-1)[0]) if np.size(value) == 1 \
+                    else math.nan
+                if not (math.isfinite(v) and v >= 0):
+                    raise LayoutError(f"{g._loc(what)} must be a number of metres >= 0, got "
+                                      f"{value!r}")
+                meta[what] = v
+        return cls(wall_grid, hole_grid, cells["start"], cells["goal"], grid_cell, label, meta,
                    board=g, board_start=points["start"], board_goal=points["goal"])
 
     @classmethod
@@ -457,6 +489,9 @@ class Maze:
             goal: [x, y]              # optional
             course:                   # optional: the route a person would draw
               - [x, y]
+            margin: 0.1               # optional: what a plan keeps beyond the ball's radius
+                                      # from walls (default 1 mm; less where passages are tight)
+            hole_margin: 0.5          # optional: what it keeps outside holes (default 1 mm)
 
         Raises:
             LayoutError: naming the file, the line, the field and the index of the problem.
@@ -474,7 +509,8 @@ class Maze:
         if not isinstance(data, dict):
             raise LayoutError(f"{source}: a board file is a mapping of fields (size, walls, "
                               f"holes, start, goal, course), got {type(data).__name__}")
-        known = ("name", "units", "size", "walls", "holes", "pits", "start", "goal", "course")
+        known = ("name", "units", "size", "walls", "holes", "pits", "start", "goal", "course",
+                 "margin", "hole_margin")
         unknown = [k for k in data if k not in known]
         lines = _yaml_lines(root)
         if unknown:
@@ -490,7 +526,8 @@ class Maze:
                               f"'mm', got {units!r}")
         scale = 0.001 if units == "mm" else 1.0
         fields = {}
-        for key in ("size", "walls", "holes", "pits", "start", "goal", "course"):
+        for key in ("size", "walls", "holes", "pits", "start", "goal", "course", "margin",
+                    "hole_margin"):
             if key in data and data[key] is not None:
                 fields[key] = _numbers(data[key], key, source, lines) * scale
         label = data.get("name", name)
@@ -501,7 +538,7 @@ class Maze:
             fields["size"], fields.get("walls"), fields.get("holes"), fields.get("start"),
             fields.get("goal"), fields.get("course"),
             str(label) if label is not None else None, pits=fields.get("pits"), source=source,
-            lines=lines)
+            lines=lines, margin=fields.get("margin"), hole_margin=fields.get("hole_margin"))
 
     # ------------------------------------------------------------------ loaders
     @classmethod

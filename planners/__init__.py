@@ -25,11 +25,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from maze.geometry import DEFAULT_HOLE_CLEARANCE
 from maze.layout import Maze, load_maze
 from maze.numbers import plain
 from planners.astar import build_astar
 from planners.course import CourseViolation, build_course, check_course
-from planners.cspace import DEFAULT_CLEARANCE, DEFAULT_HOLE_CLEARANCE, CSpace
+from planners.cspace import DEFAULT_CLEARANCE, CSpace
 from planners.curiosity import build_curiosity
 from planners.evaluate import evaluate as _evaluate
 from planners.graph import NoPath, WaypointGraph

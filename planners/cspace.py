@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from maze.geometry import DEFAULT_HOLE_CLEARANCE, EPS, Raster, default_clearance
+from maze.geometry import EPS, Raster, default_clearance
 from maze.layout import Maze
 
 logger = logging.getLogger(__name__)
@@ -285,9 +285,9 @@ class CSpace:
         import cv2
 
         if clearance is None:
-            clearance = DEFAULT_CLEARANCE
+            clearance = default_clearance(margin=maze.margin)
         if hole_clearance is None:
-            hole_clearance = DEFAULT_HOLE_CLEARANCE
+            hole_clearance = maze.hole_margin
         self.clearance, self.hole_clearance = check_clearances(clearance, hole_clearance)
         self.maze = maze
         self.geometry = g = maze.geometry

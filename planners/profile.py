@@ -15,6 +15,10 @@ The low level passes waypoints at speed and stops only at the goal when it follo
   corner speed ``v_corner = sqrt(a rho)``: sharper turns are slower, a straight vertex is not
   limited, a U-turn stops the ball. ``room`` is a parameter (default 2 mm) or, given the
   C-space, the free room along each corner's outer bisector (at most ``max_room``).
+- **Lag.** Optionally, the low level needs ``lag`` seconds to turn the tilt towards a new
+  direction; meanwhile the ball runs on straight past the vertex, by ``v lag sin(phi)`` sideways
+  (``phi`` capped at a right angle), which must fit in ``room``: ``v_corner <= room / (lag
+  sin(phi))``.
 - **Top speed** ``max_speed`` everywhere, the start speed at the first point and ``end_speed``
   at the last (0: stop at the goal).
 
@@ -129,7 +133,7 @@ def _room(cspace, points: np.ndarray, outward: np.ndarray, max_room: float) -> n
 
 def speed_profile(path, max_accel: float, max_speed: float, end_speed: float = 0.0,
                   start_speed: float = 0.0, corner_room: float | None = None, cspace=None,
-                  max_room: float = 0.01) -> SpeedProfile:
+                  max_room: float = 0.01, lag=0.0) -> SpeedProfile:
     """The fastest speed the ball may have along ``path`` (module docstring: the model).
 
     Args:
@@ -142,6 +146,10 @@ def speed_profile(path, max_accel: float, max_speed: float, end_speed: float = 0
             :data:`DEFAULT_CORNER_ROOM`, or, with ``cspace``, the room measured at each corner.
         cspace: a :class:`planners.CSpace` to measure each corner's room in (exact engine).
         max_room: the most room counted at a corner when measuring, metres.
+        lag: seconds the low level needs to turn the board's tilt towards a new direction
+            (actuator and controller lag), one number or ``(K,)`` per vertex: meanwhile the
+            ball runs on straight, so a corner turning by ``phi`` is also taken no faster than
+            ``room / (lag sin(min(phi, pi/2)))`` (0: no lag).
 
     Returns:
         A :class:`SpeedProfile`.
@@ -159,7 +167,11 @@ def speed_profile(path, max_accel: float, max_speed: float, end_speed: float = 0
         if not (isinstance(v, int | float | np.floating) and math.isfinite(v) and v >= 0):
             raise ValueError(f"{what} must be a non-negative number, got {v!r}")
     keep = np.r_[True, np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-12]
-    path = path[keep] if keep.sum() >= 2 else path[[0, -1]]
+    sel = np.flatnonzero(keep) if keep.sum() >= 2 else np.array([0, len(path) - 1])
+    lag = np.asarray(lag, dtype=float)
+    if lag.ndim == 1 and len(lag) == len(path):
+        lag = lag[sel]
+    path = path[sel]
     a, vmax = float(max_accel), float(max_speed)
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
     turn, outward = _turns(path)
@@ -175,6 +187,14 @@ def speed_profile(path, max_accel: float, max_speed: float, end_speed: float = 0
     with np.errstate(divide="ignore"):
         rho = np.where(bend > 1e-12, room / np.maximum(bend, 1e-300), np.inf)
     limit = np.minimum(np.sqrt(a * rho), vmax)
+    if lag.ndim == 0:
+        lag = np.full(turn.shape, float(lag))
+    if lag.shape != turn.shape or not np.isfinite(lag).all() or (lag < 0).any():
+        raise ValueError(f"lag must be seconds >= 0, one number or one per vertex, got shape "
+                         f"{lag.shape}")
+    side = np.sin(np.minimum(turn, np.pi / 2))
+    slow = (lag > 0) & (side > 1e-9)
+    limit[slow] = np.minimum(limit[slow], room[slow] / (lag[slow] * side[slow]))
     limit[0] = min(float(start_speed), vmax)
     limit[-1] = min(float(end_speed), vmax)
     v = limit.copy()

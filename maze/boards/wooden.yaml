@@ -12,6 +12,10 @@
 name: wooden
 units: mm
 size: [276, 231]
+# What a plan keeps on this board: the ball's radius + 0.1 mm from walls (the narrow passages leave
+# 0.3-0.4 mm on each side) and 0.5 mm outside the holes (the course passes them that close).
+margin: 0.1
+hole_margin: 0.5
 
 walls:                                  # [x_min, y_min, x_max, y_max]
   # -- the two shelves that split the board into top gallery, zig-zag gallery and comb

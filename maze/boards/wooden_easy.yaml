@@ -7,6 +7,9 @@
 name: wooden_easy
 units: mm
 size: [276, 231]
+# What a plan keeps on this board: the default 1 mm from walls, 0.5 mm outside the holes (the
+# course passes them that close).
+hole_margin: 0.5
 
 walls:                                  # [x_min, y_min, x_max, y_max]
   - [-138, 60, 121, 64.5]               # upper shelf; its end leaves a 17 mm slot to the frame
