@@ -5,7 +5,7 @@
 #   python -m experiments.run maze=file maze.path=my_layout.txt +planner=convex video=true
 defaults:
   - maze: classic        # configs/maze/: a built-in layout, or `file` with maze.path=<file>
-  - controller: mpc      # configs/controller/: direction, knn, pid, mpc, ddpg
+  - controller: cmpc     # configs/controller/: direction, knn, pid, mpc, cmpc, ddpg, external
   - sim: steel           # configs/sim/: ball preset and actuator (steel, glass, wood, balloon)
   # planner: absent on purpose; `+planner=<name>` adds one (configs/planner/)
   - _self_

@@ -15,9 +15,11 @@ A low level that tracks a *moving reference* (its ``act`` takes a ``reference`` 
 corner, rest at the goal), projects the ball onto the plan every step and hands the low level the
 next ``horizon`` steps of position and velocity along it (:class:`controllers.reference.
 PathReference`): intermediate waypoints are passed at their planned speed and the goal is reached
-slowly. It replans from the ball when the ball leaves the plan's corridor, loses sight of it, stops
-progressing along it, or keeps hitting walls. Other low levels get waypoints as before (a zero
-speed profile: they stop at each).
+slowly, and slowly through passages that leave the ball less than ``narrow_room`` to spare. It
+replans from the ball when the ball leaves the plan's corridor, loses sight of it or stops
+progressing along it (wall contacts alone do not replan: in a passage barely wider than the ball
+the walls guide it). Other low levels get waypoints as before (a zero speed profile: they stop at
+each).
 """
 
 from __future__ import annotations
@@ -82,6 +84,9 @@ class PlanFollower:
         lag: the low level's lag in turning the tilt, s, for the profile's corner speeds
             (:func:`planners.speed_profile`); None: the low level's own ``lag_at(points)`` (the
             tilt's swing time there) or 0.1 s.
+        narrow_room: where the plan leaves the ball less than this much room (beyond its radius
+            from walls, outside holes), the reference slows to ``narrow_speed``, m.
+        narrow_speed: the speed through such passages, m/s (the walls guide a slow ball).
     """
 
     def __init__(
@@ -114,6 +119,8 @@ class PlanFollower:
         horizon: int | None = None,
         corridor: float | None = None,
         lag: float | None = None,
+        narrow_room: float = 0.001,
+        narrow_speed: float = 0.05,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -170,6 +177,8 @@ class PlanFollower:
         self.horizon = int(horizon if horizon is not None else getattr(low, "h", 30))
         self.corridor = 1.5 * ball_r if corridor is None else float(corridor)
         self.lag = None if lag is None else float(lag)
+        self.ball_radius = ball_r
+        self.narrow_room, self.narrow_speed = float(narrow_room), float(narrow_speed)
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
         self.profiles: list = []
@@ -262,7 +271,26 @@ class PlanFollower:
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path))
             self.profiles.append(profile)
-            self._ref = PathReference(path, profile.speed_at, self.dt)
+            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path))
+
+    def _narrow_cap(self, path: np.ndarray):
+        """``(s, v)`` a speed cap every 2 mm of the plan: ``narrow_speed`` where the ball has
+        less than ``narrow_room`` to spare (exact distances), braked into."""
+        from controllers.reference import braked_cap
+
+        seg = np.hypot(*np.diff(path, axis=0).T)
+        total = float(seg.sum())
+        if total <= 0:
+            return None
+        s = np.linspace(0.0, total, max(int(total / 0.002), 2))
+        cum = np.r_[0.0, np.cumsum(seg)]
+        pts = np.stack([np.interp(s, cum, path[:, 0]), np.interp(s, cum, path[:, 1])], axis=1)
+        g = self.maze.geometry
+        room = np.minimum(g.wall_distance(pts) - self.ball_radius, g.hole_distance(pts))
+        cap = np.where(room < self.narrow_room, self.narrow_speed, np.inf)
+        if not np.isfinite(cap).any():
+            return None
+        return s, braked_cap(s, np.minimum(cap, 1e3), self.max_accel)
 
     def _lag(self, path: np.ndarray):
         if self.lag is not None:
@@ -343,10 +371,10 @@ class PlanFollower:
         self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
         if self._off >= self.lost_steps:
             return "left the corridor"
+        # Wall contacts alone do not replan a tracked plan: the ball is still on it, and in a
+        # passage barely wider than the ball the walls guide it (they are counted all the same).
         if self._unseen >= self.lost_steps:
             return "lost sight"
-        if len(self._hits) >= self.max_hits:
-            return "wall hits"
         if self._since_progress >= self.stall_steps and not ref.done:
             return "no progress"
         return None

@@ -27,11 +27,13 @@ class PathReference:
         dt: control period, s.
         creep_speed: the speed cap within ``creep_distance`` of the goal, m/s.
         creep_distance: metres before the goal where the creep cap applies.
+        cap: optional ``(s, v)`` arrays: a further speed cap against arc length (e.g. slow
+            through narrow passages), already braked into (see :func:`braked_cap`).
     """
 
     def __init__(self, path, speed_at: Callable[[np.ndarray], np.ndarray], dt: float,
-                 creep_speed: float = CREEP_SPEED, creep_distance: float = CREEP_DISTANCE
-                 ) -> None:
+                 creep_speed: float = CREEP_SPEED, creep_distance: float = CREEP_DISTANCE,
+                 cap: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
         keep = np.r_[True, np.hypot(*np.diff(p, axis=0).T) > 1e-9]
         p = p[keep]
@@ -46,6 +48,7 @@ class PathReference:
         self.speed_at = speed_at
         self.dt = float(dt)
         self.creep_speed, self.creep_distance = float(creep_speed), float(creep_distance)
+        self.cap = None if cap is None else (np.asarray(cap[0], float), np.asarray(cap[1], float))
         self.progress = 0.0
 
     def point(self, s) -> tuple[np.ndarray, np.ndarray]:
@@ -61,6 +64,8 @@ class PathReference:
         would stop the ball, is crept round instead of stalling the plan)."""
         s = np.asarray(s, dtype=np.float64)
         v = np.asarray(self.speed_at(np.clip(s, 0.0, self.length)), dtype=np.float64)
+        if self.cap is not None:
+            v = np.minimum(v, np.interp(s, self.cap[0], self.cap[1]))
         near_goal = self.length - s < self.creep_distance
         v = np.where(near_goal, np.minimum(v, self.creep_speed), np.maximum(v, self.creep_speed))
         return np.where(s >= self.length, 0.0, np.maximum(v, 0.0))
@@ -121,3 +126,13 @@ class PathReference:
     def done(self) -> bool:
         """Whether the progress has reached the goal."""
         return self.progress >= self.length - 1e-9
+
+
+def braked_cap(s: np.ndarray, cap: np.ndarray, max_accel: float) -> np.ndarray:
+    """A speed cap against arc length ``(M,)`` lowered so that the ball can brake into it:
+    ``v(s) = min over s' >= s of sqrt(cap(s')^2 + 2 a (s' - s))`` (a backward pass)."""
+    v = np.asarray(cap, dtype=np.float64).copy()
+    ds = np.diff(np.asarray(s, dtype=np.float64))
+    for i in range(len(v) - 2, -1, -1):
+        v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2.0 * max_accel * ds[i]))
+    return v

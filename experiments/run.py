@@ -216,9 +216,28 @@ def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: boo
     return {"start": start, "goal": goal}
 
 
+COURSE_GATE = 0.02  # m: a course waypoint is passed when the ball comes this close to it
+
+
+def course_progress(course: np.ndarray, executed: np.ndarray, gate: float = COURSE_GATE) -> int:
+    """How many of a course's waypoints the ball passed in order: the next waypoint counts once
+    the ball comes within ``gate`` metres of it (the start counts as passed)."""
+    passed = 0
+    for p in executed:
+        while passed < len(course) and np.hypot(*(p - course[passed])) <= gate:
+            passed += 1
+    return passed
+
+
 def run_episode(env, follower, options: dict | None, seed: int,
-                video: bool = False) -> tuple[dict[str, Any], list[np.ndarray]]:
-    """One episode of the follower; returns its metrics and video frames."""
+                video: bool = False, speeds: list | None = None
+                ) -> tuple[dict[str, Any], list[np.ndarray]]:
+    """One episode of the follower; returns its metrics and video frames.
+
+    On a layout with a course, the record also counts the course waypoints passed in order
+    (``course_passed`` of ``course_waypoints``) and the holes fallen into. ``speeds``, a list,
+    receives the ball's speed after each step.
+    """
     import planners
 
     obs, info = env.reset(seed=seed, options=options)
@@ -239,6 +258,8 @@ def run_episode(env, follower, options: dict | None, seed: int,
     while not (terminated or truncated):
         action = follower.act(obs, info)
         obs, _, terminated, truncated, info = env.step(action)
+        if speeds is not None:
+            speeds.append(float(info["speed"]))
         if video and info["steps"] % VIDEO_EVERY == 0:
             frames.append(env.render())
     ex = np.vstack([follower.executed, np.asarray(obs["achieved_goal"], float)[None]])
@@ -249,7 +270,12 @@ def run_episode(env, follower, options: dict | None, seed: int,
         falls=int(info["fell"] or info["hole"]),
         planned_length_m=float(np.linalg.norm(np.diff(follower.paths[0], axis=0), axis=1).sum()),
         waypoints=int(len(follower.paths[0])), replan_reasons=list(follower.replan_reasons),
+        holes=int(info["hole"]),
     )
+    course = base.maze.course
+    if course is not None:
+        rec["course_waypoints"] = int(len(course))
+        rec["course_passed"] = course_progress(course, ex)
     if rec["success"]:
         rec["time_to_goal_s"] = info["steps"] * base.dt
         rec["arrival_speed_mps"] = float(info["speed"])
@@ -288,8 +314,9 @@ def draw_trajectories(path: Path, maze, graph, episodes: list[dict], tracks: lis
 
 
 def _print_table(rows: list[dict], summary: dict) -> None:
+    course = any("course_passed" in e for e in rows)
     head = f"{'ep':>3} {'success':>7} {'time_s':>7} {'path_m':>7} {'hits':>5} {'replans':>7} " \
-           f"{'falls':>5} {'arr_mps':>7}  reason"
+           f"{'falls':>5} {'holes':>5} {'arr_mps':>7}{'  course':>9}  reason"
     print(head)
     print("-" * len(head))
 
@@ -297,9 +324,12 @@ def _print_table(rows: list[dict], summary: dict) -> None:
         return format(v, fmt) if v is not None else "-"
 
     for e in rows:
+        passed = (f"{e['course_passed']}/{e['course_waypoints']}" if course
+                  and "course_passed" in e else "-")
         print(f"{e['episode']:>3} {str(e['success']):>7} {f(e['time_to_goal_s'], '7.2f')} "
               f"{e['path_length_m']:7.3f} {e['wall_hits']:5d} {e['replans']:7d} {e['falls']:5d} "
-              f"{f(e['arrival_speed_mps'], '7.3f')}  {e['reason'] or ''}")
+              f"{e.get('holes', 0):5d} {f(e['arrival_speed_mps'], '7.3f')} {passed:>8}  "
+              f"{e['reason'] or ''}")
     print(f"success {summary['success_rate']:.0%}, median time to goal "
           f"{f(summary['median_time_to_goal_s'], '.2f')} s, wall hits {summary['wall_hits']}, "
           f"replans {summary['replans']}, falls {summary['falls']}")
@@ -358,10 +388,13 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
             options = _episode_options(env, maze, rng, bool(cfg.random_start_goal),
                                        float(cfg.get("start_jitter", 0.0)))
             want_video = bool(cfg.get("video")) and i == 0
-            rec, ep_frames = run_episode(env, follower, options, seed + i, video=want_video)
+            speeds: list[float] = []
+            rec, ep_frames = run_episode(env, follower, options, seed + i, video=want_video,
+                                         speeds=speeds)
             rec["episode"] = i
             episodes.append(rec)
-            tracks.append({"paths": list(follower.paths), "executed": follower.executed})
+            tracks.append({"paths": list(follower.paths), "executed": follower.executed,
+                           "speeds": np.asarray(speeds)})
             frames += ep_frames
             for key in ("success", "wall_hits", "replans", "falls", "path_length_m"):
                 writer.add_scalar(f"run/{key}", float(rec[key]), i)

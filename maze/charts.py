@@ -54,13 +54,18 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
         graph: the planner's waypoint graph, or None (flat baseline).
         episodes: per episode ``episode``, ``success``, ``reason``, ``start``, ``goal``,
             ``steps``, ``time_to_goal_s``, ``wall_hits``.
-        tracks: per episode ``paths`` (the plans, first one first, each ``(K, 2)`` m) and
-            ``executed`` (``(T, 2)`` ball positions, m).
+        tracks: per episode ``paths`` (the plans, first one first, each ``(K, 2)`` m),
+            ``executed`` (``(T, 2)`` ball positions, m) and optionally ``speeds`` (``(T,)``
+            m/s: the path is then coloured by the ball's speed, with a colour bar).
         dpi: resolution.
     """
     from maze import render
 
     fig, axes = render.new_figure(len(tracks), size=PANEL_IN, ncols=min(3, len(tracks)))
+    all_speeds = [np.asarray(t["speeds"]) for t in tracks if t.get("speeds") is not None
+                  and len(t["speeds"])]
+    vmax = max(float(np.percentile(np.concatenate(all_speeds), 99)), 0.05) if all_speeds else 1
+    coloured = []
     for ax, ep, tr in zip(axes, episodes, tracks, strict=True):
         status = "ok" if ep["success"] else (ep.get("reason") or "failed")
         seconds = ep.get("time_to_goal_s")
@@ -78,23 +83,38 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
                                  label="plan" if first else ("replans" if k == 1 else None))
             render.draw_points(ax, plan[1:-1], color="tab:orange", size=18,
                                label="waypoints" if first else None)
-        if len(tr["executed"]):
+        speeds = tr.get("speeds")
+        if len(tr["executed"]) > 1 and speeds is not None and len(speeds) >= len(
+                tr["executed"]) - 1:
+            line = _speed_line(tr["executed"], np.asarray(speeds)[:len(tr["executed"]) - 1],
+                               vmax)
+            ax.add_collection(line)
+            coloured.append(line)
+        elif len(tr["executed"]):
             render.draw_polyline(ax, tr["executed"], color="tab:blue", lw=1.2, label="ball")
     handles: dict[str, object] = {}
     for ax in axes:
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, h)
     # The legend gets a strip of its own below the panels (the panels keep their size, so a
-    # report can cut the first panel out: first_panel).
+    # report can cut the first panel out: first_panel); as many columns as fit the width.
     w, h = fig.get_size_inches()
-    fig.set_size_inches(w, h + LEGEND_IN)
+    ncol = max(1, min(len(handles), int(w / 1.4)))
+    legend_in = LEGEND_IN
+    fig.set_size_inches(w, h + legend_in)
     # tight_layout under-counts two-line titles of equal-aspect panels side by side: keep a
     # margin for them.
-    fig.tight_layout(rect=(0.0, LEGEND_IN / (h + LEGEND_IN), 1.0, 1.0 - 0.2 / (h + LEGEND_IN)))
+    fig.tight_layout(rect=(0.0, legend_in / (h + legend_in), 1.0, 1.0 - 0.2 / (h + legend_in)))
     if handles:
         fig.legend(list(handles.values()), list(handles), loc="lower center",
-                   bbox_to_anchor=(0.5, 0.0), ncol=min(len(handles), 7), fontsize=8,
-                   frameon=False)
+                   bbox_to_anchor=(0.5, 0.72 / (h + legend_in)), ncol=ncol,
+                   fontsize=8, frameon=False)
+    if coloured:  # a horizontal colour bar at the bottom of the legend strip
+        total = h + legend_in
+        cax = fig.add_axes((0.3, 0.42 / total, 0.4, 0.1 / total))
+        bar = fig.colorbar(coloured[0], cax=cax, orientation="horizontal")
+        bar.set_label("ball speed (m/s)", fontsize=8)
+        bar.ax.tick_params(labelsize=7)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
@@ -102,8 +122,20 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
     return path
 
 
+def _speed_line(points: np.ndarray, speeds: np.ndarray, vmax: float):
+    """The ball's path as line segments coloured by its speed (viridis, 0 to ``vmax`` m/s)."""
+    from matplotlib.collections import LineCollection
+
+    pts = np.asarray(points, dtype=float)
+    segs = np.stack([pts[:-1], pts[1:]], axis=1)
+    line = LineCollection(segs, cmap="viridis", norm=plt.Normalize(0.0, vmax), linewidths=1.6,
+                          zorder=3)
+    line.set_array(speeds[:len(segs)])
+    return line
+
+
 PANEL_IN = 4.5  # side of a panel of run_trajectories, inches
-LEGEND_IN = 0.6  # height of its legend strip below the panels, inches
+LEGEND_IN = 1.2  # height of its legend strip (legend and speed colour bar), inches
 
 
 def first_panel(image: np.ndarray, episodes: int) -> np.ndarray:
