@@ -221,7 +221,8 @@ def planner_figures(figs: FigureSet, mazes: Sequence, seed: int = 0) -> None:
     figs.save(fig, "fig_4_07_growers", "region growers: rectangular convexity, flood fill, "
               "line of sight (rows) on every layout (columns)")
 
-    names = planners.available()
+    # Every planner of a map; `course` only where the layout carries a course.
+    names = [n for n in planners.available() if n != "course" or first.course is not None]
     figs.save(_panels([first] * len(names), _each_planner(names, graph, first),
                       f"every planner on {first.name}"),
               "fig_planners_all", f"the graph of every registered planner on {first.name}")

@@ -49,7 +49,8 @@ def check_config(cfg: DictConfig) -> None:
                           f"(known: {', '.join(planners.available())})")
     integer(cfg, "seed", low=0)
     integer(cfg, "n_pairs", low=1)
-    number(cfg, "clearance", low=0.0, strict_low=True)
+    number(cfg, "clearance", low=0.0, strict_low=True, allow_none=True)
+    number(cfg, "hole_clearance", low=0.0, allow_none=True)
 
 
 def plan(cfg: DictConfig, out_dir: str | Path) -> dict:

@@ -188,6 +188,10 @@ def build(name: str, maze: Maze | str | os.PathLike, clearance: float | None = N
                 value, int | float | np.number)):
             raise ValueError(f"planners.build: {what} must be a number of metres or None, got "
                              f"{_show(value)}")
+    if res is not None and not (math.isfinite(res) and 0 < res <= min(maze.size_m) / 8):
+        raise ValueError(f"planners.build: res={_show(res)} m must be a positive pixel edge of at "
+                         f"most an eighth of the board's smaller side "
+                         f"({plain(min(maze.size_m) / 8)} m), or None to derive it")
     if rng is not None and not isinstance(rng, np.random.Generator):
         raise TypeError(f"planners.build: rng must be a numpy Generator or None, got {rng!r}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)

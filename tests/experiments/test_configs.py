@@ -48,7 +48,8 @@ def test_experiment_files_are_global_deltas_with_a_sweep(compose_full, name):
 def test_planners_experiment_sweeps_every_planner_behind_one_controller(compose_full):
     cfg = compose_full(["experiment=planners"])
     swept = str(cfg.hydra.sweeper.params["+planner"]).split(",")
-    assert sorted(swept) == planners.available()
+    # Every planner of a map; `course` follows a layout's own course, which the built-ins lack.
+    assert sorted(swept) == [p for p in planners.available() if p != "course"]
     assert "controller" not in cfg.hydra.sweeper.params and cfg.controller.name == "mpc"
 
 

@@ -153,11 +153,12 @@ ANY = st.one_of(st.none(), st.booleans(), st.integers(-1000, 1000),
 
 @settings(max_examples=120)
 @given(name=st.sampled_from(["convex", "prm", "rrt", "quadtree", "attraction"]),
-       arg=st.sampled_from(["clearance", "seed", "px_per_cell", "samples", "k", "iterations",
-                            "step_cells", "min_px", "blur_cells", "top", "link_gateways"]),
+       arg=st.sampled_from(["clearance", "hole_clearance", "seed", "res", "samples", "k",
+                            "iterations", "step", "min_size", "blur", "top", "link_gateways",
+                            "px_per_cell", "blur_cells"]),
        value=ANY)
 def test_planner_arguments_build_a_valid_graph_or_are_named(name, arg, value):
-    known = {"clearance", "seed", "px_per_cell", *planners.params_of(name)}
+    known = {"clearance", "hole_clearance", "seed", "res", *planners.params_of(name)}
     kwargs = {arg: value}
     try:
         g = planners.build(name, TINY, **kwargs)
@@ -166,8 +167,8 @@ def test_planner_arguments_build_a_valid_graph_or_are_named(name, arg, value):
         return
     assert arg in known  # an unknown parameter is never ignored
     assert len(g.nodes) > 0 and np.isfinite(g.nodes).all()
-    if arg == "clearance":
-        assert isinstance(value, int | float) and math.isfinite(value) and value > 0
+    if arg in ("clearance", "hole_clearance", "res") and value is not None:
+        assert isinstance(value, int | float) and math.isfinite(value) and value >= 0
     start, goal = TINY.cell_to_world(TINY.start), TINY.cell_to_world(TINY.goal)
     try:
         path = g.plan(start, goal)

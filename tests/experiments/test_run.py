@@ -56,7 +56,8 @@ def test_runs_every_controller_behind_a_planner(compose_cfg, tmp_path, controlle
 
 @pytest.mark.parametrize("planner", PLANNER_CONFIGS)
 def test_runs_every_planner_config(compose_cfg, tmp_path, planner):
-    cfg = compose_cfg(overrides=[*overrides_for("mpc"), "maze=rooms", f"+planner={planner}"])
+    maze = "wooden_easy" if planner == "course" else "rooms"  # a layout with a course
+    cfg = compose_cfg(overrides=[*overrides_for("mpc"), f"maze={maze}", f"+planner={planner}"])
     result = run(cfg, out_dir=tmp_path, verbose=False)
     check_outputs(tmp_path, result, 1)
     assert result["planner"]["name"] == planner and result["planner"]["nodes"] > 0
