@@ -361,7 +361,7 @@ def cases() -> list[Case]:
         Case(P, "planners.build('convex', m, clearance='wide')",
              lambda t: _graph(clearance="wide"), ("clearance", "wide")),
         Case(P, "planners.build('convex', m, clearance=None) (the default)",
-             lambda t: _graph(clearance=None), accept=_graph_ok),
+             lambda t: _graph(layout="classic", clearance=None), accept=_graph_ok),
         Case(P, "planners.build('convex', m, clearance=nan)",
              lambda t: _graph(clearance=float("nan")), ("clearance", "nan")),
         Case(P, "planners.build('convex', m, clearance=0.5)",
