@@ -361,14 +361,7 @@ class PlanFollower:
             self._off += 1
         else:
             self._off = 0
-        if self.maze.segment_clear(ball, near, self.sight_clearance,
-                                   min(self.sight_clearance, self.hole_clearance)):
-            self._unseen = 0
-        else:
-            self._unseen += 1
-        if info is not None and info.get("collisions_step", 0):
-            self._hits.append(self._steps)
-        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
+        self._watch(ball, near, info)
         if self._off >= self.lost_steps:
             return "left the corridor"
         # Wall contacts alone do not replan a tracked plan: the ball is still on it, and in a
@@ -378,6 +371,17 @@ class PlanFollower:
         if self._since_progress >= self.stall_steps and not ref.done:
             return "no progress"
         return None
+
+    def _watch(self, ball: np.ndarray, target: np.ndarray, info: dict | None) -> None:
+        """Count the steps the ball has been out of sight of ``target`` and its recent hits."""
+        if self.maze.segment_clear(ball, target, self.sight_clearance,
+                                   min(self.sight_clearance, self.hole_clearance)):
+            self._unseen = 0
+        else:
+            self._unseen += 1
+        if info is not None and info.get("collisions_step", 0):
+            self._hits.append(self._steps)
+        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
 
     def _advance(self, ball: np.ndarray, obs: dict) -> None:
         last = len(self.path) - 1
@@ -402,14 +406,7 @@ class PlanFollower:
             self._best, self._since_progress = d, 0
         else:
             self._since_progress += 1
-        if self.maze.segment_clear(ball, wp, self.sight_clearance,
-                                   min(self.sight_clearance, self.hole_clearance)):
-            self._unseen = 0
-        else:
-            self._unseen += 1
-        if info is not None and info.get("collisions_step", 0):
-            self._hits.append(self._steps)
-        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
+        self._watch(ball, wp, info)
         if self._unseen >= self.lost_steps:
             return "lost sight"
         if len(self._hits) >= self.max_hits:

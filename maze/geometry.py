@@ -242,6 +242,17 @@ def _as_point(value, what: str, loc) -> np.ndarray | None:
     return p
 
 
+def _nearest(tree, points: np.ndarray) -> np.ndarray:
+    """Exact distance from each point ``(P, 2)`` to the nearest geometry of an STR-tree."""
+    import shapely
+
+    idx, dist = tree.query_nearest(shapely.points(points), return_distance=True,
+                                   all_matches=False)
+    out = np.full(len(points), np.inf)
+    out[idx[0]] = dist
+    return out
+
+
 # ---------------------------------------------------------------------------- the board
 class Geometry:
     """A board in metres: the playing area, wall rectangles, round and square holes, a course.
@@ -412,7 +423,6 @@ class Geometry:
         Returns:
             ``(...)`` float metres; 0 inside a wall and outside the playing area.
         """
-        import shapely
 
         xy = np.asarray(xy, dtype=float)
         flat = xy.reshape(-1, 2)
@@ -421,12 +431,7 @@ class Geometry:
             hw, hh = self.half
             out = np.maximum(np.minimum(hw - np.abs(flat[:, 0]), hh - np.abs(flat[:, 1])), 0.0)
         if len(self.walls) and len(flat):
-            tree, _ = self._trees()
-            idx, dist = tree.query_nearest(shapely.points(flat), return_distance=True,
-                                           all_matches=False)
-            near = np.full(len(flat), np.inf)
-            near[idx[0]] = dist
-            out = np.minimum(out, near)
+            out = np.minimum(out, _nearest(self._trees()[0], flat))
         return out.reshape(xy.shape[:-1])
 
     def hole_distance(self, xy) -> np.ndarray:
@@ -435,7 +440,6 @@ class Geometry:
         Returns:
             ``(...)`` float metres; 0 over a hole; ``inf`` on a board without holes.
         """
-        import shapely
 
         xy = np.asarray(xy, dtype=float)
         flat = xy.reshape(-1, 2)
@@ -447,12 +451,7 @@ class Geometry:
                              part[:, None, 1] - self.holes[None, :, 1]) - self.holes[None, :, 2]
                 out[start:start + 4096] = np.maximum(d.min(axis=1), 0.0)
         if len(self.pits) and len(flat):
-            _, tree = self._trees()
-            idx, dist = tree.query_nearest(shapely.points(flat), return_distance=True,
-                                           all_matches=False)
-            near = np.full(len(flat), np.inf)
-            near[idx[0]] = dist
-            out = np.minimum(out, near)
+            out = np.minimum(out, _nearest(self._trees()[1], flat))
         return out.reshape(xy.shape[:-1])
 
     def hole_at(self, xy) -> np.ndarray:
