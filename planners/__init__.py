@@ -111,6 +111,10 @@ RENAMED = {"blur_cells": "blur", "fovea_cells": "fovea", "radius_cells": "radius
            "step_cells": "step", "min_pocket_px": "min_pocket", "min_px": "min_size"}
 
 
+# Parameters that count things (their default may be None: derived from the layout).
+COUNTS = {"samples", "iterations", "k"}
+
+
 def available() -> list[str]:
     """Sorted names of the registered planners."""
     return sorted(_REGISTRY)
@@ -237,7 +241,7 @@ def _check_param(name: str, key: str, value, default, bounds) -> None:
     if isinstance(default, int | float) or default is None and bounds is not None:
         if not numeric or not math.isfinite(value):
             raise ValueError(f"{where} must be a finite number")
-        if isinstance(default, int) and not float(value).is_integer():
+        if (isinstance(default, int) or key in COUNTS) and not float(value).is_integer():
             raise ValueError(f"{where} must be an integer")
     if bounds is not None:
         lo, hi = bounds

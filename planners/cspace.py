@@ -171,6 +171,8 @@ def fit_pixels(geometry, raster: Raster, clearance: float, hole_clearance: float
     ``R -> inf``). Then every point of a 2 x 2 block of free pixels, and every segment between
     8-neighbouring free pixels, keeps the clearances exactly.
     """
+    from planners._kernels import block_boxes, block_discs
+
     g = geometry
     res = raster.res
     rows, cols = raster.shape
@@ -181,30 +183,17 @@ def fit_pixels(geometry, raster: Raster, clearance: float, hole_clearance: float
                                                          + EPS)
     side = math.sqrt(2.0) * res
     for boxes, c, pit in ((g.walls, clearance, False), (g.pits, hole_clearance, True)):
-        m = curvature_margin(res, c)
-        reach = c + m
-        for x0, y0, x1, y1 in boxes:
-            r0, r1, c0, c1 = raster.window((x0 - reach, y0 - reach), (x1 + reach, y1 + reach))
-            if r0 >= r1 or c0 >= c1:
-                continue
-            ex = np.maximum(x0 - x[c0:c1], x[c0:c1] - x1)  # signed: > 0 outside the box in x
-            ey = np.maximum(y0 - y[r0:r1], y[r0:r1] - y1)
-            dx, dy = np.maximum(ex, 0.0), np.maximum(ey, 0.0)
-            d = np.hypot(dy[:, None], dx[None, :])
-            blocked = d < c - EPS
-            if pit:  # a square hole blocks its own interior even with no clearance
-                blocked |= (ex[None, :] < 0) & (ey[:, None] < 0)
-            corner = (ex[None, :] > -side) & (ey[:, None] > -side)
-            blocked |= corner & (np.hypot(ey[:, None], ex[None, :]) < reach)
-            ok[r0:r1, c0:c1] &= ~blocked
-    for hx, hy, hr in g.holes:
-        big = hr + hole_clearance
-        reach = big + curvature_margin(res, big)
-        r0, r1, c0, c1 = raster.window((hx - reach, hy - reach), (hx + reach, hy + reach))
-        if r0 >= r1 or c0 >= c1:
-            continue
-        d = np.hypot(y[r0:r1, None] - hy, x[None, c0:c1] - hx)
-        ok[r0:r1, c0:c1] &= ~((d < hr) | (d < reach))
+        if len(boxes):  # compiled: one loop per box over the pixels near it
+            reach = c + curvature_margin(res, c)
+            block_boxes(ok, x, y, raster.x0, raster.y0, res,
+                        np.ascontiguousarray(boxes, dtype=np.float64), float(c), float(reach),
+                        side, pit, EPS)
+    if len(g.holes):
+        big = g.holes[:, 2] + hole_clearance
+        margin = np.sqrt(big * big + 2.0 * res * res) - big  # curvature_margin per disc
+        block_discs(ok, x, y, raster.x0, raster.y0, res,
+                    np.ascontiguousarray(g.holes, dtype=np.float64), float(hole_clearance),
+                    margin)
     return ok
 
 
@@ -297,6 +286,10 @@ class CSpace:
         else:
             if not (math.isfinite(float(res)) and float(res) > 0):
                 raise ValueError(f"res must be a positive number of metres, got {res!r}")
+            pixels = math.ceil(g.size[0] / float(res)) * math.ceil(g.size[1] / float(res))
+            if pixels > max_pixels:
+                raise ValueError(f"res={float(res):g} m makes a raster of {pixels} pixels on "
+                                 f"layout {maze.name!r}, over the budget of {max_pixels}")
             self.info = {"narrowest_neck": None, "necks": 0, "neck_points": np.zeros((0, 2)),
                          "neck_axes": np.zeros((0, 2))}
         self.res = float(res)

@@ -273,25 +273,40 @@ class WaypointGraph:
         return ids[::-1]
 
     def shortcut(self, path, passes: int = 8) -> np.ndarray:
-        """Line-of-sight shortcutting, then string pulling. ``(K, 2)`` -> ``(K', 2)``, same ends.
+        """Line-of-sight shortcutting, corner cutting, then string pulling. ``(K, 2)`` ->
+        ``(K', 2)``, same ends; every segment stays in line of sight (exact engine), and the
+        length never grows.
 
         First, greedily, from each kept point jump to the farthest later point in view. Then,
-        ``passes`` times, pull every inner point towards the middle of its two neighbours as
-        far as both of its segments stay in line of sight (bisection on the move): a path
-        through door middles tightens round the door posts, keeping the clearance.
+        ``passes`` times, cut every corner: a vertex is replaced by two points on its two
+        segments, as far from it (up to half of each segment) as the two see each other, and
+        the greedy jumps run again; a path led round a post through a room's hub thus slides
+        onto the post. Last, ``passes`` times, pull every inner point towards the middle of
+        its two neighbours as far as both of its segments stay in line of sight.
         """
         path = np.asarray(path, dtype=float)
         if len(path) <= 2:
             return path
-        out = [0]
-        i = 0
-        while i < len(path) - 1:
-            later = np.arange(i + 2, len(path))
-            ok = self.cspace.line_of_sight(np.broadcast_to(path[i], (len(later), 2)),
-                                           path[later]) if len(later) else np.zeros(0, bool)
-            i = int(later[np.nonzero(ok)[0][-1]]) if ok.any() else i + 1
-            out.append(i)
-        pts = path[out].copy()
+        pts = self._skip(path)
+        shares = np.array([0.5, 0.25, 0.125, 0.0625])  # of each segment, largest first
+        for _ in range(passes if len(pts) > 2 else 0):
+            inner = pts[1:-1]
+            before, after = pts[:-2] - inner, pts[2:] - inner
+            p = inner[:, None, :] + shares[None, :, None] * before[:, None, :]
+            q = inner[:, None, :] + shares[None, :, None] * after[:, None, :]
+            ok = self.cspace.line_of_sight(p.reshape(-1, 2), q.reshape(-1, 2)).reshape(
+                len(inner), len(shares))
+            cut = ok.any(axis=1)
+            if not cut.any():
+                break
+            pick = ok.argmax(axis=1)
+            rows = [pts[:1]]
+            for k in range(len(inner)):
+                rows.append(np.stack([p[k, pick[k]], q[k, pick[k]]]) if cut[k] else inner[k:k + 1])
+            rows.append(pts[-1:])
+            pts = self._skip(np.vstack(rows))
+            if len(pts) <= 2:
+                return pts
         t = np.linspace(1.0, 0.0, 9)[:-1]  # candidate shares of the move, largest first
         for _ in range(passes if len(pts) > 2 else 0):
             # Odd then even inner points: each half moves with its neighbours held still, so
@@ -310,6 +325,25 @@ class WaypointGraph:
                 moved = ok.any(axis=1)
                 pts[ks[moved]] = cand[moved, ok[moved].argmax(axis=1)]
         return pts
+
+    def _skip(self, path: np.ndarray, window: int = 32) -> np.ndarray:
+        """Greedy line-of-sight skipping: from each kept point to the farthest later point in
+        view among the next ``window`` (the window doubles while its last point is in view)."""
+        out = [0]
+        i, n = 0, len(path)
+        while i < n - 1:
+            w = window
+            while True:
+                later = np.arange(i + 2, min(i + 2 + w, n))
+                ok = self.cspace.line_of_sight(np.broadcast_to(path[i], (len(later), 2)),
+                                               path[later]) if len(later) else np.zeros(0, bool)
+                if len(later) and ok[-1] and later[-1] < n - 1:
+                    w *= 2
+                    continue
+                break
+            i = int(later[np.nonzero(ok)[0][-1]]) if ok.any() else i + 1
+            out.append(i)
+        return path[out].copy()
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

@@ -432,12 +432,13 @@ def blurred_floor(cspace: CSpace, blur: float) -> np.ndarray:
 
 
 def attraction_points(cspace: CSpace, dec: Decomposition, blur: float = 0.03,
-                      top: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+                      top: float = 0.2, sizes: bool = False) -> tuple[np.ndarray, ...]:
     """Algorithm 3: per region, centroids of the connected blobs of the brightest ``top`` share
     of its pixels in the box-blurred floor image (box side ``blur`` metres).
 
     Returns:
-        ``(points, region)``: ``(P, 2)`` continuous raster points and the region of each.
+        ``(points, region)``: ``(P, 2)`` continuous raster points and the region of each; with
+        ``sizes`` also ``(P,)`` the pixel count of each blob.
     """
     bright = blurred_floor(cspace, blur)
     own = dec.owner
@@ -469,7 +470,142 @@ def attraction_points(cspace: CSpace, dec: Decomposition, blur: float = 0.03,
     r, c = sel // w, sel % w
     cnt = np.bincount(inv)
     pts = np.stack([np.bincount(inv, r) / cnt, np.bincount(inv, c) / cnt], axis=1) + 0.5
-    return pts, (uniq % (dec.n + 1)).astype(np.int64)
+    reg = (uniq % (dec.n + 1)).astype(np.int64)
+    return (pts, reg, cnt) if sizes else (pts, reg)
+
+
+def _region_adjacency(n: int, gates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CSR lists of the regions each region touches (through a gateway)."""
+    a = np.r_[gates[:, 0], gates[:, 1]].astype(np.int64)
+    b = np.r_[gates[:, 1], gates[:, 0]].astype(np.int64)
+    order = np.lexsort((b, a))
+    ptr = np.searchsorted(a[order], np.arange(n + 1))
+    return ptr.astype(np.int64), b[order]
+
+
+class Clusters:
+    """Star-shaped groups of touching regions, each seen whole from one hub.
+
+    The rectangles of a decomposition follow the raster: along the rounded parts of the
+    C-space's boundary (a wall's grown corner, a grown hole) they come as staircases of thin
+    strips, each a region with its own centre and gateways (4 579 nodes on a real board). A
+    cluster keeps one node for many of them: regions are taken largest first as seeds, and a
+    seed's cluster takes every touching region whose convex hull with the seed's hub keeps the
+    clearances (:func:`planners._kernels.hull_free`, judged on the free pixels), so the hub sees
+    every pixel centre of its cluster. Gateways are kept only between clusters, and of those
+    between the same two clusters only the ones that see no other kept one.
+
+    Attributes:
+        of_region: ``(R,)`` cluster of each region.
+        seeds: ``(K,)`` seed region of each cluster.
+        hubs: ``(K, 2)`` continuous raster hub of each cluster.
+        n: number of clusters.
+    """
+
+    def __init__(self, dec: Decomposition, hubs: np.ndarray):
+        from planners._kernels import cluster
+
+        self.dec = dec
+        rects = dec.rects
+        blocked = ~dec.cspace.free_px
+        cum = np.zeros((blocked.shape[0], blocked.shape[1] + 1), dtype=np.int32)
+        np.cumsum(blocked, axis=1, dtype=np.int32, out=cum[:, 1:])
+        area = (rects[:, 1] - rects[:, 0] + 1) * (rects[:, 3] - rects[:, 2] + 1)
+        order = np.argsort(-area, kind="stable").astype(np.int64)
+        ptr, idx = _region_adjacency(dec.n, dec.gates)
+        self.of_region, self.seeds = cluster(cum, rects, np.ascontiguousarray(hubs, float),
+                                             order, ptr, idx)
+        self.hubs = hubs[self.seeds]
+        self.n = len(self.seeds)
+        self._regions: list[np.ndarray] | None = None
+
+    @property
+    def regions(self) -> list[np.ndarray]:
+        """``(M, 2)`` int pixels of each cluster, for drawing."""
+        if self._regions is None:
+            parts = self.dec.regions
+            by = np.argsort(self.of_region, kind="stable")
+            cuts = np.searchsorted(self.of_region[by], np.arange(1, self.n))
+            self._regions = [np.vstack([parts[i] for i in grp]) if len(grp) else
+                             np.zeros((0, 2), np.int32) for grp in np.split(by, cuts)]
+        return self._regions
+
+
+def _cluster_graph(cspace: CSpace, dec: Decomposition, hubs: np.ndarray, hub_kind: str,
+                   name: str, keep_gateways: bool, link_gateways: bool) -> WaypointGraph:
+    """Nodes: the hubs of the clusters of ``dec`` (:class:`Clusters`, ``hubs`` ``(R, 2)``
+    continuous raster points, one per region) and the gateways between clusters.
+
+    Each hub is joined to the gateways on its cluster's border (with ``link_gateways``, those
+    gateways to each other too); with ``keep_gateways`` false the gateways between two clusters
+    whose hubs see each other are left out for a direct edge. Every edge is checked with the
+    exact engine in one vectorised call; a hub that cannot see a gateway of its cluster steps
+    through the gateway's pixel on its side (which it sees: :class:`Clusters`).
+    """
+    from planners._kernels import keep_apart
+
+    clu = Clusters(dec, hubs)
+    gates = dec.gates
+    ga, gb = clu.of_region[gates[:, 0]], clu.of_region[gates[:, 1]]
+    inter = np.flatnonzero(ga != gb)
+    lo, hi = np.minimum(ga[inter], gb[inter]), np.maximum(ga[inter], gb[inter])
+    code = lo * clu.n + hi
+    order = np.argsort(code, kind="stable")
+    inter, code, lo, hi = inter[order], code[order], lo[order], hi[order]
+    gpts = cspace.to_world(dec.points[inter]).reshape(-1, 2)
+    hub_xy = cspace.to_world(clu.hubs).reshape(-1, 2)
+    # gateways between the same two clusters: keep those that see no kept one
+    first = np.r_[0, np.flatnonzero(np.diff(code)) + 1, len(code)].astype(np.int64)
+    pairs = _pairs_within(code, np.arange(len(code)))
+    if len(pairs):
+        pairs = pairs[cspace.line_of_sight(gpts[pairs[:, 0]], gpts[pairs[:, 1]])]
+    both = np.r_[pairs[:, 0], pairs[:, 1]]
+    other = np.r_[pairs[:, 1], pairs[:, 0]]
+    srt = np.argsort(both, kind="stable")
+    sees_ptr = np.searchsorted(both[srt], np.arange(len(code) + 1)).astype(np.int64)
+    keep = keep_apart(first, np.arange(len(code), dtype=np.int64), sees_ptr,
+                      other[srt].astype(np.int64))
+    direct = np.zeros((0, 2), dtype=np.int64)
+    if not keep_gateways and len(code):
+        pa, pb = lo[first[:-1]], hi[first[:-1]]
+        seen = cspace.line_of_sight(hub_xy[pa], hub_xy[pb])
+        direct = np.stack([pa[seen], pb[seen]], axis=1)
+        gone = np.zeros(len(first) - 1, dtype=bool)
+        gone[seen] = True
+        keep &= ~np.repeat(gone, np.diff(first))
+    inter, lo, hi, gpts = inter[keep], lo[keep], hi[keep], gpts[keep]
+    n_hub, n_gate = clu.n, len(inter)
+    nodes = np.vstack([hub_xy, gpts]).reshape(-1, 2)
+    gid = n_hub + np.arange(n_gate)
+    grp = np.r_[np.arange(n_hub), lo, hi]
+    mem = np.r_[np.arange(n_hub), gid, gid]
+    srt = np.lexsort((mem, grp))
+    pairs = _pairs_within(grp[srt], mem[srt])
+    if not link_gateways:
+        pairs = pairs[(pairs < n_hub).any(axis=1)]
+    pairs = _unique_pairs(pairs, len(nodes))
+    ok = cspace.line_of_sight(nodes[pairs[:, 0]], nodes[pairs[:, 1]]) if len(pairs) else \
+        np.zeros(0, bool)
+    good = pairs[ok]
+    # a hub that cannot see one of its gateways steps through the gateway's pixel on its side
+    bad = pairs[~ok & (pairs[:, 0] < n_hub) & (pairs[:, 1] >= n_hub)]
+    g_of = bad[:, 1] - n_hub
+    side_a = dec.gates[inter[g_of], 0]
+    mine = clu.of_region[side_a] == bad[:, 0]
+    px = np.where(mine[:, None], dec.gates[inter[g_of], 2:4], dec.gates[inter[g_of], 4:6])
+    step = cspace.px_centre(px).reshape(-1, 2)
+    sid = len(nodes) + np.arange(len(step))
+    via = np.vstack([np.stack([bad[:, 0], sid], 1), np.stack([sid, bad[:, 1]], 1)])
+    nodes = np.vstack([nodes, step])
+    if len(via):
+        via = via[cspace.line_of_sight(nodes[via[:, 0]], nodes[via[:, 1]])]
+    edges = np.vstack([good, direct, via]).astype(np.int64)
+    kinds = [hub_kind] * n_hub + ["gateway"] * (n_gate + len(step))
+    stats = {"regions": int(dec.n), "clusters": int(clu.n), "gateways": int(n_gate),
+             "gateway_steps": int(len(step)), "grower": dec.grower, "edges_checked": True}
+    g = WaypointGraph(cspace, nodes, edges, kinds, name, stats=stats, regions=None)
+    g.decomposition = clu
+    return g
 
 
 def build_regions(cspace: CSpace, rng: np.random.Generator, grower: str = "rectangle",
@@ -477,9 +613,15 @@ def build_regions(cspace: CSpace, rng: np.random.Generator, grower: str = "recta
     """Region centres and gateways (algorithm 2 with the chosen grower).
 
     ``link_gateways`` also joins the gateways of one region to each other (they see each other
-    across the convex region), so a path may cross a region without visiting its centre.
+    across the convex region), so a path may cross a region without visiting its centre. The
+    rectangles are grouped into star-shaped clusters around the largest ones' centres
+    (:class:`Clusters`): one node stands for the staircase of thin strips along a rounded
+    boundary.
     """
     dec = Decomposition(cspace, rng, grower)
+    if dec.rects is not None:
+        return _cluster_graph(cspace, dec, dec.centres, "centre", name, True,
+                              bool(link_gateways))
     return _gateway_graph(cspace, dec, dec.centres, np.arange(dec.n), "centre", name, True,
                           bool(link_gateways))
 
@@ -489,19 +631,25 @@ def build_attraction(cspace: CSpace, rng: np.random.Generator, blur: float = 0.0
                      keep_gateways: bool = True) -> WaypointGraph:
     """Attraction points instead of geometric centres (algorithm 3 on rectangular regions).
 
-    The reference builds regions with gateways but leaves them out of the final graph. With
-    ``keep_gateways`` false, a gateway is left out wherever the attraction points on its two
-    sides see each other; by default gateways stay, because with ``link_gateways`` they let a
-    path cross a room from door to door instead of through its bright spots (on the generated
-    room layouts this takes the mean path ratio from about 1.2 to 1.05 for some 20 % more nodes).
+    Each region's attraction point is the centroid of its largest blob of brightest pixels;
+    the regions are grouped into clusters (:class:`Clusters`) around the attraction points of
+    the largest ones. The reference builds regions with gateways but leaves them out of the
+    final graph. With ``keep_gateways`` false, the gateways between two clusters are left out
+    wherever their attraction points see each other; by default gateways stay, because with
+    ``link_gateways`` they let a path cross a room from door to door instead of through its
+    bright spots.
 
     Args:
         blur: side of algorithm 3's box blur, metres.
         top: share of each region's brightest pixels kept.
     """
     dec = Decomposition(cspace, rng, "rectangle")
-    pts, reg_of = attraction_points(cspace, dec, blur, top)
-    g = _gateway_graph(cspace, dec, pts, reg_of, "attraction", "attraction",
-                       bool(keep_gateways), bool(link_gateways))
+    pts, reg_of, size = attraction_points(cspace, dec, blur, top, sizes=True)
+    best = np.lexsort((-size, reg_of))  # per region, the largest blob first
+    firsts = best[np.r_[True, np.diff(reg_of[best]) != 0]]
+    hubs = dec.centres.copy()
+    hubs[reg_of[firsts]] = pts[firsts]
+    g = _cluster_graph(cspace, dec, hubs, "attraction", "attraction", bool(keep_gateways),
+                       bool(link_gateways))
     g.stats.update(blur=blur, top=top)
     return g

@@ -16,6 +16,29 @@ from planners.cspace import CSpace
 from planners.graph import WaypointGraph
 
 _FRACTIONS = np.array([1.0, 0.5, 0.25])
+SAMPLES_PER_CELL = 4.0  # uniform samples per square of the free space's typical width
+MIN_SAMPLES, MAX_SAMPLES = 200, 20_000
+RRT_ITERATIONS_PER_SAMPLE = 8.0  # an RRT grows by at most one node per iteration
+
+
+def typical_width(cspace: CSpace) -> float:
+    """Twice the mean distance of a free pixel to the nearest blocked one, metres: the width
+    of the free space where a random point lands (a corridor's width, a room's half side)."""
+    import cv2
+
+    d = cv2.distanceTransform(cspace.free_px.astype(np.uint8), cv2.DIST_L2, 3)
+    return 2.0 * float(d[cspace.free_px].mean()) * cspace.res
+
+
+def default_samples(cspace: CSpace) -> tuple[int, float]:
+    """Uniform samples for a layout: :data:`SAMPLES_PER_CELL` per square of the typical width
+    over the free area (within [:data:`MIN_SAMPLES`, :data:`MAX_SAMPLES`]), and that width.
+    A sample sees about such a square; the narrowest gaps get the neck chains on top
+    (:meth:`CSpace.neck_chains`)."""
+    width = max(typical_width(cspace), cspace.res)
+    area = float(cspace.free_px.sum()) * cspace.res**2
+    n = int(np.clip(np.ceil(SAMPLES_PER_CELL * area / width**2), MIN_SAMPLES, MAX_SAMPLES))
+    return n, width
 
 
 def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -24,11 +47,18 @@ def sample_free(cspace: CSpace, rng: np.random.Generator, n: int) -> np.ndarray:
     return cspace.sample(rng, n)
 
 
-def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: int = 10,
+def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int | None = None, k: int = 10,
               radius: float | None = None) -> WaypointGraph:
     """PRM: ``samples`` uniform points, each joined to its ``k`` nearest neighbours (and, with
     ``radius`` metres, to every point that close) when they see each other. The points along
-    the C-space's narrow necks (:meth:`CSpace.neck_chains`) are added to the samples."""
+    the C-space's narrow necks (:meth:`CSpace.neck_chains`) are added to the samples.
+
+    Args:
+        samples: uniform samples; None scales them with the layout (:func:`default_samples`).
+    """
+    width = None
+    if samples is None:
+        samples, width = default_samples(cspace)
     pts = np.vstack([sample_free(cspace, rng, int(samples)), cspace.neck_chains()])
     tree = cKDTree(pts)
     kk = min(int(k) + 1, len(pts))
@@ -43,13 +73,25 @@ def build_prm(cspace: CSpace, rng: np.random.Generator, samples: int = 400, k: i
     ok = cspace.line_of_sight(pts[pairs[:, 0]], pts[pairs[:, 1]])
     return WaypointGraph(cspace, pts, pairs[ok], ["sample"] * len(pts), "prm",
                          stats={"samples": int(samples), "k": int(k), "edges_checked": True,
-                                "neck_points": int(len(pts) - int(samples))})
+                                "neck_points": int(len(pts) - int(samples)),
+                                "typical_width_m": width})
 
 
-def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
-              step: float = 0.04) -> WaypointGraph:
+def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int | None = None,
+              step: float | None = None) -> WaypointGraph:
     """RRT from a random root: each iteration draws a free point and steps at most ``step``
-    metres from the nearest tree node towards it, as far as line of sight allows."""
+    metres from the nearest tree node towards it, as far as line of sight allows.
+
+    Args:
+        iterations: None for :data:`RRT_ITERATIONS_PER_SAMPLE` times the PRM's default samples
+            (:func:`default_samples`), at most :data:`MAX_SAMPLES`.
+        step: None for twice the free space's typical width (:func:`typical_width`).
+    """
+    if iterations is None or step is None:
+        n, width = default_samples(cspace)
+        if iterations is None:
+            iterations = int(min(RRT_ITERATIONS_PER_SAMPLE * n, MAX_SAMPLES))
+        step = 2.0 * width if step is None else step
     step = float(step)
     n_it = int(iterations)
     nodes = np.empty((n_it + 1, 2))
@@ -75,4 +117,5 @@ def build_rrt(cspace: CSpace, rng: np.random.Generator, iterations: int = 1500,
             n += 1
     edges = np.stack([parent[1:n], np.arange(1, n)], axis=1)
     return WaypointGraph(cspace, nodes[:n], edges, ["sample"] * n, "rrt",
-                         stats={"iterations": n_it, "tree_nodes": int(n), "edges_checked": True})
+                         stats={"iterations": n_it, "step_m": step, "tree_nodes": int(n),
+                                "edges_checked": True})

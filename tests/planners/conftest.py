@@ -41,25 +41,29 @@ BALL = 0.00635  # m: the steel ball's radius (the wall clearance of the narrow-p
 SLACK = 0.0003  # m: what a narrow passage leaves the ball centre on each side
 
 
-def walls_passage(width_extra: float = 2 * SLACK) -> Maze:
-    """A board split by a 5 mm wall whose only opening is ``2 BALL + width_extra`` wide: with
-    clearance ``BALL`` the ball centre has ``width_extra`` to spare there."""
+def walls_passage(width_extra: float = 2 * SLACK, width: float = 0.08) -> Maze:
+    """A board ``width`` x 0.06 m split by a 5 mm wall whose only opening is
+    ``2 BALL + width_extra`` wide: with clearance ``BALL`` the ball centre has ``width_extra``
+    to spare there."""
     gap = 2 * BALL + width_extra
     walls = [(-0.0025, -0.03, 0.0025, -gap / 2), (-0.0025, gap / 2, 0.0025, 0.03)]
-    return Maze.from_geometry((0.08, 0.06), walls, start=(-0.03, 0.0), goal=(0.03, 0.0),
+    x = width / 2 - 0.01
+    return Maze.from_geometry((width, 0.06), walls, start=(-x, 0.0), goal=(x, 0.0),
                               name="walls-passage")
 
 
-def hole_passage(hole_clearance: float = 0.001) -> Maze:
-    """A board split by a wall that stops 2 BALL + ... short of a round hole: the only route
-    passes between the wall's end and the hole, leaving the ball centre ``2 SLACK``."""
+def hole_passage(hole_clearance: float = 0.001, width: float = 0.08) -> Maze:
+    """A board ``width`` m wide split by a wall that stops 2 BALL + ... short of a round hole:
+    the only route passes between the wall's end and the hole, leaving the ball centre
+    ``2 SLACK``."""
     r, top = 0.007, 0.005
     y = top + BALL + hole_clearance + 2 * SLACK + r  # the hole's centre above the wall's end
     hh = y + r + 0.003  # the frame is 3 mm above the hole: no way round it
     walls = [(-0.0025, -hh, 0.0025, top)]
     holes = [(0.0, y, r)]
-    return Maze.from_geometry((0.08, 2 * hh), walls, holes, start=(-0.03, -0.01),
-                              goal=(0.03, -0.01), name="hole-passage")
+    x = width / 2 - 0.01
+    return Maze.from_geometry((width, 2 * hh), walls, holes, start=(-x, -0.01),
+                              goal=(x, -0.01), name="hole-passage")
 
 
 def shapely_clearances(maze: Maze, path: np.ndarray) -> tuple[float, float]:

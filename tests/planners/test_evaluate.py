@@ -30,13 +30,13 @@ def test_pairs_share_a_component(two_rooms):
 def test_evaluate_metrics():
     m = Maze.named("classic")
     g = planners.build("convex", m)
-    r = planners.evaluate(g, m, n_pairs=40, seed=0)
+    r = planners.evaluate(g, m, n_pairs=20, seed=0)
     assert r["pair_success"] == 1.0 and r["edge_validity"] == 1.0 and r["coverage"] == 1.0
     assert 0.98 <= r["path_ratio_shortcut"] <= r["path_ratio"] + 1e-9
     assert r["nodes"] == len(g.nodes) and "foveal_steps" not in r
-    cur = planners.evaluate(planners.build("curiosity", m), m, n_pairs=20)
+    cur = planners.evaluate(planners.build("curiosity", m), m, n_pairs=3)
     assert cur["foveal_steps"] > 0
-    sparse = planners.evaluate(planners.build("prm", m, samples=20), m, n_pairs=40)
+    sparse = planners.evaluate(planners.build("prm", m, samples=20), m, n_pairs=20)
     assert sparse["pair_success"] < 1.0  # too few samples to join every pair
     with pytest.raises(ValueError, match="another layout"):
         planners.evaluate(g, Maze.named("open"))

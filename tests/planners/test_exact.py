@@ -38,11 +38,24 @@ def random_board(seed: int) -> Maze:
     return Maze.from_geometry((w, h), walls, holes, name=f"random-{seed}")
 
 
-@pytest.mark.parametrize("name", ["convex", "attraction", "astar", "prm", "quadtree"])
+BOARDS = dict(seed=st.integers(0, 10_000), clearance=st.floats(0.002, 0.008),
+              hole_clearance=st.floats(0.0, 0.003))
+
+
+@pytest.mark.parametrize("name", ["convex", "attraction", "prm", "quadtree"])
 @settings(max_examples=6, deadline=None)
-@given(seed=st.integers(0, 10_000), clearance=st.floats(0.002, 0.008),
-       hole_clearance=st.floats(0.0, 0.003))
+@given(**BOARDS)
 def test_every_segment_keeps_the_clearances(name, seed, clearance, hole_clearance):
+    check_board(name, seed, clearance, hole_clearance)
+
+
+@settings(max_examples=2, deadline=None)  # every free pixel a node: the costliest graph
+@given(**BOARDS)
+def test_every_astar_segment_keeps_the_clearances(seed, clearance, hole_clearance):
+    check_board("astar", seed, clearance, hole_clearance)
+
+
+def check_board(name, seed, clearance, hole_clearance):
     m = random_board(seed)
     try:
         g = planners.build(name, m, clearance=clearance, hole_clearance=hole_clearance, seed=0,

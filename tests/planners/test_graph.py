@@ -24,7 +24,7 @@ def test_plan_ends_at_start_and_goal_in_sight(classic, convex):
     assert convex.cspace.line_of_sight(path[:-1], path[1:]).all()
     short = convex.plan(s, g, shortcut=True)
     length = lambda p: np.linalg.norm(np.diff(p, axis=0), axis=1).sum()  # noqa: E731
-    assert len(short) <= len(path) and length(short) <= length(path) + 1e-12
+    assert length(short) <= length(path) + 1e-12
     assert convex.cspace.line_of_sight(short[:-1], short[1:]).all()
 
 

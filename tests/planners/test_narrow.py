@@ -10,6 +10,7 @@ from .conftest import BALL, hole_passage, shapely_clearances, walls_passage
 PARAMS = {"prm": {"samples": 300}, "rrt": {"iterations": 3000},
           "curiosity": {"fovea": 0.04}}
 NAMES = [n for n in planners.available() if n != "course"]
+PYTHON_GROWERS = {"floodfill", "los"}  # grow regions pixel ring by pixel ring: narrower boards
 
 
 @pytest.mark.parametrize("board", [walls_passage, hole_passage])
@@ -17,7 +18,7 @@ NAMES = [n for n in planners.available() if n != "course"]
 def test_only_route_is_planned(board, name):
     if name == "curiosity" and board is hole_passage:
         pytest.xfail("curiosity's sampled sight misses the passage beside the hole (open)")
-    m = board()
+    m = board(width=0.044) if name in PYTHON_GROWERS else board()
     g = planners.build(name, m, clearance=BALL, seed=0, **PARAMS.get(name, {}))
     path = g.plan(m.start_xy, m.goal_xy, shortcut=True)
     wall, hole = shapely_clearances(m, path)

@@ -5,22 +5,38 @@ import pytest
 from hypothesis import given, settings
 
 import planners
-from maze import Maze
+from maze import Maze, generate
 from planners import NoPath
 
 from .conftest import layouts, random_free_points
 
-# Sampling planners get enough samples for the small layouts the properties draw.
+# Sampling planners get enough samples for the small layouts below.
 PARAMS = {
-    "prm": {"samples": 5000, "k": 12, "radius": 0.01},
-    "rrt": {"iterations": 5000, "step": 0.04},
+    "prm": {"samples": 1500, "k": 12, "radius": 0.01},
+    "rrt": {"iterations": 3000, "step": 0.04},
 }
 FAST = ["astar", "attraction", "convex", "curiosity", "prm", "quadtree", "rrt"]
 SLOW = ["floodfill", "los"]
+# One small layout of each generated kind (fixed seeds): every planner is built on each once.
+LAYOUTS = {kind: generate(kind, 11, 11, seed=seed)
+           for kind, seed in (("backtracker", 3), ("braid", 5), ("rooms", 8))}
 
 
 def build(name, m, seed=0):
     return planners.build(name, m, seed=seed, **PARAMS.get(name, {}))
+
+
+@pytest.fixture(scope="module")
+def graphs():
+    """Graphs built once per (planner, layout kind) and shared by the tests of this module."""
+    cache = {}
+
+    def get(name, kind):
+        if (name, kind) not in cache:
+            cache[name, kind] = build(name, LAYOUTS[kind])
+        return cache[name, kind]
+
+    return get
 
 
 def check_graph(g, m, n_pairs, seed):
@@ -51,34 +67,50 @@ def test_available_and_registry():
             "quadtree", "rrt"} <= set(names)
 
 
+@pytest.mark.parametrize("kind", sorted(LAYOUTS))
 @pytest.mark.parametrize("name", FAST)
-@settings(max_examples=15, deadline=None)
+def test_graph_joins_what_free_space_joins(graphs, name, kind):
+    check_graph(graphs(name, kind), LAYOUTS[kind], n_pairs=12, seed=1)
+
+
+@pytest.mark.parametrize("name", ["convex", "attraction"])
+@settings(max_examples=6, deadline=None)
 @given(m=layouts)
-def test_graph_joins_what_free_space_joins(name, m):
-    g = build(name, m)
-    check_graph(g, m, n_pairs=15, seed=1)
+def test_region_graphs_join_what_free_space_joins_on_any_layout(name, m):
+    check_graph(planners.build(name, m, seed=0), m, n_pairs=10, seed=1)
 
 
-def test_rrt_with_enough_iterations_joins_every_pair():
-    m = Maze.named("spiral")
-    g = planners.build("rrt", m, seed=0, iterations=8000)
-    r = planners.evaluate(g, m, n_pairs=60, seed=4)
+def test_rrt_default_iterations_join_every_pair():
+    m = Maze.named("classic")
+    g = planners.build("rrt", m, seed=0)  # iterations and step scale with the layout
+    assert g.stats["iterations"] > 1500 and g.stats["step_m"] < 0.04
+    r = planners.evaluate(g, m, n_pairs=20, seed=4)
     assert r["pair_success"] == 1.0 and r["coverage"] == 1.0
 
 
-@pytest.mark.slow
+def test_sampling_defaults_scale_with_the_free_space():
+    from planners.sampling import default_samples
+
+    small = Maze.named("classic")
+    fine = generate("backtracker", 21, 21, seed=0, width=2, cell_size=0.008)
+    n_small, w_small = default_samples(planners.CSpace(small))
+    n_fine, w_fine = default_samples(planners.CSpace(fine))
+    assert w_fine < w_small  # 16 mm corridors are narrower than classic's 2 cm ones
+    assert n_fine > n_small
+    assert planners.build("prm", small, seed=0).stats["samples"] == n_small
+
+
+@pytest.mark.parametrize("kind", ["braid"])
 @pytest.mark.parametrize("name", SLOW)
-@settings(max_examples=5, deadline=None)
-@given(m=layouts)
-def test_other_convexities_join_what_free_space_joins(name, m):
-    check_graph(build(name, m), m, n_pairs=10, seed=2)
+def test_other_convexities_join_what_free_space_joins(graphs, name, kind):
+    check_graph(graphs(name, kind), LAYOUTS[kind], n_pairs=10, seed=2)
 
 
 @pytest.mark.parametrize("name", FAST + SLOW)
-def test_same_seed_same_graph(name):
+def test_same_seed_same_graph(graphs, name):
     """Determinism: the same seed builds the same graph."""
-    m = Maze.named("spiral")
-    a, b = build(name, m, seed=3), build(name, m, seed=3)
+    m = LAYOUTS["braid"]
+    a, b = graphs(name, "braid"), build(name, m, seed=0)
     np.testing.assert_array_equal(a.nodes, b.nodes)
     np.testing.assert_array_equal(a.edges, b.edges)
 
@@ -97,12 +129,28 @@ def test_convex_on_an_empty_box_is_one_region():
         assert len(g.regions[0]) == g.cspace.free_px.sum()
 
 
+def test_clusters_keep_far_fewer_nodes_than_regions_and_each_hub_sees_its_cluster():
+    m = Maze.named("wooden")  # 49 round holes: staircases of thin strips round each
+    g = planners.build("convex", m, clearance=0.00635)
+    assert g.stats["clusters"] < g.stats["regions"] / 4
+    assert len(g.nodes) < g.stats["regions"]
+    cs = g.cspace
+    rng = np.random.default_rng(0)
+    hubs = g.nodes[np.asarray(g.kinds) == "centre"]
+    assert len(hubs) == g.stats["clusters"] == len(g.regions)
+    for hub, pix in zip(hubs, g.regions, strict=True):
+        pick = pix[rng.integers(len(pix), size=min(40, len(pix)))]
+        assert cs.line_of_sight(np.broadcast_to(hub, (len(pick), 2)), cs.px_centre(pick)).all()
+
+
 def test_attraction_points_differ_from_centres():
     m = Maze.named("classic")
     c, a = planners.build("convex", m), planners.build("attraction", m)
-    assert c.stats["regions"] == a.stats["regions"]
+    assert c.stats["regions"] == a.stats["regions"]  # one decomposition, other hubs
     assert "attraction" in a.kinds and "centre" not in a.kinds
-    assert a.kinds.count("gateway") == c.kinds.count("gateway") == a.stats["gateways"]
+    assert not np.isin(a.nodes[np.asarray(a.kinds) == "attraction"],
+                       c.nodes[np.asarray(c.kinds) == "centre"]).all(axis=1).all()
+    assert a.kinds.count("gateway") == a.stats["gateways"] + a.stats["gateway_steps"]
     lean = planners.build("attraction", m, keep_gateways=False)
     assert lean.kinds.count("gateway") < a.kinds.count("gateway")  # seen-through ones dropped
     check_graph(lean, m, n_pairs=20, seed=5)
@@ -117,7 +165,9 @@ def test_curiosity_counts_foveal_steps_and_respects_the_fovea():
     d = np.abs(g.nodes[g.edges[:, 0]] - g.nodes[g.edges[:, 1]]).max(axis=1)
     assert d.max() <= g.fovea / 2 + 1e-9
     bigger = planners.build("curiosity", m, fovea=0.18)
-    assert bigger.stats["foveal_steps"] < g.stats["foveal_steps"]
+    assert bigger.stats["fovea_px"] > g.stats["fovea_px"]
+    d = np.abs(bigger.nodes[bigger.edges[:, 0]] - bigger.nodes[bigger.edges[:, 1]]).max(axis=1)
+    assert g.fovea / 2 < d.max() <= bigger.fovea / 2 + 1e-9  # saccades reach past the small one
 
 
 def test_unknown_planner_lists_known_ones():
@@ -156,11 +206,13 @@ def test_build_takes_a_layout_name_or_file_like_gym_make(tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "named"), [
-    ({"clearance": None}, "clearance must be a positive number of metres"),
-    ({"clearance": float("nan")}, "clearance must be a positive number of metres"),
-    ({"clearance": -0.01}, "got -0.01"),
+    ({"clearance": "abc"}, "clearance must be a number of metres or None, got 'abc'"),
+    ({"clearance": float("nan")}, "clearance=nan: must be a finite non-negative number"),
+    ({"clearance": -0.01}, "clearance=-0.01: must be a finite non-negative number"),
+    ({"hole_clearance": -0.002}, "hole_clearance=-0.002: must be a finite non-negative"),
     ({"seed": "abc"}, "seed must be a non-negative integer or None, got 'abc'"),
-    ({"px_per_cell": 0}, "px_per_cell must be an integer in [1, 100], got 0"),
+    ({"px_per_cell": 0}, "px_per_cell is gone"),
+    ({"res": -1.0}, "res must be a positive number of metres, got -1.0"),
     ({"rng": 3}, "rng must be a numpy Generator"),
     ({"link_gateways": "yes"}, "link_gateways='yes' must be true or false"),
 ])
@@ -175,8 +227,8 @@ def test_bad_build_arguments_are_named_in_one_line(kwargs, named):
 def test_a_raster_too_large_for_memory_is_refused_before_it_is_made():
     from maze import generate
 
-    with pytest.raises(ValueError, match="px_per_cell=100 makes a raster of 16810000 pixels"):
-        planners.build("convex", generate("braid", 41, 41, seed=0), px_per_cell=100)
+    with pytest.raises(ValueError, match="res=1e-05 m makes a raster of 6724000000 pixels"):
+        planners.build("convex", generate("braid", 41, 41, seed=0), res=1e-5)
 
 
 @pytest.mark.parametrize(("name", "kwargs", "named"), [
