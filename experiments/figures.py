@@ -81,34 +81,55 @@ def _planner_params(name: str) -> dict:
     return params
 
 
+# Planners that grow regions or flood foveae in Python: for pictures of a layout whose raster
+# is finer than this many pixels they are drawn on a coarser one (its pixel in the title).
+SLOW_PLANNERS = ("curiosity", "floodfill", "los")
+PICTURE_PIXELS = 150_000
+
+
+def clearance_for(maze) -> float:
+    """The wall clearance a layout is pictured with: a metric board's passages are barely
+    wider than the ball, so its radius; a grid's the default (radius + 1 mm)."""
+    from controllers.base import Physics
+    from maze.geometry import default_clearance
+
+    radius = Physics.default("steel").radius
+    return radius if maze.is_board else default_clearance(radius)
+
+
 def _build(name: str, maze, seed: int = 0):
     import planners
-    from controllers.base import Physics
+    from planners.cspace import resolution
 
-    clearance = min(Physics.default("steel").radius + 0.001, 0.45 * maze.cell_size)
-    return planners.build(name, maze, clearance=clearance, seed=seed, **_planner_params(name))
+    clearance = clearance_for(maze)
+    res = None
+    if name in SLOW_PLANNERS:
+        fine, _ = resolution(maze.geometry, clearance, planners.DEFAULT_HOLE_CLEARANCE)
+        w, h = maze.geometry.size
+        if w * h / fine**2 > PICTURE_PIXELS:
+            res = float(np.sqrt(w * h / PICTURE_PIXELS))
+    return planners.build(name, maze, clearance=clearance, seed=seed, res=res,
+                          **_planner_params(name))
 
 
 def _plan(graph, maze):
     import planners
 
-    if maze.start is None or maze.goal is None:
+    if maze.start_xy is None or maze.goal_xy is None:
         return None
     try:
-        return graph.plan(maze.cell_to_world(maze.start), maze.cell_to_world(maze.goal))
-    except planners.NoPath:
+        return graph.plan(maze.start_xy, maze.goal_xy)
+    except (planners.NoPath, ValueError):
         return None
 
 
-def blurred_map(maze, graph, blur_cells: float) -> np.ndarray:
-    """The box-blurred free-space raster of algorithm 3 (``planners.regions``), for drawing:
-    ``(Hp, Wp)`` float in [0, 1] on the graph's C-space raster."""
-    import cv2
+def blurred_map(maze, graph, blur: float) -> np.ndarray:
+    """The box-blurred floor of algorithm 3 (:func:`planners.regions.blurred_floor`, box side
+    ``blur`` metres), for drawing: ``(Hp, Wp)`` float in [0, 1] on the graph's C-space raster."""
+    from planners.regions import blurred_floor
 
-    px = graph.cspace.px_per_cell
-    size = max(1, int(round(blur_cells * px)) | 1)
-    floor = (maze.raster(px) == 255).astype(np.float32)
-    return cv2.blur(floor, (size, size), borderType=cv2.BORDER_CONSTANT)
+    del maze  # the graph's C-space holds the layout
+    return blurred_floor(graph.cspace, blur)
 
 
 def _show_raster(ax, maze, image: np.ndarray, title: str) -> None:
@@ -144,7 +165,7 @@ def planner_figures(figs: FigureSet, mazes: Sequence, seed: int = 0) -> None:
     from maze import render
 
     first = mazes[0]
-    blur_cells = float(_planner_params("attraction").get("blur_cells", 1.5))
+    blur = float(_planner_params("attraction").get("blur", 0.03))
     graphs: dict[tuple[str, str], object] = {}
 
     def graph(name: str, maze):
@@ -163,8 +184,8 @@ def planner_figures(figs: FigureSet, mazes: Sequence, seed: int = 0) -> None:
 
     def draw_blur(ax, maze):
         g = graph("attraction", maze)
-        _show_raster(ax, maze, blurred_map(maze, g, blur_cells),
-                     f"{maze.name}: box blur {blur_cells:g} cells")
+        _show_raster(ax, maze, blurred_map(maze, g, blur),
+                     f"{maze.name}: box blur {blur * 1000:g} mm")
 
     def draw_attraction_points(ax, maze):
         draw_blur(ax, maze)

@@ -42,14 +42,16 @@ def check_config(cfg: DictConfig) -> None:
     """Checks a ``plan`` config before anything is built.
 
     Raises:
-        ConfigError: no planner, or a bad ``seed`` / ``n_pairs`` / ``clearance`` (named).
+        ConfigError: no planner, or a bad ``seed`` / ``n_pairs`` / ``clearance`` /
+            ``hole_clearance`` (named; null clearances take the planners' defaults).
     """
     if cfg.get("planner") is None:
         raise ConfigError("no planner chosen: add one, e.g. +planner=convex "
                           f"(known: {', '.join(planners.available())})")
     integer(cfg, "seed", low=0)
     integer(cfg, "n_pairs", low=1)
-    number(cfg, "clearance", low=0.0, strict_low=True)
+    number(cfg, "clearance", low=0.0, strict_low=True, allow_none=True)
+    number(cfg, "hole_clearance", low=0.0, allow_none=True)
 
 
 def plan(cfg: DictConfig, out_dir: str | Path) -> dict:

@@ -171,11 +171,12 @@ def _layout(name: str, path: str | None):
 def _reference(name: str, path: str | None, ball: str):
     """Shortest-path reference of a layout for a ball (the planners' default clearance)."""
     from maze.board import BALLS
+    from maze.geometry import default_clearance
     from planners.cspace import CSpace
     from planners.evaluate import Reference
 
     maze = _layout(name, path)
-    clearance = min(BALLS[ball].radius + 0.001, 0.45 * maze.cell_size)
+    clearance = default_clearance(BALLS[ball].radius)
     return Reference(CSpace(maze, clearance))
 
 
