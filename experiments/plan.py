@@ -42,7 +42,8 @@ def check_config(cfg: DictConfig) -> None:
     """Checks a ``plan`` config before anything is built.
 
     Raises:
-        ConfigError: no planner, or a bad ``seed`` / ``n_pairs`` / ``clearance`` (named).
+        ConfigError: no planner, or a bad ``seed`` / ``n_pairs`` / ``clearance`` /
+            ``hole_clearance`` (named; null clearances take the planners' defaults).
     """
     if cfg.get("planner") is None:
         raise ConfigError("no planner chosen: add one, e.g. +planner=convex "
