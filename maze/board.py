@@ -34,7 +34,7 @@ from maze.bodies import (
     build_board,
     build_goal_marker,
 )
-from maze.camera import OverheadCamera
+from maze.camera import CameraConfig, OverheadCamera, PerspectiveCamera
 from maze.contacts import BoardEvents, HoleRule, WallContacts, off_board
 from maze.geometry import LayoutError, merge_cells
 from maze.kinematics import board_to_world, velocity_on_board, world_to_board
@@ -111,6 +111,10 @@ class Board:
         max_lift_speed: ``pid`` only: largest speed, normal to the plate, of the plate under the
             ball, m/s; None for no limit.
         max_lift_accel: ``pid`` only: largest acceleration of the plate under the ball, m/s^2.
+        camera: None for the straight-down picture (:class:`maze.camera.OverheadCamera`), or a
+            :class:`maze.camera.CameraConfig` (or a dict of its fields) for a perspective camera
+            with lighting, lens, noise and timing (:class:`maze.camera.PerspectiveCamera`);
+            :meth:`camera_image` and ``env.render()`` use it.
 
     Raises:
         ValueError: a bad argument, naming it.
@@ -135,6 +139,7 @@ class Board:
         goal_radius: float = DEFAULT_GOAL_RADIUS,
         max_lift_speed: float | None = DEFAULT_MAX_LIFT_SPEED,
         max_lift_accel: float = GRAVITY,
+        camera: CameraConfig | dict | None = None,
     ) -> None:
         self.client: BulletClient | None = None
         if not isinstance(maze, Maze):
@@ -190,7 +195,9 @@ class Board:
             ball.spinning_friction, ball.restitution, ball.linear_damping, ball.angular_damping,
             ball.inertia_factor)
         self._goal_id = build_goal_marker(c, self.goal_radius)
-        self._camera = OverheadCamera(self.geometry.size)
+        config = CameraConfig.of(camera)
+        self.camera = (OverheadCamera(self.geometry.size) if config is None
+                       else PerspectiveCamera(self.geometry.size, config, self.wall_height))
         self._walls = WallContacts(self._boxes, WALL_LINK, ball.mass, self._dt)
         self._holes = HoleRule(self.geometry, ball.radius)
         self._vel_world = (0.0, 0.0, 0.0)
@@ -359,8 +366,14 @@ class Board:
         self._read_state()
 
     # ------------------------------------------------------------------ pictures
-    def camera_image(self, width: int = 128, height: int = 128) -> np.ndarray:
-        """Overhead view of the board (TinyRenderer): ``(height, width, 3)`` uint8 RGB.
+    def camera_image(self, width: int | None = None, height: int | None = None,
+                     camera=None) -> np.ndarray:
+        """The board as its camera sees it now (TinyRenderer): ``(height, width, 3)`` uint8 RGB.
+
+        Args:
+            width: pixels; None for the camera's own (128 for the straight-down picture).
+            height: pixels; None for the camera's own.
+            camera: a camera of :mod:`maze.camera` to look through instead of the board's own.
 
         Raises:
             ValueError: a size that is not a whole number of pixels in [1, 4096].
@@ -368,7 +381,7 @@ class Board:
         if self.client is None:
             raise RuntimeError("the board is closed")
         self._place_goal_marker()
-        return self._camera.image(self.client, width, height)
+        return (self.camera if camera is None else camera).image(self.client, width, height)
 
     # ------------------------------------------------------------------ lifetime
     def close(self) -> None:

@@ -14,6 +14,7 @@ counterweighted gimbal): gravity loads neither motor.
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from maze.camera import MARKER_THICKNESS, fiducials
 from maze.geometry import FRAME_THICKNESS, Geometry
 
 WOOD_DENSITY = 700.0  # kg/m^3, plate and walls
@@ -32,6 +34,8 @@ WALL_RGBA = (0.45, 0.3, 0.15, 1.0)
 HOLE_RGBA = (0.05, 0.05, 0.05, 1.0)
 BALL_RGBA = (0.75, 0.75, 0.8, 1.0)
 GOAL_RGBA = (0.1, 0.75, 0.2, 1.0)
+CYLINDER_MARGIN = 0.001  # m: the TinyRenderer draws a cylinder this much wider...
+CYLINDER_POLYGON = math.sqrt(16 * math.sin(2 * math.pi / 16) / (2 * math.pi))  # ...as a 16-gon
 
 
 @dataclass(frozen=True)
@@ -91,7 +95,12 @@ def _box(kind: str, x: float, y: float, z: float, sx: float, sy: float, sz: floa
 def board_urdf(geometry: Geometry, max_angle: float, wall_height: float,
                plate_thickness: float = PLATE_THICKNESS,
                frame_thickness: float = FRAME_THICKNESS) -> tuple[str, np.ndarray]:
-    """The board as URDF text, and its wall boxes ``(cx, cy, hx, hy)`` (walls, then frame)."""
+    """The board as URDF text, and its wall boxes ``(cx, cy, hx, hy)`` (walls, then frame).
+
+    The fiducial markers of :func:`maze.camera.fiducials` are visual shapes only: patches on the
+    frame's top corners (on the walls link) and at the plate's level outside them (on the plate
+    link), so they tilt with the board and change nothing in the physics.
+    """
     rects = np.vstack([geometry.walls, geometry.frame(frame_thickness)])
     boxes = np.stack([(rects[:, 0] + rects[:, 2]) / 2, (rects[:, 1] + rects[:, 3]) / 2,
                       (rects[:, 2] - rects[:, 0]) / 2, (rects[:, 3] - rects[:, 1]) / 2], axis=1)
@@ -105,18 +114,30 @@ def board_urdf(geometry: Geometry, max_angle: float, wall_height: float,
     plate = [_inertial(plate_mass, (ixx, iyy, izz)),
              _box("collision", 0, 0, -t / 2, 2 * px, 2 * py, t),
              _box("visual", 0, 0, -t / 2, 2 * px, 2 * py, t, mat["plate"])]
-    # Holes are a rule, not geometry (see maze.board); they are drawn as thin dark discs.
+    # Holes are a rule, not geometry (see maze.board); they are drawn as thin dark discs. The
+    # TinyRenderer draws a cylinder as a 16-gon whose corners lie 1 mm outside its radius
+    # (measured; tests/maze/test_camera.py pins it), so the drawn radius is chosen to give the
+    # hole's own area.
     for x, y, r in geometry.holes:
+        drawn = max(r / CYLINDER_POLYGON - CYLINDER_MARGIN, 1e-4)
         plate.append(f'<visual><origin xyz="{_f(x)} {_f(y)} 0.0001"/><geometry><cylinder '
-                     f'radius="{_f(r)}" length="0.0002"/></geometry>{mat["hole"]}</visual>')
+                     f'radius="{_f(drawn)}" length="0.0002"/></geometry>{mat["hole"]}</visual>')
     for x0, y0, x1, y1 in geometry.pits:
         plate.append(_box("visual", (x0 + x1) / 2, (y0 + y1) / 2, 1e-4, x1 - x0, y1 - y0, 2e-4,
                           mat["hole"]))
+    marks = fiducials(geometry.size, wall_height, frame_thickness)
+    frame_marks = []
+    for i, ((x, y, z), e, rgb) in enumerate(zip(marks.points, marks.edges, marks.rgb,
+                                                strict=True)):
+        colour = f'<material name="marker{i}"><color rgba="{_rgba((*rgb, 1.0))}"/></material>'
+        (frame_marks if marks.frame_level[i] else plate).append(
+            _box("visual", x, y, z + MARKER_THICKNESS / 2, e, e, MARKER_THICKNESS, colour))
     walls = [_inertial(wall_mass, (wxx, wyy, wzz))]
     for cx, cy, bx, by in boxes:
         walls.append(_box("collision", cx, cy, wall_height / 2, 2 * bx, 2 * by, wall_height))
         walls.append(_box("visual", cx, cy, wall_height / 2, 2 * bx, 2 * by, wall_height,
                           mat["wall"]))
+    walls += frame_marks
     lim = f'<limit lower="{-max_angle:.9f}" upper="{max_angle:.9f}" effort="100" velocity="100"/>'
     dyn = '<dynamics damping="0" friction="0"/>'
     text = "\n".join([
