@@ -40,8 +40,8 @@ WALL_HEIGHT = 0.012  # m: the board's default wall (and frame) height, as maze.b
 # pad's green, so a marker is told by its hue whatever the lighting.
 MARKER_RGB = ((0.0, 0.72, 0.82), (0.12, 0.28, 0.95), (0.5, 0.12, 0.92), (0.88, 0.1, 0.72))
 FRAME_MARKER = 0.008  # m: edge of the square patch on each corner of the frame's top
-PLATE_MARKER = 0.016  # m: edge of the square patch at the plate's level outside each corner
-PLATE_MARKER_GAP = 0.005  # m: between the frame's outer corner and a plate patch, per axis
+PLATE_MARKER = 0.018  # m: edge of the square patch at the plate's level outside each corner
+PLATE_MARKER_GAP = 0.012  # m: between the frame's outer corner and a plate patch, per axis
 MARKER_THICKNESS = 2e-4  # m
 
 

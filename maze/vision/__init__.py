@@ -1,1 +1,32 @@
-"""Seeing the board: an overhead camera frame -> a metric maze, and the ball tracked in frames."""
+"""Seeing the board: an overhead camera frame -> a metric maze, and the ball tracked in frames.
+
+    from maze.vision import map_from_image, CameraObservation
+    m_seen = map_from_image(frame, size=(0.276, 0.231))     # frame: (H, W, 3) uint8 RGB
+    env = CameraObservation(gym.make("Labyrinth-v0", maze=m), camera=CameraConfig())
+
+- :mod:`maze.vision.reference`: the board's fiducial markers and the camera's projection;
+- :mod:`maze.vision.mapping`: :func:`map_from_image` (walls, holes, start and goal);
+- :mod:`maze.vision.rectangles`: masks -> few rectangles with sub-pixel edges;
+- :mod:`maze.vision.tracking`: ball detection, the Kalman filter, :class:`BallTracker`;
+- :mod:`maze.vision.wrapper`: :class:`CameraObservation`, the tracked ball in the observation.
+"""
+
+from maze.vision.mapping import SeenBoard, map_from_image, see_board
+from maze.vision.reference import BoardNotFound, BoardView, locate_board
+from maze.vision.tracking import BallDetection, BallTracker, KalmanFilter, TrackState, detect_ball
+from maze.vision.wrapper import CameraObservation
+
+__all__ = [
+    "BallDetection",
+    "BallTracker",
+    "BoardNotFound",
+    "BoardView",
+    "CameraObservation",
+    "KalmanFilter",
+    "SeenBoard",
+    "TrackState",
+    "detect_ball",
+    "locate_board",
+    "map_from_image",
+    "see_board",
+]

@@ -88,7 +88,7 @@ def find_markers(image: np.ndarray, hsv: np.ndarray | None = None
     if hsv is None:
         hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
     ok, corner = marker_mask(hsv)
-    n, labels, stats, cents = cv2.connectedComponentsWithStats(ok.astype(np.uint8), 8)
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(ok.astype(np.uint8), 4)
     uv = np.full((8, 2), np.nan)
     area = np.zeros(8)
     hgt, wid = ok.shape
@@ -156,7 +156,7 @@ def refine_markers(image: np.ndarray, guess: np.ndarray, radius: np.ndarray
         hsv = cv2.cvtColor(image[y0:y1, x0:x1], cv2.COLOR_RGB2HSV)
         ok, corner = marker_mask(hsv)
         ok &= corner == k % 4
-        n, labels, stats, cents = cv2.connectedComponentsWithStats(ok.astype(np.uint8), 8)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(ok.astype(np.uint8), 4)
         best, best_d = 0, np.inf
         for i in range(1, n):
             if stats[i, 4] < MIN_AREA:
