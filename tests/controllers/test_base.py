@@ -44,3 +44,35 @@ def test_physics_key_follows_the_physics():
     assert steel.key() != Physics.default("steel", substeps=8).key()
     # The action scale is not physics: it does not change what the board does.
     assert steel.key() == Physics.default("steel", max_tilt=0.1).key()
+
+
+@pytest.mark.parametrize("ball", ["steel", "glass"])
+def test_default_physics_is_the_default_envs(ball):
+    import gymnasium as gym
+
+    import maze  # noqa: F401  (registers the env ids)
+
+    env = gym.make("Labyrinth-v0", ball=ball)
+    try:
+        assert Physics.default(ball) == Physics.of_env(env)
+    finally:
+        env.close()
+
+
+def test_default_physics_follows_the_boards_pid_gains():
+    from maze.board import Board
+
+    assert Physics.default().pid_gains == tuple(Board.DEFAULT_PID_GAINS)
+    with pytest.raises(ValueError, match="unknown ball preset 'lead'"):
+        Physics.default("lead")
+
+
+@pytest.mark.parametrize(("name", "params", "named"), [
+    ("direction", {"gain": float("nan")}, "controller 'direction': gain=nan must be a finite"),
+    ("direction", {"gain": "abc"}, "gain='abc' must be a finite number"),
+    ("mpc", {"q_pos": float("inf")}, "q_pos=inf must be a finite number"),
+    ("knn", {"k": 2.5}, "k=2.5 must be an integer"),
+])
+def test_parameters_of_the_wrong_kind_are_named(name, params, named):
+    with pytest.raises(ValueError, match=named):
+        make_controller(name, **params)

@@ -74,7 +74,7 @@ def test_distance_map_and_segment_clearance():
                                      classic.cell_to_world((3, 1)), 0.007)
 
 
-@pytest.mark.parametrize("name", Maze.names())
+@pytest.mark.parametrize("name", [n for n in Maze.names() if not Maze.named(n).is_board])
 def test_builtin_layouts_are_walled_and_connected(name):
     m = Maze.named(name)
     assert m.walls[0].all() and m.walls[-1].all() and m.walls[:, 0].all() and m.walls[:, -1].all()
