@@ -16,6 +16,7 @@ BENCHES = {
     "control": "experiments.bench_control",
     "rl": "experiments.bench_rl",
     "robustness": "experiments.bench_robustness",
+    "vision": "experiments.bench_vision",
 }
 
 
