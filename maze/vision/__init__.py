@@ -11,7 +11,7 @@
 - :mod:`maze.vision.wrapper`: :class:`CameraObservation`, the tracked ball in the observation.
 """
 
-from maze.vision.mapping import SeenBoard, map_from_image, see_board
+from maze.vision.mapping import SeenBoard, map_from_file, map_from_image, see_board
 from maze.vision.reference import BoardNotFound, BoardView, locate_board
 from maze.vision.tracking import BallDetection, BallTracker, KalmanFilter, TrackState, detect_ball
 from maze.vision.wrapper import CameraObservation
@@ -27,6 +27,7 @@ __all__ = [
     "TrackState",
     "detect_ball",
     "locate_board",
+    "map_from_file",
     "map_from_image",
     "see_board",
 ]

@@ -52,7 +52,9 @@ DEFAULT_RESOLUTION = 2.5e-4  # m: pixel of the rectified masks
 MIN_HOLE_RADIUS = 0.0015  # m: darker blobs smaller than a disc of this radius are noise
 MAX_CLIPPED = 0.03  # share of the board's pixels allowed at the sensor's ceiling
 MAX_EDGE_WIDTH = 2.2  # px: widest 25-75 % edge of the markers accepted (sharp: about 1)
-HOLE_WALL_SLACK = 3e-4  # m: a hole found overlapping a wall by less is shrunk to touch it
+HOLE_WALL_SLACK = 5e-4  # m: a hole found overlapping a wall by less is shrunk to touch it
+MAX_FRAME_OFFSET = 1.0  # px: largest distance of the frame's edge from where the markers put it
+MAX_GRID_CELLS = 1e5  # grid-view cells of a seen maze (planners raster 100 pixels per cell)
 SIDE_CONTRAST = 0.15  # a wall pixel this much darker or brighter than the tops is a side
 
 
@@ -118,6 +120,25 @@ def map_from_image(image: np.ndarray, size: tuple[float, float], *,
                      resolution=resolution, ball_radius=ball_radius, name=name).maze
 
 
+def map_from_file(path, size: tuple[float, float], **kwargs) -> Maze:
+    """:func:`map_from_image` of an image file (PNG, JPEG: anything OpenCV reads).
+
+    Raises:
+        LayoutError: the file cannot be read as an image, or the board cannot be seen in it.
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    image = cv2.imread(str(p), cv2.IMREAD_COLOR) if p.is_file() else None
+    if image is None:
+        raise LayoutError(f"{p}: not an image file that OpenCV can read")
+    kwargs.setdefault("name", p.stem)
+    try:
+        return map_from_image(np.ascontiguousarray(image[:, :, ::-1]), size, **kwargs)
+    except BoardNotFound as exc:
+        raise BoardNotFound(f"{p}: {exc}") from None
+
+
 def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: float = WALL_HEIGHT,
               frame_thickness: float = FRAME_THICKNESS, calibration=None,
               resolution: float = DEFAULT_RESOLUTION, ball_radius: float = STEEL_BALL_RADIUS,
@@ -139,6 +160,7 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     _check_exposure(image, region, notes)
     _check_sharpness(image, view, notes)
     colours = _reference_colours(image, region)
+    _check_frame(image, colours["wall"], view, size, wall_height, frame_thickness, notes)
     classes = classify(image, colours)
     wall_soft = classes.coverage * ((classes.label == TOP) | (classes.label == SIDE))
     top_soft = classes.coverage * (classes.label == TOP)
@@ -250,6 +272,56 @@ def _check_sharpness(image: np.ndarray, view: BoardView, notes: dict) -> None:
     if width > MAX_EDGE_WIDTH:
         raise BoardNotFound(f"the frame is blurred: the markers' edges rise over {width:.1f} px "
                             f"(at most {MAX_EDGE_WIDTH:g} px for a map)")
+
+
+def _check_frame(image: np.ndarray, wall: np.ndarray, view: BoardView, size,
+                 wall_height: float, frame: float, notes: dict) -> None:
+    """Refuse a frame in which the board's frame is not where the markers put it: its outer
+    edges, traced across their middle 70 %, must lie on the predicted straight lines (a lens
+    distortion left uncorrected bends them; a wrong size or wall height moves them).
+
+    Across each edge the image's distance from the wall-top colour ``wall`` rises from the
+    frame's top to what lies beyond; the edge is where it crosses half way (sub-pixel, from
+    bilinear samples).
+    """
+    hw, hh = size[0] / 2 + frame, size[1] / 2 + frame
+    sides = (((-hw, hh), (hw, hh), (0, 1)), ((-hw, -hh), (hw, -hh), (0, -1)),
+             ((-hw, -hh), (-hw, hh), (-1, 0)), ((hw, -hh), (hw, hh), (1, 0)))
+    steps = np.linspace(-0.8 * frame, 0.8 * frame, 161)  # across the edge (in -> out), m
+    dist = np.linalg.norm(image.astype(np.float32) - wall.astype(np.float32), axis=2)
+    h, w = dist.shape
+    per_px = float(np.median(view.scale(np.zeros((1, 2)), wall_height)))
+    worst = 0.0
+    for a, b, n in sides:
+        a, b, n = np.asarray(a, float), np.asarray(b, float), np.asarray(n, float)
+        along = np.linspace(0.15, 0.85, 15)
+        pts = (a + along[:, None, None] * (b - a)) + steps[None, :, None] * n
+        uv = view.project(np.column_stack([pts.reshape(-1, 2), np.full(pts.size // 2,
+                                                                       wall_height)]))
+        if (uv < 0).any() or (uv[:, 0] > w - 1).any() or (uv[:, 1] > h - 1).any():
+            continue
+        uv = uv.reshape(len(along), len(steps), 2).astype(np.float32)
+        prof = cv2.remap(dist, uv[..., 0], uv[..., 1], cv2.INTER_LINEAR)
+        inside = np.median(prof[:, : len(steps) // 3], axis=1)
+        outside = np.median(prof[:, -len(steps) // 4:], axis=1)
+        ok = outside - inside > 40  # the frame stands out against what lies beyond
+        found = []
+        for row, lo, hi in zip(prof[ok], inside[ok], outside[ok], strict=True):
+            half = (lo + hi) / 2
+            k = np.flatnonzero((row[:-1] < half) & (row[1:] >= half))
+            if len(k):
+                k = int(k[0])
+                frac = (half - row[k]) / (row[k + 1] - row[k])
+                found.append(steps[k] + frac * (steps[1] - steps[0]))
+        if len(found) >= 5:
+            worst = max(worst, float(np.abs(np.asarray(found)).max()) * per_px)
+    notes["frame_offset_px"] = worst
+    if worst > MAX_FRAME_OFFSET:
+        raise BoardNotFound(
+            f"the board's frame is {worst:.1f} px off the straight edges its markers predict "
+            f"(at most {MAX_FRAME_OFFSET:g} px): a lens distortion not corrected (pass "
+            f"calibration=(K, dist)) or a wrong size ({size[0]:g} x {size[1]:g} m) or wall "
+            f"height ({wall_height:g} m)")
 
 
 # ---------------------------------------------------------------------------- colours
@@ -470,6 +542,13 @@ def _to_metres(rects: np.ndarray, raster: Raster) -> np.ndarray:
     return out
 
 
+def grid_cell_for(size) -> float:
+    """The seen maze's grid-view cell: 1 mm, coarser (in 0.5 mm steps) for a board of more than
+    :data:`MAX_GRID_CELLS` millimetre cells, so that a planner's raster of it stays small."""
+    cell = math.sqrt(size[0] * size[1] / MAX_GRID_CELLS)
+    return max(1e-3, math.ceil(cell / 5e-4 - 1e-9) * 5e-4)
+
+
 def _build(size, walls, holes, pits, ball, goal, ball_radius: float, name: str) -> Maze:
     """The maze; holes a hair into a wall are shrunk to touch it, start and goal kept where the
     ball fits."""
@@ -501,7 +580,8 @@ def _build(size, walls, holes, pits, ball, goal, ball_radius: float, name: str) 
     try:
         return Maze.from_geometry(size, walls, holes, points["start"], points["goal"],
                                   name=name, pits=pits, ball_radius=ball_radius,
-                                  source="<camera image>")
+                                  grid_cell=grid_cell_for(size), source="<camera image>")
     except LayoutError:
         return Maze.from_geometry(size, walls, holes, name=name, pits=pits,
-                                  ball_radius=ball_radius, source="<camera image>")
+                                  ball_radius=ball_radius, grid_cell=grid_cell_for(size),
+                                  source="<camera image>")
