@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from maze.camera import WALL_HEIGHT
+from maze.camera import WALL_HEIGHT, fiducials
 from maze.geometry import FRAME_THICKNESS, STEEL_BALL_RADIUS, Raster
 from maze.layout import LayoutError, Maze
 from maze.vision.rectangles import rectangles
@@ -51,7 +51,7 @@ logger = logging.getLogger(__name__)
 DEFAULT_RESOLUTION = 2.5e-4  # m: pixel of the rectified masks
 MIN_HOLE_RADIUS = 0.0015  # m: darker blobs smaller than a disc of this radius are noise
 MAX_CLIPPED = 0.03  # share of the board's pixels allowed at the sensor's ceiling
-MAX_EDGE_WIDTH = 2.2  # px: widest 25-75 % edge of the markers accepted (sharp: about 1)
+MAX_EDGE_WIDTH = 1.2  # px: widest 25-75 % edge of the markers accepted (sharp: 0.5)
 HOLE_WALL_SLACK = 5e-4  # m: a hole found overlapping a wall by less is shrunk to touch it
 MAX_FRAME_OFFSET = 1.0  # px: largest distance of the frame's edge from where the markers put it
 MAX_GRID_CELLS = 1e5  # grid-view cells of a seen maze (planners raster 100 pixels per cell)
@@ -158,12 +158,16 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     region = _board_region(view, size, wall_height, frame_thickness, image.shape[:2])
     notes = {"marker_rms_px": view.rms, "full_view": view.full}
     _check_exposure(image, region, notes)
-    _check_sharpness(image, view, notes)
+    _check_sharpness(image, view, fiducials(size, wall_height, frame_thickness), notes)
     colours = _reference_colours(image, region)
     _check_frame(image, colours["wall"], view, size, wall_height, frame_thickness, notes)
     classes = classify(image, colours)
     wall_soft = classes.coverage * ((classes.label == TOP) | (classes.label == SIDE))
-    top_soft = classes.coverage * (classes.label == TOP)
+    # A wall's top on the frame's plane; a pixel of side next to a top may hold part of the top
+    # (its edge facing the camera), so it counts too: the plate's plane fixes that edge.
+    tops = classes.label == TOP
+    near_top = cv2.dilate(tops.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    top_soft = classes.coverage * (tops | ((classes.label == SIDE) & near_top))
     dark_soft = classes.coverage * (classes.label == HOLE)
     other = (classes.label == OTHER).astype(np.float32)
 
@@ -246,25 +250,25 @@ def _check_exposure(image: np.ndarray, region: np.ndarray, notes: dict) -> None:
                             f"{level:.0f} of 255")
 
 
-def _check_sharpness(image: np.ndarray, view: BoardView, notes: dict) -> None:
-    """Refuse a blurred frame: the markers' edges must be sharp (25-75 % rise <= 2.2 px)."""
+def _check_sharpness(image: np.ndarray, view: BoardView, markers, notes: dict) -> None:
+    """Refuse a blurred frame: the edges of the plate's markers must rise from their
+    surroundings to their colour within :data:`MAX_EDGE_WIDTH` pixels (25 to 75 %)."""
+    sat = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)[..., 1].astype(float)
     widths = []
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
-    sat = hsv[..., 1].astype(float)
-    for u, v in view.markers[4:]:
+    for k in np.flatnonzero(~markers.frame_level):
+        u, v = view.markers[k]
         if not np.isfinite(u):
             continue
-        r = 14
+        side = float(markers.edges[k] * view.scale(markers.points[k:k + 1, :2],
+                                                    markers.points[k, 2])[0])
+        r = int(math.ceil(0.5 * side + 4))
         win = sat[max(int(v) - r, 0):int(v) + r + 1, max(int(u) - r, 0):int(u) + r + 1]
-        lo, hi = np.percentile(win, 5), np.percentile(win, 99)
-        if hi - lo < 60:
+        lo, hi = np.percentile(win, 2), np.percentile(win, 98)
+        if hi - lo < 60 or side < 6:
             continue
         a25 = (win > lo + 0.25 * (hi - lo)).sum()
         a75 = (win > lo + 0.75 * (hi - lo)).sum()
-        a50 = (win > lo + 0.5 * (hi - lo)).sum()
-        if a50 < 4:
-            continue
-        widths.append((a25 - a75) / (4 * math.sqrt(a50)))
+        widths.append((a25 - a75) / (4 * math.sqrt(max((a25 + a75) / 2, 1.0))))
     if not widths:
         return
     width = float(np.median(widths))

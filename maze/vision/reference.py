@@ -112,9 +112,54 @@ def find_markers(image: np.ndarray, hsv: np.ndarray | None = None
             continue  # two of one size: which is which is unknown
         for slot, (a, i) in pairs:
             if i > 0:
-                uv[slot] = cents[i]
+                uv[slot] = soft_centroid(image, labels, stats[i], i)
                 area[slot] = a
     return uv, area
+
+
+def soft_centroid(image: np.ndarray, labels: np.ndarray, stat: np.ndarray, index: int,
+                  offset=(0, 0)) -> np.ndarray:
+    """The centroid of blob ``index`` weighted by each pixel's coverage (sub-pixel).
+
+    A pixel on the patch's edge shows a mix of the patch's colour (the median inside the
+    blob) and what surrounds it (the median of a ring outside); its weight is its position
+    between the two. Pixels of other blobs are left out.
+
+    Args:
+        image: ``(H, W, 3)`` uint8 RGB (the window ``labels`` was computed on).
+        labels: ``(H, W)`` int component labels.
+        stat: ``(5,)`` the blob's ``x, y, w, h, area``.
+        index: the blob's label.
+        offset: ``(x, y)`` of the window in the whole image, pixels.
+
+    Returns:
+        ``(2,)`` centroid ``(u, v)`` in the whole image's pixels.
+    """
+    x, y, w, h = (int(v) for v in stat[:4])
+    g = 2
+    hgt, wid = labels.shape
+    x0, y0, x1, y1 = max(x - g, 0), max(y - g, 0), min(x + w + g, wid), min(y + h + g, hgt)
+    lab = labels[y0:y1, x0:x1]
+    blob = (lab == index).astype(np.uint8)
+    near = cv2.dilate(blob, np.ones((3, 3), np.uint8)) > 0
+    ring = (cv2.dilate(blob, np.ones((5, 5), np.uint8)) > 0) & ~near
+    core = cv2.erode(blob, np.ones((3, 3), np.uint8)) > 0
+    px = image[y0:y1, x0:x1].astype(np.float32)
+    ring &= lab == 0
+    if ring.sum() < 3:
+        ring = ~near
+    inside = np.median(px[core if core.sum() >= 1 else blob.astype(bool)], axis=0)
+    outside = np.median(px[ring], axis=0) if ring.any() else inside * 0
+    d = inside - outside
+    wgt = np.clip(((px - outside) @ d) / max(float(d @ d), 1e-6), 0.0, 1.0)
+    # Only a mix of the patch and its surroundings weighs by its colour; a pixel of a third
+    # colour (the ring is not uniform) counts by the blob's outline alone.
+    off = np.linalg.norm(px - outside - wgt[..., None] * d, axis=2) > 0.2 * np.linalg.norm(d)
+    wgt = np.where(off, blob.astype(float), wgt)
+    wgt = np.where(near & ((lab == 0) | (lab == index)), wgt, 0.0)
+    total = wgt.sum()
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    return np.array([(wgt * xx).sum() / total + offset[0], (wgt * yy).sum() / total + offset[1]])
 
 
 def _on_frame(hsv: np.ndarray, stat: np.ndarray) -> bool:
@@ -172,7 +217,7 @@ def refine_markers(image: np.ndarray, guess: np.ndarray, radius: np.ndarray
             continue  # cut by the window: the guess was too far off
         if x + x0 == 0 or y + y0 == 0 or x + x0 + w == wid or y + y0 + h == hgt:
             continue  # cut by the image's edge
-        uv[k] = cents[best] + (x0, y0)
+        uv[k] = soft_centroid(image[y0:y1, x0:x1], labels, stats[best], best, (x0, y0))
         area[k] = stats[best, 4]
     return uv, area
 
@@ -300,15 +345,18 @@ def locate_board(image: np.ndarray, size: tuple[float, float], wall_height: floa
     names = [f"{CORNER_NAMES[c]} {'frame' if f else 'plate'} marker"
              for c, f in zip(markers.corner, markers.frame_level, strict=True)]
     if not found.any():
+        clipped = float((image.max(axis=2) >= 254).mean())
+        hint = (f" (the frame looks over-exposed: {clipped:.0%} of its pixels are at the "
+                "sensor's ceiling)" if clipped > 0.5 else "")
         raise BoardNotFound("no board in the image: none of its 8 fiducial markers (colour "
-                            "patches on the frame's corners and outside them) was found")
+                            f"patches on the frame's corners and outside them) was found{hint}")
     view = _view(markers, uv, image.shape[:2])
     if view is None or not view.full:
         missing = [names[i] for i in np.flatnonzero(~found)]
-        near_edge = _near_edge(uv[found], image.shape[:2])
         if view is None:
-            why = ("the board is cut off at the image's edge" if near_edge
-                   else "the board is only partly visible")
+            why = ("the board is cut off at the image's edge"
+                   if _missing_outside(markers, uv, image.shape[:2]) else
+                   "markers are hidden or washed out (covered, blurred or over-exposed)")
             raise BoardNotFound(f"{why}: {int(found.sum())} of its 8 fiducial markers found, "
                                 f"missing: {', '.join(missing)}")
         logger.warning("only the frame's markers were found (missing: %s): every height is "
@@ -331,11 +379,20 @@ def locate_board(image: np.ndarray, size: tuple[float, float], wall_height: floa
     return view
 
 
-def _near_edge(uv: np.ndarray, shape: tuple[int, int], margin: float = 0.08) -> bool:
-    """Whether any point lies within ``margin`` of the image's size from its edge."""
-    if not len(uv):
-        return False
+def _missing_outside(markers: Fiducials, uv: np.ndarray, shape: tuple[int, int]) -> bool:
+    """Whether a missing marker would lie outside the image, judged by a homography of the
+    found ones (their heights ignored), or, with fewer than four found, whether a found one
+    lies near the image's edge."""
+    found = ~np.isnan(uv[:, 0])
     h, w = shape
-    m = margin * min(h, w)
-    return bool(((uv[:, 0] < m) | (uv[:, 1] < m) | (uv[:, 0] > w - 1 - m)
-                 | (uv[:, 1] > h - 1 - m)).any())
+    if found.sum() >= 4:
+        H, _ = cv2.findHomography(markers.points[found, :2], uv[found])
+        if H is not None:
+            q = np.column_stack([markers.points[~found, :2], np.ones((~found).sum())]) @ H.T
+            p = q[:, :2] / q[:, 2:3]
+            return bool(((p[:, 0] < 0) | (p[:, 1] < 0) | (p[:, 0] > w - 1)
+                         | (p[:, 1] > h - 1)).any())
+    m = 0.08 * min(h, w)
+    p = uv[found]
+    return bool(((p[:, 0] < m) | (p[:, 1] < m) | (p[:, 0] > w - 1 - m)
+                 | (p[:, 1] > h - 1 - m)).any())

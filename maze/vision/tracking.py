@@ -43,6 +43,7 @@ MAX_JUMP = 0.03  # m: a detection this far from the prediction is taken as a new
 JERK_WITH_INPUT = 3.0
 JERK_ALONE = 30.0
 MEASUREMENT_STD = 2.5e-4
+GATE = 3.0  # standard deviations of innovation beyond which the filter's covariance is inflated
 
 
 @dataclass(frozen=True)
@@ -152,6 +153,7 @@ class KalmanFilter:
                     math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         self.jerk, self.jerk_alone, self.noise = float(jerk), float(jerk_alone), float(noise)
+        self.gate = GATE
         self.x = np.zeros((3, 2))
         self.P = np.eye(3)
         self.t = 0.0
@@ -195,10 +197,20 @@ class KalmanFilter:
 
     def update(self, position) -> np.ndarray:
         """Correct with a measured position ``(2,)`` (m) at the current time; returns the
-        innovation ``(2,)``, m."""
+        innovation ``(2,)``, m.
+
+        A measurement too far from the prediction for the filter's own covariance (more than
+        :attr:`gate` standard deviations: a bounce off a wall, which no smooth model foresees)
+        first inflates the covariance until it fits, so the filter follows the jump within a
+        frame or two instead of lagging behind it.
+        """
         z = np.asarray(position, float)
         innov = z - self.x[0]
         s = self.P[0, 0] + self.noise**2
+        nis = float((innov**2).mean() / s)  # normalised innovation squared, per axis
+        if nis > self.gate**2:
+            self.P = self.P * (nis / self.gate**2)
+            s = self.P[0, 0] + self.noise**2
         k = self.P[:, 0] / s
         self.x = self.x + np.outer(k, innov)
         self.P = self.P - np.outer(k, self.P[0])
