@@ -61,6 +61,7 @@ class MapResult:
     centre_mm: float = 0.0
     size_mm: float = 0.0
     phantoms: int = 0
+    pairs: int = 0
     plans: int = 0
     valid: int = 0
     map_s: float = 0.0
@@ -122,26 +123,43 @@ def match_holes(true: np.ndarray, seen: np.ndarray, centre_tol: float, size_tol:
 
 
 def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
-                  pairs: int = PAIRS) -> tuple[int, int]:
-    """Plans of the convex planner on the seen map between random points, and how many of
-    them are valid on the true board (every segment clear of its walls by ``radius`` and off
-    its holes)."""
+                  pairs: int = PAIRS) -> tuple[int, int, int]:
+    """Plans of the convex planner on the seen map between random pairs of points that the
+    same planner joins on the true map, and how many of those plans are valid on the true
+    board (every segment clear of its walls by ``radius``, the centre off its holes).
+
+    Returns:
+        ``(pairs, planned, valid)``: pairs the true map's plan joins, plans the seen map gave
+        for them, and the valid ones.
+    """
     import planners
 
-    graph = planners.build("convex", seen_maze, clearance=radius + 0.001, seed=0)
+    clearance, hole_clearance = radius + 0.001, 0.001
+    seen_graph = planners.build("convex", seen_maze, clearance=clearance, seed=0)
+    true_graph = planners.build("convex", true_maze, clearance=clearance, seed=0)
     g_true, g_seen = true_maze.geometry, seen_maze.geometry
-    pts = g_true.sample_fits(rng, 8 * pairs, radius + 0.001, 0.001)
-    pts = pts[g_seen.fits(pts, radius + 0.001, 0.001)]
-    planned = valid = 0
-    for k in range(min(pairs, len(pts) // 2)):
-        a, b = pts[2 * k], pts[2 * k + 1]
+    regions = g_true.regions(clearance, hole_clearance)
+    weights = np.array([r.area for r in regions])
+    tried = planned = valid = 0
+    for _ in range(8 * pairs):
+        if tried == pairs:
+            break
+        region = regions[int(rng.choice(len(regions), p=weights / weights.sum()))]
+        a, b = g_true.sample_in(rng, region, clearance, hole_clearance, n=2)
+        if not g_seen.fits(np.stack([a, b]), clearance, hole_clearance).all():
+            continue  # the seen map has a wall or hole there: no plan is asked for
         try:
-            path = graph.plan(a, b)
+            true_graph.plan(a, b)
+        except planners.NoPath:
+            continue  # the planner does not join them on the true map either
+        tried += 1
+        try:
+            path = seen_graph.plan(a, b)
         except planners.NoPath:
             continue
         planned += 1
         valid += bool(g_true.segment_clear(path[:-1], path[1:], radius, 0.0).all())
-    return planned, valid
+    return tried, planned, valid
 
 
 def camera_config(pose: dict, base: dict, **extra):
@@ -178,7 +196,7 @@ def measure_map(maze, k: int, pose: dict, rng: np.random.Generator):
     found2, dc2, ds2, ph2 = match_holes(g.pits, s.pits, 1e-3, 5e-4, 4)
     res.found, res.phantoms = found + found2, ph + ph2
     res.centre_mm, res.size_mm = 1e3 * max(dc, dc2), 1e3 * max(ds, ds2)
-    res.plans, res.valid = plan_validity(maze, seen, radius, rng)
+    res.pairs, res.plans, res.valid = plan_validity(maze, seen, radius, rng)
     return res, seen
 
 
@@ -292,9 +310,10 @@ def run_true(maze, options: dict, seed: int = 0, max_steps: int = 3000, low=None
         env.close()
 
 
-def perception_speed(maze, pose: dict, frames: int = 120) -> tuple[float, float]:
-    """Frames per second of the whole perception step (board, ball, filter) on rendered frames
-    of a ball rolling on ``maze``, and of rendering those frames in the simulator."""
+def perception_speed(maze, pose: dict, frames: int = 300) -> tuple[float, float]:
+    """Frames per second of the whole perception step (markers, ball, filter, prediction) on
+    rendered frames of a ball rolling on ``maze`` (one frame per simulation step), and of
+    rendering those frames in the simulator."""
     from maze.board import Board
     from maze.camera import PerspectiveCamera
     from maze.vision import BallTracker
@@ -313,11 +332,13 @@ def perception_speed(maze, pose: dict, frames: int = 120) -> tuple[float, float]
             images.append(board.camera_image())
             tilts.append(board.tilt())
         render = frames / (time.perf_counter() - t0)
+    gain = 9.81 / (1.0 + board.ball.inertia_factor)
     t0 = time.perf_counter()
     for i, (img, tilt) in enumerate(zip(images, tilts, strict=True)):
-        tracker.control(i / 60, 7.0 * np.sin(tilt))
-        tracker.update(img, i / 60, tilt)
-        tracker.estimate(i / 60 + 1 / 60)
+        t = i * board.dt  # a frame at every step
+        tracker.control(t, gain * np.sin(tilt))
+        tracker.update(img, t, tilt)
+        tracker.estimate(t + cfg.delay)
     return frames / (time.perf_counter() - t0), render
 
 
@@ -351,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{TRACK_CAMERA['height']} at 60 Hz, one frame late")
     print()
     head = (f"{'layout':<12} {'pose':>4} {'wall IoU':>8} {'holes':>9} {'centre':>7} "
-            f"{'size':>6} {'phantom':>7} {'plans ok':>9} {'map_s':>6} {'render_s':>8}")
+            f"{'size':>6} {'phantom':>7} {'planned':>8} {'valid':>6} {'map_s':>6} {'render_s':>8}")
     print("map from one image (centre, size: worst error over the holes, mm)")
     print(head)
     print("-" * len(head))
@@ -366,7 +387,8 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             print(f"{name:<12} {k:>4} {res.iou:8.4f} {res.found:>4}/{res.holes:<4} "
                   f"{res.centre_mm:7.2f} {res.size_mm:6.2f} {res.phantoms:7d} "
-                  f"{res.valid:>4}/{res.plans:<4} {res.map_s:6.2f} {res.render_s:8.2f}")
+                  f"{res.plans:>3}/{res.pairs:<4} {res.valid:>6} {res.map_s:6.2f} "
+                  f"{res.render_s:8.2f}")
 
     episodes = []
     if not args.no_closed_loop:
@@ -409,7 +431,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{med} {pix['frames']:6d} {pix['lost']:4d} {wall:6.1f}")
             env.close()
 
-    fps, render_fps = perception_speed(Maze.named(names[0]), POSES[0])
+    fps, render_fps = perception_speed(Maze.named("classic"), POSES[0])
     print()
     checks = summarize(maps, episodes, fps, render_fps)
     for label, ok, detail in checks:
@@ -443,10 +465,12 @@ def summarize(maps: list[MapResult], episodes: list[dict], fps: float, render_fp
                        f"{size:.2f} mm"))
         ph = sum(r.phantoms for r in ok_maps)
         checks.append(("no phantom holes", ph == 0, f"{ph}"))
+        pairs = sum(r.pairs for r in ok_maps)
         plans = sum(r.plans for r in ok_maps)
         valid = sum(r.valid for r in ok_maps)
         checks.append(("plans on the seen map valid on the true one", plans > 0 and valid == plans,
-                       f"{valid}/{plans} plans"))
+                       f"{valid}/{plans} plans valid; the seen map planned {plans} of the "
+                       f"{pairs} pairs the true map's planner joins"))
     if episodes:
         pe = np.concatenate([e["pos"] for e in episodes])
         ve = np.concatenate([e["vel"] for e in episodes])

@@ -122,8 +122,8 @@ def soft_centroid(image: np.ndarray, labels: np.ndarray, stat: np.ndarray, index
     """The centroid of blob ``index`` weighted by each pixel's coverage (sub-pixel).
 
     A pixel on the patch's edge shows a mix of the patch's colour (the median inside the
-    blob) and what surrounds it (the median of a ring outside); its weight is its position
-    between the two. Pixels of other blobs are left out.
+    blob) and what surrounds it there (the colour of the nearest pixels of a ring outside);
+    its weight is its position between the two. Pixels of other blobs are left out.
 
     Args:
         image: ``(H, W, 3)`` uint8 RGB (the window ``labels`` was computed on).
@@ -149,13 +149,22 @@ def soft_centroid(image: np.ndarray, labels: np.ndarray, stat: np.ndarray, index
     if ring.sum() < 3:
         ring = ~near
     inside = np.median(px[core if core.sum() >= 1 else blob.astype(bool)], axis=0)
-    outside = np.median(px[ring], axis=0) if ring.any() else inside * 0
+    # What a pixel on the edge mixes with is its nearest ring pixel's colour (the ring need
+    # not be uniform: a frame patch has the frame on one side and what lies outside on another).
+    known = ring.astype(np.float32)
+    outside = px * known[..., None]
+    for _ in range(4):
+        total_c, count = cv2.blur(outside, (3, 3)), cv2.blur(known, (3, 3))
+        fill = (known == 0) & (count > 0)
+        outside[fill] = total_c[fill] / count[fill][:, None]
+        known[fill] = 1.0
+    outside = np.where(known[..., None] > 0, outside, inside * 0)
     d = inside - outside
-    wgt = np.clip(((px - outside) @ d) / max(float(d @ d), 1e-6), 0.0, 1.0)
-    # Only a mix of the patch and its surroundings weighs by its colour; a pixel of a third
-    # colour (the ring is not uniform) counts by the blob's outline alone.
-    off = np.linalg.norm(px - outside - wgt[..., None] * d, axis=2) > 0.2 * np.linalg.norm(d)
-    wgt = np.where(off, blob.astype(float), wgt)
+    dd = np.maximum((d * d).sum(axis=2), 1e-6)
+    wgt = np.clip(((px - outside) * d).sum(axis=2) / dd, 0.0, 1.0)
+    # A pixel that is no such mix (a third colour) counts by the blob's outline alone.
+    off = ((px - outside - wgt[..., None] * d) ** 2).sum(axis=2) > 0.04 * dd
+    wgt = np.where(off, blob.astype(np.float32), wgt)
     wgt = np.where(near & ((lab == 0) | (lab == index)), wgt, 0.0)
     total = wgt.sum()
     yy, xx = np.mgrid[y0:y1, x0:x1]

@@ -305,6 +305,9 @@ class BallTracker:
         jerk_alone: the same without one.
         noise: the filter's measurement standard deviation, m.
         camera_memory: frames over which the fixed camera's projection is averaged.
+        marker_every: once the camera's projection has been averaged over ``camera_settle``
+            frames, the markers are measured only in every ``marker_every``-th frame.
+        camera_settle: frames of markers before the camera counts as known.
 
     Attributes:
         frames: frames processed since :meth:`reset`.
@@ -315,7 +318,8 @@ class BallTracker:
     def __init__(self, size: tuple[float, float], ball_radius: float = STEEL_BALL_RADIUS,
                  wall_height: float = WALL_HEIGHT, calibration=None,
                  jerk: float = JERK_WITH_INPUT, noise: float = MEASUREMENT_STD,
-                 jerk_alone: float = JERK_ALONE, camera_memory: int = 300) -> None:
+                 jerk_alone: float = JERK_ALONE, camera_memory: int = 300,
+                 marker_every: int = 10, camera_settle: int = 30) -> None:
         self.size = (float(size[0]), float(size[1]))
         self.radius = float(ball_radius)
         self.wall_height = float(wall_height)
@@ -324,6 +328,7 @@ class BallTracker:
             np.asarray(c, float) for c in calibration)
         self.filter = KalmanFilter(jerk, noise, jerk_alone)
         self.camera_memory = int(camera_memory)
+        self.marker_every, self.camera_settle = max(1, int(marker_every)), int(camera_settle)
         self.view: BoardView | None = None
         self._raw_markers: np.ndarray | None = None
         self._world = None  # running mean of the camera's (3, 4) projection of the world
@@ -393,11 +398,13 @@ class BallTracker:
 
     def locate(self, image: np.ndarray, tilt=None) -> BoardView | None:
         """The board's view in a frame: its markers, averaged through the fixed camera when
-        the board's ``tilt`` ``(2,)`` (rad) is given."""
-        view = self._markers(image)
+        the board's ``tilt`` ``(2,)`` (rad) is given (once the camera is known, its markers are
+        measured again only every :attr:`marker_every` frames)."""
         if tilt is None:
-            return view
+            return self._markers(image)
         pose = board_pose(tilt)
+        known = self._world is not None and self._world_n >= self.camera_settle
+        view = None if known and self.frames % self.marker_every else self._markers(image)
         if view is not None and view.full:
             world = view.P @ np.linalg.inv(pose)
             world = world / np.linalg.norm(world[2, :3])

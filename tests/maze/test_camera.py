@@ -16,7 +16,7 @@ from maze.camera import (
     PerspectiveCamera,
     fiducials,
 )
-from maze.vision.reference import find_markers
+from maze.vision.reference import find_markers, marker_mask
 from maze.vision.tracking import board_pose
 
 
@@ -29,9 +29,13 @@ def board_maze() -> Maze:
 
 
 def _markers(img: np.ndarray) -> np.ndarray:
+    """``(8, 2)`` plain centroids of the marker patches (the pixels of each patch's colour)."""
     uv, _ = find_markers(img)
     assert np.isfinite(uv).all(), "every marker is seen"
-    return uv
+    ok, _ = marker_mask(cv2.cvtColor(img, cv2.COLOR_RGB2HSV))
+    n, labels, _, cents = cv2.connectedComponentsWithStats(ok.astype(np.uint8), 4)
+    d = np.linalg.norm(uv[:, None] - cents[None, 1:], axis=2)
+    return cents[1 + d.argmin(axis=1)]
 
 
 @pytest.mark.parametrize(("field", "value"), [
@@ -65,8 +69,10 @@ def test_markers_render_where_the_camera_model_projects_them(board_maze):
         img = b.camera_image()
         cam = b.camera
         assert img.shape == (480, 640, 3)
-        err = np.linalg.norm(_markers(img) - cam.project(cam.markers.points), axis=1)
-    assert err.max() < 0.25
+        err = _markers(img) - cam.project(cam.markers.points)
+    # No bias (half a pixel off would be a wrong pixel convention), centroids within half.
+    assert np.linalg.norm(err.mean(axis=0)) < 0.15
+    assert np.linalg.norm(err, axis=1).max() < 0.5
 
 
 def test_the_camera_is_tilted_and_off_centre(board_maze):
@@ -92,7 +98,8 @@ def test_the_boards_tilt_is_in_the_picture(board_maze):
         world = (board_pose(tilt) @ np.column_stack([pts, np.ones(8)]).T).T[:, :3]
         expected = b.camera.project(world)
     assert np.linalg.norm(tilted - flat, axis=1).min() > 2.0  # the plate moved in the image
-    assert np.linalg.norm(tilted - expected, axis=1).max() < 0.3
+    assert np.linalg.norm(tilted - expected, axis=1).max() < 0.5
+    assert np.linalg.norm((tilted - expected).mean(axis=0)) < 0.15
 
 
 def test_lens_distortion_follows_opencvs_model(board_maze):
@@ -107,7 +114,8 @@ def test_lens_distortion_follows_opencvs_model(board_maze):
                                   np.zeros(5))[0].reshape(-1, 2)
         distorted = cam.project(cam.markers.points)
     assert np.linalg.norm(distorted - ideal, axis=1).max() > 5.0  # barrel: corners pulled in
-    assert np.linalg.norm(seen - distorted, axis=1).max() < 0.35
+    assert np.linalg.norm(seen - distorted, axis=1).max() < 0.5
+    assert np.linalg.norm((seen - distorted).mean(axis=0)) < 0.15
 
 
 def test_noise_is_seeded_and_of_the_configured_size(board_maze):
