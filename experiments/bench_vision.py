@@ -25,13 +25,23 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 MAP_CAMERA = {"width": 1280, "height": 960, "supersample": 2}
-TRACK_CAMERA = {"width": 320, "height": 240}
+TRACK_CAMERA = {"width": 320, "height": 240}  # for a board of up to TRACK_SPAN metres
+TRACK_SPAN = 0.3  # m: larger boards get a camera of proportionally more pixels (same mm/px)
+
+
+def track_camera(maze) -> dict:
+    """The tracking camera's size for ``maze``: 320 x 240 (about 1.2 mm per pixel) for a board
+    of up to 0.3 m, proportionally more pixels for a larger one (the ball must stay a dozen
+    pixels wide to be seen between walls)."""
+    k = max(1, math.ceil(max(maze.size_m) / TRACK_SPAN - 1e-9))
+    return {"width": TRACK_CAMERA["width"] * k, "height": TRACK_CAMERA["height"] * k}
 # Camera poses: tilt from the vertical and the side it leans from, a roll, an aim off the centre,
 # a field of view; the last has a lens with barrel distortion (undone with its calibration).
 POSES = (
@@ -64,6 +74,7 @@ class MapResult:
     pairs: int = 0
     plans: int = 0
     valid: int = 0
+    faults: int = 0
     map_s: float = 0.0
     render_s: float = 0.0
     error: str | None = None
@@ -123,14 +134,16 @@ def match_holes(true: np.ndarray, seen: np.ndarray, centre_tol: float, size_tol:
 
 
 def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
-                  pairs: int = PAIRS) -> tuple[int, int, int]:
-    """Plans of the convex planner on the seen map between random pairs of points that the
-    same planner joins on the true map, and how many of those plans are valid on the true
-    board (every segment clear of its walls by ``radius``, the centre off its holes).
+                  pairs: int = PAIRS) -> tuple[int, int, int, int]:
+    """Plans of the convex planner on the seen map between random pairs of points for which
+    the same planner on the true map gives a valid plan, and how many of the seen map's plans
+    are valid on the true board (every segment clear of its walls by ``radius``, the centre
+    off its holes).
 
     Returns:
-        ``(pairs, planned, valid)``: pairs the true map's plan joins, plans the seen map gave
-        for them, and the valid ones.
+        ``(pairs, planned, valid, planner_faults)``: pairs asked, plans the seen map gave for
+        them, the valid ones; and pairs left out because the true map's own plan was invalid
+        (the planner's fault, not the map's).
     """
     import planners
 
@@ -138,9 +151,13 @@ def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
     seen_graph = planners.build("convex", seen_maze, clearance=clearance, seed=0)
     true_graph = planners.build("convex", true_maze, clearance=clearance, seed=0)
     g_true, g_seen = true_maze.geometry, seen_maze.geometry
+
+    def ok(path) -> bool:
+        return bool(g_true.segment_clear(path[:-1], path[1:], radius, 0.0).all())
+
     regions = g_true.regions(clearance, hole_clearance)
     weights = np.array([r.area for r in regions])
-    tried = planned = valid = 0
+    tried = planned = valid = faults = 0
     for _ in range(8 * pairs):
         if tried == pairs:
             break
@@ -149,7 +166,9 @@ def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
         if not g_seen.fits(np.stack([a, b]), clearance, hole_clearance).all():
             continue  # the seen map has a wall or hole there: no plan is asked for
         try:
-            true_graph.plan(a, b)
+            if not ok(true_graph.plan(a, b)):
+                faults += 1
+                continue
         except planners.NoPath:
             continue  # the planner does not join them on the true map either
         tried += 1
@@ -158,8 +177,8 @@ def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
         except planners.NoPath:
             continue
         planned += 1
-        valid += bool(g_true.segment_clear(path[:-1], path[1:], radius, 0.0).all())
-    return tried, planned, valid
+        valid += ok(path)
+    return tried, planned, valid, faults
 
 
 def camera_config(pose: dict, base: dict, **extra):
@@ -196,16 +215,19 @@ def measure_map(maze, k: int, pose: dict, rng: np.random.Generator):
     found2, dc2, ds2, ph2 = match_holes(g.pits, s.pits, 1e-3, 5e-4, 4)
     res.found, res.phantoms = found + found2, ph + ph2
     res.centre_mm, res.size_mm = 1e3 * max(dc, dc2), 1e3 * max(ds, ds2)
-    res.pairs, res.plans, res.valid = plan_validity(maze, seen, radius, rng)
+    res.pairs, res.plans, res.valid, res.faults = plan_validity(maze, seen, radius, rng)
     return res, seen
 
 
 # ---------------------------------------------------------------------------- closed loop
-def pick_episode(env, graph, rng: np.random.Generator, tries: int = 50) -> dict:
-    """A start and goal where the ball fits, the goal reachable on the true map's graph."""
+def pick_episode(env, graph, rng: np.random.Generator, tries: int = 200) -> dict:
+    """A start and goal at least 5 cm apart where the ball fits, in one free region at the
+    plan's clearances, joined by the true map's graph (sometimes the layout's own)."""
     import planners
 
     base = env.unwrapped
+    g = base.maze.geometry
+    clearance = base.board.ball.radius + 0.001
     if base.maze.start_xy is not None and base.maze.goal_xy is not None and rng.random() < 0.2:
         start, goal = base.fit_point(base.maze.start_xy), base.fit_point(base.maze.goal_xy)
         try:
@@ -213,9 +235,11 @@ def pick_episode(env, graph, rng: np.random.Generator, tries: int = 50) -> dict:
             return {"start": start, "goal": goal}
         except planners.NoPath:
             pass
+    regions = g.regions(clearance, 0.001)
+    weights = np.array([r.area for r in regions])
     for _ in range(tries):
-        start = base.free_point(rng)
-        goal = base.free_point(rng, near=start)
+        region = regions[int(rng.choice(len(regions), p=weights / weights.sum()))]
+        start, goal = g.sample_in(rng, region, clearance, 0.001, n=2)
         if np.linalg.norm(goal - start) < 0.05:
             continue
         try:
@@ -318,7 +342,7 @@ def perception_speed(maze, pose: dict, frames: int = 300) -> tuple[float, float]
     from maze.camera import PerspectiveCamera
     from maze.vision import BallTracker
 
-    cfg = camera_config(pose, TRACK_CAMERA)
+    cfg = camera_config(pose, track_camera(maze))
     with Board(maze, camera=cfg) as board:
         board.reset(board.rest_point())
         cam: PerspectiveCamera = board.camera
@@ -342,6 +366,133 @@ def perception_speed(maze, pose: dict, frames: int = 300) -> tuple[float, float]
     return frames / (time.perf_counter() - t0), render
 
 
+# ---------------------------------------------------------------------------- pictures
+def _metre_axes(ax) -> None:
+    import matplotlib.ticker as mticker
+
+    ax.xaxis.set_major_locator(mticker.MultipleLocator(0.05))
+    ax.yaxis.set_major_locator(mticker.MultipleLocator(0.05))
+    ax.set_xlabel("x (m)", fontsize=8)
+    ax.set_ylabel("y (m)", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+
+def _legend_below(ax, ncol: int = 2) -> None:
+    """The axes' legend under its axis labels, where it hides no data."""
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=ncol, fontsize=7,
+              frameon=False)
+
+
+def figures(out, layout: str = "wooden", loop_layout: str = "wooden_easy", pose: int = 1) -> list:
+    """The README's pictures: a camera frame, its map against the true board, and a tracked
+    episode against the true path, into folder ``out``. Returns the files written."""
+    from pathlib import Path
+
+    import matplotlib.patches as mpatches
+
+    from maze import Maze, render
+    from maze.board import Board
+    from maze.vision import see_board
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    true = Maze.named(layout)
+    cfg = camera_config(POSES[pose], MAP_CAMERA)
+    with Board(true, camera=cfg) as board:
+        board.reset(board.rest_point(), goal_xy=true.goal_xy)
+        image = board.camera_image()
+    seen = see_board(image, true.size_m)
+    files = []
+
+    fig, ax = render.new_figure(1, size=6.0)
+    ax = np.ravel([ax])[0]
+    ax.imshow(image)
+    uv = seen.view.markers
+    ax.scatter(uv[:4, 0], uv[:4, 1], s=60, facecolors="none", edgecolors="k", lw=1.0,
+               label="markers on the frame's top (12 mm up)")
+    ax.scatter(uv[4:, 0], uv[4:, 1], s=160, marker="s", facecolors="none", edgecolors="k",
+               lw=1.0, label="markers at the plate's level")
+    ax.set_title(f"camera frame: {layout}, tilted {POSES[pose]['tilt_deg']:g} deg, "
+                 f"{cfg.width} x {cfg.height}", fontsize=9)
+    ax.set_xlabel("u (px)", fontsize=8)
+    ax.set_ylabel("v (px)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    _legend_below(ax)
+    files.append(render.save_figure(fig, out / "frame.png", dpi=90))
+
+    w, h = true.size_m
+    fig, axes = render.new_figure(2, size=5.0, ncols=2)
+    a0, a1 = np.ravel(axes)[:2]
+    a0.imshow(seen.rectified, extent=(-w / 2, w / 2, -h / 2, h / 2))
+    a0.set_title("the frame rectified onto the plate", fontsize=9)
+    _metre_axes(a0)
+    render.draw_layout(a1, seen.maze, title="the map seen (walls, holes, start, goal)",
+                       course=False, scale=False)
+    for x0, y0, x1, y1 in true.geometry.walls:
+        a1.add_patch(mpatches.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="tab:red",
+                                        lw=0.6, ls="--", zorder=3))
+    for x, y, r in true.geometry.holes:
+        a1.add_patch(mpatches.Circle((x, y), r, fill=False, ec="tab:cyan", lw=0.6, zorder=3))
+    a1.plot([], [], ls="--", color="tab:red", lw=0.8, label="true walls (outline)")
+    a1.plot([], [], "o", mfc="none", mec="tab:cyan", label="true holes (outline)")
+    a1.set_xticks(np.arange(-0.1, 0.11, 0.05))
+    a1.set_yticks(np.arange(-0.1, 0.11, 0.05))
+    _metre_axes(a1)
+    _legend_below(a1)
+    files.append(render.save_figure(fig, out / "map.png", dpi=90))
+
+    import gymnasium as gym
+
+    import planners
+    from controllers import make_controller
+
+    loop_true = Maze.named(loop_layout)
+    with Board(loop_true, camera=cfg) as board:
+        board.reset(board.rest_point(), goal_xy=loop_true.goal_xy)
+        loop_seen = see_board(board.camera_image(), loop_true.size_m).maze
+    env = gym.make("Labyrinth-v0", maze=loop_true)
+    low = make_controller("mpc", env=env)
+    graph = planners.build("convex", loop_true, clearance=low.physics.radius + 0.001, seed=0)
+    options = {"start": env.unwrapped.fit_point(loop_true.start_xy),
+               "goal": env.unwrapped.fit_point(loop_true.goal_xy)}
+    try:
+        graph.plan(options["start"], options["goal"])
+    except planners.NoPath:
+        options = pick_episode(env, graph, np.random.default_rng(0))
+    env.close()
+    ep = run_from_pixels(loop_true, loop_seen, camera_config(POSES[pose], track_camera(loop_true)),
+                         options, seed=0, low=low, record=True)
+    tr, sn = np.asarray(ep["true"]), np.asarray(ep["seen"])
+    fig, axes = render.new_figure(2, size=5.0, ncols=2)
+    a0, a1 = np.ravel(axes)[:2]
+    render.draw_layout(a0, loop_seen, start_xy=options["start"], goal_xy=options["goal"],
+                       title=f"{loop_layout} from pixels: "
+                       f"{'reached the goal' if ep['success'] else 'failed'} in "
+                       f"{ep['steps'] / 100:.1f} s", course=False, scale=False)
+    if ep["plan"] is not None:
+        render.draw_polyline(a0, ep["plan"], color="tab:orange", lw=1.0, ls="--",
+                             label="plan on the seen map")
+    render.draw_polyline(a0, tr, color="k", lw=2.2, label="true ball path")
+    render.draw_polyline(a0, sn, color="tab:cyan", lw=1.0, label="tracked ball (observed)")
+    a0.set_xticks(np.arange(-0.1, 0.11, 0.05))
+    a0.set_yticks(np.arange(-0.1, 0.11, 0.05))
+    _metre_axes(a0)
+    _legend_below(a0)
+    t = np.arange(1, len(ep["pos_err"]) + 1) / 100
+    a1.plot(t, np.asarray(ep["pos_err"]) * 1e3, color="tab:blue", lw=0.8,
+            label="position error (mm)")
+    a1.plot(t, np.asarray(ep["vel_err"]) * 100, color="tab:orange", lw=0.8,
+            label="velocity error (cm/s)")
+    a1.set_xlabel("time (s)", fontsize=8)
+    a1.set_title(f"observation vs the simulator's state: {ep['frames']} frames, "
+                 f"{ep['lost']} lost", fontsize=9)
+    a1.tick_params(labelsize=7)
+    a1.grid(alpha=0.3)
+    _legend_below(a1)
+    files.append(render.save_figure(fig, out / "track.png", dpi=90))
+    return files
+
+
 # ---------------------------------------------------------------------------- main
 def main(argv: list[str] | None = None) -> int:
     from maze import Maze
@@ -354,7 +505,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="classic, holes and wooden_easy from 2 poses")
     parser.add_argument("--no-closed-loop", action="store_true", help="skip the closed loop")
     parser.add_argument("--max-steps", type=int, default=3000, help="episode limit, steps")
+    parser.add_argument("--figures", metavar="DIR", default=None,
+                        help="only draw the README's pictures into DIR (e.g. docs/vision)")
     args = parser.parse_args(argv)
+    if args.figures:
+        for path in figures(args.figures):
+            print(path)
+        return 0
     logging.getLogger("maze.vision").setLevel(logging.ERROR)
     names = (args.layouts.split(",") if args.layouts else
              ["classic", "holes", "wooden_easy"] if args.quick else Maze.names())
@@ -369,7 +526,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"vision benchmark: {len(names)} layouts x {n_poses} camera poses; map camera "
           f"{MAP_CAMERA['width']}x{MAP_CAMERA['height']} ({MAP_CAMERA['supersample']}x"
           f"{MAP_CAMERA['supersample']} rays/px), tracking camera {TRACK_CAMERA['width']}x"
-          f"{TRACK_CAMERA['height']} at 60 Hz, one frame late")
+          f"{TRACK_CAMERA['height']} (twice that for boards over {TRACK_SPAN:g} m) at 60 Hz, one "
+          "frame late")
     print()
     head = (f"{'layout':<12} {'pose':>4} {'wall IoU':>8} {'holes':>9} {'centre':>7} "
             f"{'size':>6} {'phantom':>7} {'planned':>8} {'valid':>6} {'map_s':>6} {'render_s':>8}")
@@ -418,7 +576,7 @@ def main(argv: list[str] | None = None) -> int:
                 opts = pick_episode(env, graph, np.random.default_rng(1000 * k + len(name)))
                 true = run_true(m, opts, seed=k, max_steps=args.max_steps, low=low)
                 t0 = time.perf_counter()
-                pix = run_from_pixels(m, seen, camera_config(POSES[k], TRACK_CAMERA), opts,
+                pix = run_from_pixels(m, seen, camera_config(POSES[k], track_camera(m)), opts,
                                       seed=k, max_steps=args.max_steps, low=low)
                 wall = time.perf_counter() - t0
                 pe, ve = np.array(pix["pos_err"]) * 1e3, np.array(pix["vel_err"]) * 100
@@ -470,7 +628,9 @@ def summarize(maps: list[MapResult], episodes: list[dict], fps: float, render_fp
         valid = sum(r.valid for r in ok_maps)
         checks.append(("plans on the seen map valid on the true one", plans > 0 and valid == plans,
                        f"{valid}/{plans} plans valid; the seen map planned {plans} of the "
-                       f"{pairs} pairs the true map's planner joins"))
+                       f"{pairs} pairs the true map's planner joins validly (left out: "
+                       f"{sum(r.faults for r in ok_maps)} pairs whose true-map plan was "
+                       "itself invalid)"))
     if episodes:
         pe = np.concatenate([e["pos"] for e in episodes])
         ve = np.concatenate([e["vel"] for e in episodes])
