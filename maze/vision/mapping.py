@@ -5,12 +5,12 @@ classifies every pixel, rectifies the classes onto the board's planes and reads 
 the rectified masks:
 
 1. **Colours.** The plate, the wall tops and the holes' black are measured in the image (robust
-   medians of pixels of the right hue and saturation), and each pixel is unmixed into those
-   three: ``c = plate + a (wall - plate) + b (hole - plate)`` by least squares. ``a + b`` is the
-   share of the pixel that is not plate, exactly for a pixel that straddles an edge (a sensor
-   averages light over its area); ``a / (a + b)`` tells a wall (its sides are the wall's colour
-   in less light) from a hole. Pixels the three colours do not explain (the ball, the goal pad,
-   the markers) are unknown.
+   medians of pixels of the right hue and saturation). A pixel of one surface is labelled by
+   its colour (:func:`classify`): plate, a wall's top, a wall's side (the wall's colour in more
+   or less light), hole, or other (the ball, the goal pad, the markers: unknown for the map). A
+   pixel on an edge takes the label of the nearest pure pixel, and its coverage is its colour's
+   place between the plate's and that surface's local colour: exact for a pixel straddling one
+   edge, since a sensor averages light over its area.
 2. **Two planes.** A wall is a box 12 mm high seen in perspective: its top, on the frame's
    plane, and its sides facing the camera. Rectified on the frame's plane (homography of the
    tops) the wall's picture is its footprint grown towards the camera's nadir by its sides;
@@ -27,7 +27,8 @@ the rectified masks:
 
 Bad input fails with a :class:`~maze.vision.reference.BoardNotFound` (a
 :class:`~maze.geometry.LayoutError`) saying what was not found: no board, a board cut off at
-the edge, markers that fit no camera, an over-exposed, under-exposed or blurred frame, colours
+the edge, markers that fit no camera, a frame whose edges are not where its markers put them
+(an uncorrected lens, a wrong size), an over-exposed, under-exposed or blurred frame, colours
 that tell no walls from plate.
 """
 
