@@ -8,11 +8,25 @@ within ``radius`` of it, or earlier when the next one is already in line of sigh
 slow (the reference's "changing the waypoint prematurely", section 4.2.1). The last waypoint is the
 goal, reached within ``goal_tolerance``. With no planner the path is the straight line to the goal
 (the flat baseline, which the reference found fails on whole mazes).
+
+A low level that tracks a *moving reference* (its ``act`` takes a ``reference`` keyword, as
+``cmpc`` does) is not handed waypoints to stop at. The follower gives the plan a speed profile
+(:func:`planners.speed_profile`: the ball's acceleration on the tilted board, the turn at each
+corner, rest at the goal), projects the ball onto the plan every step and hands the low level the
+next ``horizon`` steps of position and velocity along it (:class:`controllers.reference.
+PathReference`): intermediate waypoints are passed at their planned speed and the goal is reached
+slowly, and slowly through passages that leave the ball less than ``narrow_room`` to spare. It
+replans from the ball when the ball leaves the plan's corridor, loses sight of it or stops
+progressing along it (wall contacts alone do not replan: in a passage barely wider than the ball
+the walls guide it). Other low levels get waypoints as before (a zero speed profile: they stop at
+each).
 """
 
 from __future__ import annotations
 
+import inspect
 import logging
+import math
 
 import numpy as np
 
@@ -38,8 +52,10 @@ class PlanFollower:
             None reads it from ``low.dt`` (our controllers), else from ``env``.
         env: the env the follower runs in; where ``ball_radius`` or ``dt`` is None and ``low``
             does not know it, it is read from the env's board.
-        clearance: metres the planned path keeps from walls and holes; None for the ball radius
-            plus 1 mm.
+        clearance: metres the planned path keeps from walls and the frame; None for the ball
+            radius plus the layout's margin (``maze.geometry.default_clearance``).
+        hole_clearance: metres the planned path keeps outside the holes' edges; None for
+            the layout's hole margin (``maze.Maze.hole_margin``, 1 mm by default).
         planner_params: extra keyword arguments of ``planners.build``.
         seed: planner seed.
         shortcut: let the graph drop waypoints in line of sight of each other.
@@ -55,6 +71,22 @@ class PlanFollower:
         max_hits: replan after this many new wall contacts within ``hit_window`` steps.
         hit_window: steps over which wall contacts are counted.
         max_replans: stop replanning after this many replans in an episode.
+        speed_profile: follow the plan with a speed profile and a moving reference; None: when
+            the low level's ``act`` takes a ``reference`` (it can track one).
+        max_speed: the profile's top speed, m/s.
+        max_accel: the profile's acceleration, m/s^2; None: ``accel_share`` of what the env's
+            full-scale tilt gives a rolling ball (5/7 g sin(tilt)).
+        accel_share: see ``max_accel``; the rest is the low level's margin to correct errors.
+        horizon: reference steps handed to the low level; None: the low level's own ``h``
+            (its prediction horizon) or 30.
+        corridor: replan when the ball is farther than this from the plan for ``lost_steps``
+            steps, m; None: 1.5 ball radii.
+        lag: the low level's lag in turning the tilt, s, for the profile's corner speeds
+            (:func:`planners.speed_profile`); None: the low level's own ``lag_at(points)`` (the
+            tilt's swing time there) or 0.1 s.
+        narrow_room: where the plan leaves the ball less than this much room (beyond its radius
+            from walls, outside holes), the reference slows to ``narrow_speed``, m.
+        narrow_speed: the speed through such passages, m/s (the walls guide a slow ball).
     """
 
     def __init__(
@@ -63,6 +95,7 @@ class PlanFollower:
         planner=None,
         low=None,
         clearance: float | None = None,
+        hole_clearance: float | None = None,
         planner_params: dict | None = None,
         seed: int = 0,
         shortcut: bool = False,
@@ -79,6 +112,15 @@ class PlanFollower:
         ball_radius: float | None = None,
         dt: float | None = None,
         env=None,
+        speed_profile: bool | None = None,
+        max_speed: float = 0.5,
+        max_accel: float | None = None,
+        accel_share: float = 0.6,
+        horizon: int | None = None,
+        corridor: float | None = None,
+        lag: float | None = None,
+        narrow_room: float = 0.001,
+        narrow_speed: float = 0.05,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -94,7 +136,14 @@ class PlanFollower:
         self.maze, self.low = maze, low
         ball_r = _known("ball_radius", ball_radius, low, env)
         self.dt = _known("dt", dt, low, env)
-        self.clearance = ball_r + 0.001 if clearance is None else float(clearance)
+        from maze.geometry import default_clearance
+
+        if hasattr(planner, "cspace") and clearance is None and hole_clearance is None:
+            clearance, hole_clearance = planner.cspace.clearance, planner.cspace.hole_clearance
+        self.clearance = (default_clearance(ball_r, maze.margin) if clearance is None
+                          else float(clearance))
+        self.hole_clearance = maze.hole_margin if hole_clearance is None else float(
+            hole_clearance)
         self.sight_clearance = 0.5 * ball_r if sight_clearance is None else float(sight_clearance)
         self.graph = self._graph(planner, planner_params or {}, seed)
         self.shortcut = bool(shortcut)
@@ -104,11 +153,39 @@ class PlanFollower:
         self.progress = float(progress)
         self.max_hits, self.hit_window = int(max_hits), int(hit_window)
         self.max_replans = int(max_replans)
+        self.tracking = (_takes_reference(low) if speed_profile is None
+                         else bool(speed_profile))
+        if self.tracking and not _takes_reference(low):
+            raise ValueError(f"PlanFollower: speed_profile=True needs a low level whose act() "
+                             f"takes a reference; {type(low).__name__}.act does not")
+        for key, v in (("max_speed", max_speed), ("accel_share", accel_share)):
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"PlanFollower: {key} must be a positive number, got {v!r}")
+        self.max_speed = float(max_speed)
+        if max_accel is None:
+            from planners.profile import max_accel_for_tilt
+
+            tilt = getattr(low, "max_tilt", None)
+            if tilt is None and env is not None:
+                tilt = env.unwrapped.max_tilt
+            max_accel = float(accel_share) * max_accel_for_tilt(
+                float(tilt) if tilt is not None else math.radians(5.0))
+        if not (math.isfinite(max_accel) and max_accel > 0):
+            raise ValueError(f"PlanFollower: max_accel must be a positive number, got "
+                             f"{max_accel!r}")
+        self.max_accel = float(max_accel)
+        self.horizon = int(horizon if horizon is not None else getattr(low, "h", 30))
+        self.corridor = 1.5 * ball_r if corridor is None else float(corridor)
+        self.lag = None if lag is None else float(lag)
+        self.ball_radius = ball_r
+        self.narrow_room, self.narrow_speed = float(narrow_room), float(narrow_speed)
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
+        self.profiles: list = []
         self.replan_reasons: list[str] = []
         self._executed: list[np.ndarray] = []
         self._index = 0
+        self._ref = None
         self.goal = np.zeros(2)
 
     def _graph(self, planner, params: dict, seed: int):
@@ -120,7 +197,8 @@ class PlanFollower:
             known = planners.available()
             if planner not in known:
                 raise ValueError(f"unknown planner {planner!r}; known: {', '.join(known)}")
-            return planners.build(planner, self.maze, clearance=self.clearance, seed=seed,
+            return planners.build(planner, self.maze, clearance=self.clearance,
+                                  hole_clearance=self.hole_clearance, seed=seed,
                                   **params)
         if not hasattr(planner, "plan"):
             raise ValueError(f"planner must be a name, a WaypointGraph or None, got {planner!r}")
@@ -161,11 +239,14 @@ class PlanFollower:
             planners.NoPath: the planner cannot reach the goal.
         """
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
-        self.paths, self.replan_reasons, self._executed = [], [], []
+        self.paths, self.profiles, self.replan_reasons, self._executed = [], [], [], []
         self.low.reset(obs)
-        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64))
+        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64), self._speed(obs))
 
-    def _plan(self, start: np.ndarray) -> None:
+    def _speed(self, obs: dict) -> float:
+        return float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
+
+    def _plan(self, start: np.ndarray, speed: float = 0.0) -> None:
         if self.graph is None:
             path = np.stack([start, self.goal])
         else:
@@ -176,34 +257,127 @@ class PlanFollower:
         self._best = np.inf
         self._since_progress = 0
         self._unseen = 0
+        self._off = 0
+        self._best_s = -np.inf
         self._hits: list[int] = []
         self._steps = 0
+        if self.tracking:
+            import planners
+            from controllers.reference import PathReference
 
-    def _replan(self, ball: np.ndarray, reason: str) -> None:
+            profile = planners.speed_profile(
+                path, self.max_accel, self.max_speed, end_speed=0.0,
+                start_speed=min(speed, self.max_speed),
+                cspace=self.graph.cspace if self.graph is not None else None,
+                lag=self._lag(path))
+            self.profiles.append(profile)
+            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path))
+
+    def _narrow_cap(self, path: np.ndarray):
+        """``(s, v)`` a speed cap every 2 mm of the plan: ``narrow_speed`` where the ball has
+        less than ``narrow_room`` to spare (exact distances), braked into."""
+        from controllers.reference import braked_cap
+
+        seg = np.hypot(*np.diff(path, axis=0).T)
+        total = float(seg.sum())
+        if total <= 0:
+            return None
+        s = np.linspace(0.0, total, max(int(total / 0.002), 2))
+        cum = np.r_[0.0, np.cumsum(seg)]
+        pts = np.stack([np.interp(s, cum, path[:, 0]), np.interp(s, cum, path[:, 1])], axis=1)
+        g = self.maze.geometry
+        room = np.minimum(g.wall_distance(pts) - self.ball_radius, g.hole_distance(pts))
+        cap = np.where(room < self.narrow_room, self.narrow_speed, np.inf)
+        if not np.isfinite(cap).any():
+            return None
+        return s, braked_cap(s, np.minimum(cap, 1e3), self.max_accel)
+
+    def _lag(self, path: np.ndarray):
+        if self.lag is not None:
+            return self.lag
+        lag_at = getattr(self.low, "lag_at", None)
+        return lag_at(path) if callable(lag_at) else 0.1
+
+    def _replan(self, ball: np.ndarray, reason: str, speed: float = 0.0) -> None:
         if self.graph is None or self.replans >= self.max_replans:
             return
         import planners
 
         try:
-            self._plan(ball)
+            self._plan(ball, speed)
         except (planners.NoPath, ValueError) as exc:
             logger.warning("replan (%s) from %s failed: %s", reason, plain(ball), exc)
-            self._since_progress, self._unseen, self._hits = 0, 0, []
+            self._since_progress, self._unseen, self._hits, self._off = 0, 0, [], 0
             return
         self.replan_reasons.append(reason)
         logger.debug("replanned (%s) from %s", reason, plain(ball))
+
+    @property
+    def reference_path(self):
+        """The :class:`controllers.reference.PathReference` being followed, or None."""
+        return self._ref
 
     def act(self, obs: dict, info: dict | None = None) -> np.ndarray:
         """The action for this step; ``info`` (the env's last step info) lets wall hits count."""
         ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
         self._executed.append(ball.copy())
         self._steps += 1
+        if self.tracking:
+            return self._act_tracking(obs, ball, info)
         self._advance(ball, obs)
         reason = self._trigger(ball, info)
         if reason is not None:
             self._replan(ball, reason)
             self._advance(ball, obs)
         return self.low.act(obs, self.waypoint)
+
+    def _act_tracking(self, obs: dict, ball: np.ndarray, info: dict | None) -> np.ndarray:
+        """Project the ball onto the plan, check the triggers, hand over the moving reference."""
+        speed = self._speed(obs)
+        self._project(ball, speed)
+        reason = self._trigger_tracking(ball, info)
+        if reason is not None:
+            self._replan(ball, reason, speed)
+            self._project(ball, speed)
+        ref = self._ref.reference(self.horizon, speed_now=speed)
+        return self.low.act(obs, self.waypoint, reference=ref)
+
+    def _project(self, ball: np.ndarray, speed: float) -> None:
+        """Progress along the plan (at most a few steps of travel ahead) and the waypoint index
+        (the first vertex ahead of it)."""
+        ref = self._ref
+        ref.project(ball, max_advance=4 * speed * self.dt + 0.002)
+        self._index = min(int(np.searchsorted(ref.s, ref.progress, side="right")),
+                          len(self.path) - 1)
+        if ref.progress > self._best_s + self.progress or ref.done:
+            self._best_s, self._since_progress = ref.progress, 0
+        else:
+            self._since_progress += 1
+
+    def _trigger_tracking(self, ball: np.ndarray, info: dict | None) -> str | None:
+        ref = self._ref
+        near, _ = ref.point(ref.progress)
+        if ref.distance(ball) > self.corridor:
+            self._off += 1
+        else:
+            self._off = 0
+        if self.maze.segment_clear(ball, near, self.sight_clearance,
+                                   min(self.sight_clearance, self.hole_clearance)):
+            self._unseen = 0
+        else:
+            self._unseen += 1
+        if info is not None and info.get("collisions_step", 0):
+            self._hits.append(self._steps)
+        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
+        if self._off >= self.lost_steps:
+            return "left the corridor"
+        # Wall contacts alone do not replan a tracked plan: the ball is still on it, and in a
+        # passage barely wider than the ball the walls guide it (they are counted all the same).
+        if self._unseen >= self.lost_steps:
+            return "lost sight"
+        if self._since_progress >= self.stall_steps and not ref.done:
+            return "no progress"
+        return None
 
     def _advance(self, ball: np.ndarray, obs: dict) -> None:
         last = len(self.path) - 1
@@ -215,7 +389,7 @@ class PlanFollower:
                 if speed is None:
                     speed = float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
                 reached = speed < self.early_speed and self.maze.segment_clear(
-                    ball, self.path[self._index + 1], self.clearance)
+                    ball, self.path[self._index + 1], self.clearance, self.hole_clearance)
             if not reached:
                 break
             self._index += 1
@@ -228,7 +402,8 @@ class PlanFollower:
             self._best, self._since_progress = d, 0
         else:
             self._since_progress += 1
-        if self.maze.segment_clear(ball, wp, self.sight_clearance):
+        if self.maze.segment_clear(ball, wp, self.sight_clearance,
+                                   min(self.sight_clearance, self.hole_clearance)):
             self._unseen = 0
         else:
             self._unseen += 1
@@ -242,6 +417,14 @@ class PlanFollower:
         if self._since_progress >= self.stall_steps:
             return "no progress"
         return None
+
+
+def _takes_reference(low) -> bool:
+    """Whether ``low.act`` accepts a ``reference`` keyword (it tracks a moving reference)."""
+    try:
+        return "reference" in inspect.signature(low.act).parameters
+    except (TypeError, ValueError):
+        return False
 
 
 def _known(key: str, value: float | None, low, env) -> float:
