@@ -15,6 +15,7 @@ num_threads: 1           # torch CPU threads while training (1 is fastest for th
 progress: true           # tqdm progress bar over cycles
 final_eval_episodes: 200 # deterministic episodes of the best policy after training (result.json)
 resume: null             # a run's checkpoints/last.pt: continue that run where it stopped
+init: null               # a policy (.pt) whose networks and normalisers start the run (fine-tuning)
 export: null             # a .pt path: also write a small copy of the best policy there (+ .json)
 
 hydra:

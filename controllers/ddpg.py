@@ -9,6 +9,23 @@ observation vector and a goal, here the current waypoint. It is trained on the l
 A checkpoint is checked before it acts: its checksum (:mod:`rl.checkpoint`), and its
 observation, goal and action sizes against the env's. A policy trained without the map acts on
 an env that appends one (the map-free entries come first); any other size difference is refused.
+
+A policy trained with velocity goals (``task=local_vel``: goals ``(x, y, vx, vy)``) is told
+where to be and how fast. Given the plan follower's moving reference (``act(obs, target_xy,
+reference=ref)``, a :class:`controllers.cmpc.Reference`) its goal is the first reference point
+at least ``lead`` metres from the ball (the last one when none is that far: near the goal, where
+the reference brakes to rest) with the reference's velocity there. Without a reference it is the
+waypoint at rest when the waypoint is at most ``max_hop`` metres away (the hops the policy was
+trained on are 1.5-10 cm); a farther waypoint is approached through a point ``max_hop`` ahead on
+the line to it, passed at ``min(cruise_speed, sqrt(2 brake_accel (d - max_hop)))`` towards it
+(``d`` the distance to the waypoint), so the ball brakes to rest at every waypoint. A
+position-only policy gets that reference point, or the waypoint, as its ``(x, y)`` goal.
+
+The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
+within 1 cm *and* slow brakes as late as it can, inside the 1 cm disc, so it would enter the disc
+fast. Within ``creep_distance`` of that goal (when the waypoint or the reference's point is the
+goal itself) the goal handed to the policy is the point ``creep_offset`` metres short of it on
+the line from the ball, passed at ``creep_speed`` towards it: the ball enters the disc slowly.
 """
 
 from __future__ import annotations
@@ -20,6 +37,13 @@ import numpy as np
 from controllers.base import HISTORY, Controller, Physics
 
 DEFAULT_CHECKPOINT = "checkpoints/ddpg_local.pt"
+DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
+DEFAULT_MAX_HOP = 0.06  # m: farthest goal handed to a velocity-goal policy without a reference
+DEFAULT_CRUISE = 0.15  # m/s: speed of the intermediate goal on the way to a far waypoint
+DEFAULT_BRAKE = 0.3  # m/s^2: braking behind that speed (the training task's goal_accel)
+DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approach starts
+DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
+DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
 TRAIN_COMMAND = f"python -m experiments.train task=local export={DEFAULT_CHECKPOINT}"
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
@@ -45,7 +69,18 @@ class DdpgController(Controller):
             ``extra["action_repeat"]`` (1 when absent).
         env: the env the policy will act on; its observation, goal and action shapes are
             checked against the checkpoint's. Without it the observation size is checked on
-            the first :meth:`act`.
+            the first :meth:`act`. A velocity-goal policy (goal size 4) acts on an env with
+            position goals (size 2), as a plan follower's env has: the controller makes the
+            velocity part of the goal itself.
+        lead: metres ahead of the ball of the reference point that becomes the goal when a
+            moving reference is given.
+        max_hop: without a reference, the farthest goal of a velocity-goal policy, m.
+        cruise_speed: without a reference, the speed of the intermediate goal towards a far
+            waypoint, m/s.
+        brake_accel: the braking behind that speed, m/s^2.
+        creep_distance: metres from the episode's goal where the slow approach starts (0: off).
+        creep_offset: metres short of the episode's goal of the slow approach's goal point.
+        creep_speed: its speed towards the episode's goal, m/s.
 
     Raises:
         MissingCheckpoint: no file at ``checkpoint``; the message says how to train one.
@@ -56,7 +91,12 @@ class DdpgController(Controller):
     name = "ddpg"
 
     def __init__(self, physics: Physics, checkpoint: str = DEFAULT_CHECKPOINT,
-                 action_repeat: int | None = None, env=None) -> None:
+                 action_repeat: int | None = None, env=None, lead: float = DEFAULT_LEAD,
+                 max_hop: float = DEFAULT_MAX_HOP, cruise_speed: float = DEFAULT_CRUISE,
+                 brake_accel: float = DEFAULT_BRAKE,
+                 creep_distance: float = DEFAULT_CREEP_DISTANCE,
+                 creep_offset: float = DEFAULT_CREEP_OFFSET,
+                 creep_speed: float = DEFAULT_CREEP_SPEED) -> None:
         super().__init__(physics)
         path = Path(checkpoint)
         if not path.is_file() and not path.is_absolute() and (ROOT / path).is_file():
@@ -74,7 +114,8 @@ class DdpgController(Controller):
         if env is not None:
             with_map = bool(getattr(env.unwrapped, "include_map", False))
             check_env_dims(path, payload["config"], env,
-                           map_free_obs=MAP_FREE_OBS if with_map else None)
+                           map_free_obs=MAP_FREE_OBS if with_map else None,
+                           velocity_goal_ok=True)
         self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
         if action_repeat is None:
             action_repeat = payload["extra"].get("action_repeat") or 1
@@ -83,18 +124,71 @@ class DdpgController(Controller):
             raise ValueError(f"ddpg controller: action_repeat must be a positive integer, got "
                              f"{action_repeat!r}")
         self.action_repeat = int(action_repeat)
+        for key, value in (("lead", lead), ("max_hop", max_hop), ("cruise_speed", cruise_speed),
+                           ("brake_accel", brake_accel), ("creep_distance", creep_distance),
+                           ("creep_offset", creep_offset), ("creep_speed", creep_speed)):
+            if isinstance(value, bool) or not isinstance(value, int | float) or \
+                    not np.isfinite(value) or value < 0:
+                raise ValueError(f"ddpg controller: {key} must be a non-negative number, got "
+                                 f"{value!r}")
+        self.lead, self.max_hop = float(lead), float(max_hop)
+        self.cruise_speed, self.brake_accel = float(cruise_speed), float(brake_accel)
+        self.creep_distance, self.creep_offset = float(creep_distance), float(creep_offset)
+        self.creep_speed = float(creep_speed)
+        self.velocity_goals = self.agent.goal_dim == 4
         self._held: np.ndarray | None = None
         self._held_goal: np.ndarray | None = None
+        self._held_target: np.ndarray | None = None
         self._age = 0
 
     def reset(self, obs: dict) -> None:
         super().reset(obs)
-        self._held, self._held_goal, self._age = None, None, 0
+        self._held, self._held_goal, self._held_target, self._age = None, None, None, 0
 
-    def act(self, obs: dict, target_xy) -> np.ndarray:
-        goal = self.target(target_xy).astype(np.float32)
+    def goal(self, obs: dict, target_xy, reference=None) -> np.ndarray:
+        """The policy's goal, float32 ``(2,)`` or ``(4,)`` (the checkpoint's goal size).
+
+        Args:
+            obs: the env's dict observation.
+            target_xy: ``(2,)`` the current waypoint, m.
+            reference: None, or the moving reference (``pos (H, 2)``, ``vel (H, 2)``): its first
+                point at least :attr:`lead` metres from the ball (else its last) with its
+                velocity.
+        """
+        ball = np.asarray(obs["observation"], dtype=np.float64)[2 * HISTORY - 2:2 * HISTORY]
+        if reference is None:
+            pos, vel = self.target(target_xy), np.zeros(2)
+            dist = float(np.hypot(*(pos - ball)))
+            if self.velocity_goals and dist > self.max_hop:
+                u = (pos - ball) / dist
+                pos = ball + self.max_hop * u
+                vel = u * min(self.cruise_speed,
+                              float(np.sqrt(2.0 * self.brake_accel * (dist - self.max_hop))))
+        else:
+            ref_pos = np.asarray(reference.pos, dtype=np.float64).reshape(-1, 2)
+            ref_vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)
+            far = np.flatnonzero(np.hypot(*(ref_pos - ball).T) >= self.lead)
+            k = int(far[0]) if len(far) else len(ref_pos) - 1
+            pos, vel = ref_pos[k], ref_vel[k]
+        final = np.asarray(obs["desired_goal"], dtype=np.float64).reshape(-1)[:2]
+        to_final = float(np.hypot(*(final - ball)))
+        if self.velocity_goals and self.creep_distance > 0 and \
+                float(np.hypot(*(pos - final))) < 1e-3 and \
+                self.creep_offset < to_final <= self.creep_distance:
+            u = (final - ball) / to_final
+            pos, vel = final - self.creep_offset * u, self.creep_speed * u
+        out = np.concatenate([pos, vel]) if self.velocity_goals else pos
+        return out.astype(np.float32)
+
+    def act(self, obs: dict, target_xy, reference=None) -> np.ndarray:
+        """The action ``(2,)`` for the waypoint ``target_xy`` (m) or, when given, the plan
+        follower's moving ``reference`` (see :meth:`goal`). An action is held for
+        :attr:`action_repeat` steps; a new waypoint (not a reference that moves on) chooses
+        afresh at once."""
+        goal = self.goal(obs, target_xy, reference)
+        target = self.target(target_xy)
         fresh = (self._held is None or self._age >= self.action_repeat
-                 or not np.array_equal(goal, self._held_goal))
+                 or (reference is None and not np.array_equal(target, self._held_target)))
         if fresh:
             vec = np.asarray(obs["observation"], dtype=np.float32)
             if vec.shape[0] != self.agent.obs_dim:
@@ -107,6 +201,6 @@ class DdpgController(Controller):
                 vec = vec[:MAP_FREE_OBS]  # a policy trained without the map
             action = self.agent.act(vec, goal, deterministic=True)
             self._held = np.clip(action, -1.0, 1.0).astype(np.float32)
-            self._held_goal, self._age = goal, 0
+            self._held_goal, self._held_target, self._age = goal, target, 0
         self._age += 1
         return self._held.copy()

@@ -1,24 +1,38 @@
-"""Benchmark of training throughput: ``python -m experiments.bench rl [--episodes N] [overrides]``.
+"""Benchmark of training: ``python -m experiments.bench rl [--peer sb3] [options] [overrides]``.
 
-On the training env of a task (``configs/task/``, default ``local``) and the agent of
-``configs/rl/``, measured in the same run:
+On the training env of a task (``configs/task/``, default ``local_vel``: velocity goals on any
+board) and the agent of ``configs/rl/``, measured in the same run:
 
-- bare env stepping with uniformly random actions, a new one every 10 ms env step (the
-  baseline, resets included);
-- policy rollouts (the actor chooses every action, exploration on, no learning);
-- training (:func:`rl.train`: rollouts, replay storage, normaliser updates and the config's
-  gradient steps, no evaluation), and gradient updates per second;
+1. **Throughput**, in env steps (10 ms of simulated time) per wall-clock second: plain env
+   stepping with random actions (the baseline), ``N`` envs behind Gymnasium's vector API in
+   one process (``SyncVectorEnv``) and in a worker process each (``AsyncVectorEnv``), and
+   training (collection, replay, normalisers and gradient steps) the way the shipped position
+   policy was trained (one env, ``task=local``'s schedule) and with the task's own collection
+   from ``N`` envs and its schedule; each as a ratio to the baseline.
+2. **Wall time to 90 %** on the task: today's trainer (one env, 2 episodes then 40 updates of
+   256 a cycle) against the task's (``N`` envs, its schedule), both stopping at the first
+   evaluation of at least 90 % (or at the budget), evaluation time excluded
+   (``--no-target`` skips it).
+3. With ``--peer sb3``: Stable-Baselines3's DDPG + HER and TD3 + HER trained on exactly the
+   same task (the same env, the same action repeat, chained hops and layouts; the same budget
+   in agent steps as ours; the same evaluation episodes) after ours, one after the other, with
+   success against training wall time for all three. SB3 is an optional extra: ``pip install
+   -e .[bench]``.
 
-all in env steps (10 ms of simulated time) per wall-clock second; with ``task.action_repeat``
-an agent step is several env steps (``charts/SPS`` of a run counts agent steps);
+4. With ``--suite`` (instead of 1-3): the learned low level behind the ``convex`` planner on the
+   generalisation suite (``maze.suite``: layouts never used in training), one episode per layout
+   from its start to its goal, per family: success, falls, median arrival speed (the ball's
+   speed when it first comes within 1 cm of the goal), wall hits per episode and median time to
+   goal, next to the ``mpc`` controller on the same episodes (``--checkpoint`` picks the policy,
+   ``--quick`` the suite's quick subset, ``--families`` some families).
 
-and prints each as a ratio to the baseline. Extra arguments are Hydra overrides of the ``train``
-config, e.g. ``task=flat`` or ``task.budget.n_batches=80``.
+Extra arguments are Hydra overrides of the ``train`` config, e.g. ``task=local``.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 from pathlib import Path
 
@@ -26,6 +40,9 @@ import gymnasium as gym
 import numpy as np
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+TARGET = 0.9
+SB3_EXTRA = ("stable-baselines3 is not installed; install the benchmark extra: "
+             "pip install -e .[bench]")
 
 
 def _compose(overrides: list[str]):
@@ -40,6 +57,15 @@ def _compose(overrides: list[str]):
         GlobalHydra.instance().clear()
 
 
+def import_sb3():
+    """The ``stable_baselines3`` module, or an ImportError naming the extra that installs it."""
+    try:
+        import stable_baselines3
+    except ImportError as err:
+        raise ImportError(SB3_EXTRA) from err
+    return stable_baselines3
+
+
 def env_steps(env) -> int | None:
     """Env steps taken through the action repeat wrapper of ``env`` (None without one)."""
     from maze.wrappers import ActionRepeat
@@ -52,7 +78,7 @@ def env_steps(env) -> int | None:
 
 
 def random_steps(env, n_steps: int, rng: np.random.Generator) -> float:
-    """Steps per second of ``env`` under uniform random actions (resets included)."""
+    """Steps per second of one env under uniform random actions (resets included)."""
     env.reset(seed=0)
     t0 = time.perf_counter()
     for _ in range(n_steps):
@@ -62,64 +88,436 @@ def random_steps(env, n_steps: int, rng: np.random.Generator) -> float:
     return n_steps / (time.perf_counter() - t0)
 
 
-def main(argv: list[str] | None = None) -> int:
-    import torch
+def random_vector_steps(venv, n_steps: int, rng: np.random.Generator) -> float:
+    """Env steps per second of a vector env (all its envs) under random actions."""
+    venv.reset(seed=0)
+    n = venv.num_envs
+    t0 = time.perf_counter()
+    for _ in range(max(1, n_steps // n)):
+        venv.step(rng.uniform(-1.0, 1.0, size=(n, 2)))
+    return max(1, n_steps // n) * n / (time.perf_counter() - t0)
 
-    from experiments.train import agent_kwargs, agent_steps, buffer_kwargs, build_env, train_config
-    from rl import make_agent_and_buffer, train
-    from rl.train import rollout
 
-    parser = argparse.ArgumentParser(prog="python -m experiments.bench rl")
-    parser.add_argument("--episodes", type=int, default=40, help="training episodes timed")
-    parser.add_argument("--steps", type=int, default=4000, help="random-action steps timed")
-    parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
-    args = parser.parse_args(argv)
+def _unrepeated(task):
+    """The task without action repeat and chained hops (one 10 ms step per env step)."""
+    from omegaconf import OmegaConf
 
-    cfg = _compose(list(args.overrides))
+    plain = OmegaConf.to_container(task, resolve=True)
+    plain.update(action_repeat=1, chain_hops=1, n_envs=1)
+    return OmegaConf.create(plain)
+
+
+def _vector(task, n: int, mode: str):
+    from omegaconf import OmegaConf
+
+    from experiments.train import build_vector_env
+
+    plain = OmegaConf.to_container(task, resolve=True)
+    plain.update(action_repeat=1, chain_hops=1, n_envs=n, vector=mode)
+    return build_vector_env(OmegaConf.create(plain))
+
+
+def _setup(cfg, seed: int = 0):
+    """(train env, eval env, agent, buffer, TrainConfig, max agent steps) of a config."""
+    from experiments.train import (
+        agent_kwargs,
+        agent_steps,
+        buffer_kwargs,
+        build_env,
+        build_vector_env,
+        train_config,
+    )
+    from rl import make_agent_and_buffer
+
     config = train_config(cfg)
-    per_cycle = config.n_episodes_per_cycle
-    config.n_cycles = max(1, args.episodes // per_cycle)
-    config.n_epochs, config.n_eval_episodes, config.progress = 1, 0, False
+    config.progress = False
     capacity, replay_kw = buffer_kwargs(cfg.rl)
     T = agent_steps(cfg.task)
-    env = build_env(cfg.task)
-    threads = torch.get_num_threads()
-    if config.num_threads is not None:
-        torch.set_num_threads(config.num_threads)
+    env, eval_env = build_vector_env(cfg.task), build_env(cfg.task, evaluation=True)
+    agent, buffer = make_agent_and_buffer(env, seed, capacity=capacity, max_episode_steps=T,
+                                          agent_kwargs=agent_kwargs(cfg.rl),
+                                          buffer_kwargs=replay_kw)
+    return env, eval_env, agent, buffer, config, T
+
+
+def todays_schedule(overrides: list[str]):
+    """The config of today's trainer on the same task: one env, 2 episodes then 40 updates of
+    256 per cycle (``task=local``'s schedule), 25 cycles an epoch."""
+    cfg = _compose(overrides)
+    cfg.task.n_envs = 1
+    cfg.task.budget.n_cycles = 25
+    cfg.task.budget.n_episodes_per_cycle = 2
+    cfg.task.budget.n_batches = 40
+    cfg.rl.schedule.batch_size = 256
+    return cfg
+
+
+def _train_throughput(cfg, n_episodes: int) -> dict:
+    """Env steps per second of training (no evaluation) for about ``n_episodes`` episodes."""
+    from rl import train
+
+    env, eval_env, agent, buffer, config, _ = _setup(cfg)
+    per_cycle = config.n_episodes_per_cycle
+    config.n_cycles = max(1, n_episodes // per_cycle)
+    config.n_epochs, config.n_eval_episodes = 1, 0
+    repeat = int(cfg.task.get("action_repeat") or 1)
     try:
-        agent, buffer = make_agent_and_buffer(env, 0, capacity=capacity, max_episode_steps=T,
-                                              agent_kwargs=agent_kwargs(cfg.rl),
-                                              buffer_kwargs=replay_kw)
-        base = random_steps(env.unwrapped, args.steps, np.random.default_rng(0))
-        repeat = int(cfg.task.get("action_repeat") or 1)
-        t0, n, before = time.perf_counter(), 0, env_steps(env)
-        while n < args.steps:
-            n += len(rollout(env, agent, False, T)["action"]) * repeat
-        wall = time.perf_counter() - t0
-        policy = (env_steps(env) - before if before is not None else n) / wall
-        t0, before = time.perf_counter(), env_steps(env)
+        t0 = time.perf_counter()
         result = train(env, agent, buffer, config)
         wall = time.perf_counter() - t0
-        n_env = env_steps(env) - before if before is not None else result.total_env_steps
+    finally:
+        env.close()
+        eval_env.close()
+    n_env = result.total_env_steps * repeat  # agent steps x repeat (episode ends cut a few)
+    return {"sps": n_env / wall, "updates": agent.n_updates / wall, "episodes":
+            result.total_episodes, "agent_steps": result.total_env_steps, "wall": wall,
+            "n_updates": agent.n_updates}
+
+
+def _to_target(cfg, max_episodes: int, target: float, seed: int = 0) -> dict:
+    """Trains until an evaluation reaches ``target`` (or ``max_episodes``): wall time
+    (evaluations excluded) and episodes at the target."""
+    from rl import train
+
+    env, eval_env, agent, buffer, config, _ = _setup(cfg, seed)
+    per_epoch = config.n_cycles * config.n_episodes_per_cycle
+    config.n_epochs = max(1, -(-max_episodes // per_epoch))
+    config.target_success = target
+    try:
+        result = train(env, agent, buffer, config, eval_env=eval_env)
+    finally:
+        env.close()
+        eval_env.close()
+    hit = next((i for i, s in enumerate(result.success_history) if s >= target), None)
+    return {"result": result,
+            "wall": result.wall_history[hit] if hit is not None else None,
+            "episodes": result.episodes_history[hit] if hit is not None else None,
+            "best": max(result.success_history), "total_wall": result.wall_history[-1],
+            "total_episodes": result.total_episodes}
+
+
+# --------------------------------------------------------------------------- SB3 side by side
+class _EvalCallback:
+    """Evaluates an SB3 model every ``every`` agent steps on ``eval_env`` (deterministic, the
+    same episodes as ours); records ``(training wall s, agent steps, success)``, evaluation
+    time excluded."""
+
+    def __init__(self, eval_env, every: int, n_episodes: int, seed: int) -> None:
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        outer = self
+
+        class Callback(BaseCallback):
+            def _on_training_start(self) -> None:
+                outer.t0, outer.excluded = time.perf_counter(), 0.0
+
+            def _on_step(self) -> bool:
+                if self.num_timesteps % every == 0:
+                    t = time.perf_counter()
+                    success = evaluate_sb3(self.model, eval_env, n_episodes, seed)
+                    outer.excluded += time.perf_counter() - t
+                    outer.history.append((t - outer.t0 - outer.excluded, self.num_timesteps,
+                                          success))
+                return True
+
+        self.callback = Callback()
+        self.history: list[tuple[float, int, float]] = []
+        self.t0 = self.excluded = 0.0
+
+
+def evaluate_sb3(model, env, n_episodes: int, seed: int) -> float:
+    """Success rate of an SB3 model's deterministic policy over ``n_episodes`` of ``env``
+    (reset with ``seed`` first, so every algorithm meets the same episodes)."""
+    env.reset(seed=seed)
+    wins = 0
+    for _ in range(n_episodes):
+        obs, _ = env.reset()
+        while True:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                wins += bool(info.get("is_success", False))
+                break
+    return wins / max(n_episodes, 1)
+
+
+def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0
+              ) -> list[tuple[float, int, float]]:
+    """Trains SB3's ``algo`` (``DDPG`` or ``TD3``) with its HER replay buffer on the task's env
+    (one env: the same wrappers, action repeat and layouts as ours) for ``total_steps`` agent
+    steps; returns the evaluation history. The settings follow ours where both have them
+    (network 256 x 256, learning rate, gamma, tau, batch 256, Gaussian noise, HER future with
+    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation)."""
+    sb3 = import_sb3()
+    import torch
+    from stable_baselines3 import HerReplayBuffer
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    from experiments.train import build_env
+
+    agent_cfg, replay_cfg = cfg.rl.agent, cfg.rl.replay
+    env = build_env(cfg.task)
+    eval_env = build_env(cfg.task, evaluation=True)
+    env.reset(seed=seed)
+    cls = {"DDPG": sb3.DDPG, "TD3": sb3.TD3}[algo]
+    noise = NormalActionNoise(np.zeros(2), float(agent_cfg.noise_std) * np.ones(2))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(int(cfg.num_threads or 1))
+    try:
+        model = cls(
+            "MultiInputPolicy", env, seed=seed, verbose=0, device="cpu",
+            learning_rate=float(agent_cfg.actor_lr), gamma=float(agent_cfg.gamma),
+            tau=float(agent_cfg.tau), batch_size=int(cfg.rl.schedule.batch_size),
+            buffer_size=max(total_steps, 1000), learning_starts=min(1000, total_steps // 10),
+            action_noise=noise, policy_kwargs={"net_arch": list(agent_cfg.hidden_sizes)},
+            replay_buffer_class=HerReplayBuffer,
+            replay_buffer_kwargs={"n_sampled_goal": int(replay_cfg.k),
+                                  "goal_selection_strategy": "future"})
+        cb = _EvalCallback(eval_env, every, n_eval, seed + 1)
+        model.learn(total_timesteps=total_steps, callback=cb.callback)
     finally:
         torch.set_num_threads(threads)
         env.close()
-    sps = n_env / wall
-    updates = agent.n_updates / wall
-    print(f"rl benchmark: task {cfg.task.name} ({cfg.task.env_id}), nets "
-          f"{list(agent.hidden_sizes)}, batch {config.batch_size}, {config.n_batches} updates per "
-          f"cycle of {per_cycle} episodes, action repeat {repeat}, torch threads "
-          f"{config.num_threads}")
-    head = f"{'what':<34} {'steps/s':>9} {'ratio':>6}"
+        eval_env.close()
+    return cb.history
+
+
+def _first(history: list[tuple[float, int, float]], target: float):
+    return next((h for h in history if h[2] >= target), None)
+
+
+def _print_curves(rows: dict[str, list[tuple[float, int, float]]]) -> None:
+    print(f"{'algorithm':<14} {'agent steps':>11} {'wall s':>8} {'success':>8}")
+    for name, hist in rows.items():
+        for wall, steps, success in hist:
+            print(f"{name:<14} {steps:11d} {wall:8.1f} {success:8.0%}")
+
+
+# --------------------------------------------------------------------------- the suite
+def suite_episode(m, name: str, checkpoint: str | None, seed: int = 0) -> dict:
+    """One episode of controller ``name`` behind ``convex`` on layout ``m`` (start to goal)."""
+    import maze as _maze  # noqa: F401  (registers the env ids)
+    from controllers import PlanFollower, make_controller
+    from experiments.run import run_episode
+
+    env = gym.make("Labyrinth-v0", maze=m)
+    try:
+        params = {"checkpoint": checkpoint} if name == "ddpg" and checkpoint else {}
+        low = make_controller(name, env=env, **params)
+        follower = PlanFollower(maze=m, planner="convex", low=low, env=env, seed=seed)
+        t0 = time.perf_counter()
+        rec, _ = run_episode(env, follower, None, seed=seed)
+        rec["wall_s"] = time.perf_counter() - t0
+    except Exception as exc:  # a planner that cannot build counts as a failed episode
+        rec = {"success": False, "falls": 0, "wall_hits": 0, "time_to_goal_s": None,
+               "arrival_speed_mps": None, "reason": f"{type(exc).__name__}: {exc}",
+               "wall_s": 0.0}
+    finally:
+        env.close()
+    rec["layout"] = m.name
+    return rec
+
+
+def suite_rows(episodes: list[dict]) -> dict:
+    """Success, falls, median arrival speed and time (successful episodes), hits per episode."""
+    ok = [e for e in episodes if e["success"]]
+
+    def med(key):
+        vals = [e[key] for e in ok if e[key] is not None]
+        return float(np.median(vals)) if vals else None
+
+    return {"n": len(episodes), "success": float(np.mean([e["success"] for e in episodes])),
+            "falls": int(sum(e["falls"] for e in episodes)), "arrival": med("arrival_speed_mps"),
+            "hits": float(np.mean([e["wall_hits"] for e in episodes])),
+            "time": med("time_to_goal_s"), "wall": float(sum(e["wall_s"] for e in episodes))}
+
+
+def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None) -> int:
+    from maze import suite
+
+    fams = families or suite.families()
+    controllers = ("ddpg", "mpc")
+    table: dict[tuple[str, str], dict] = {}
+    every: dict[str, list[dict]] = {c: [] for c in controllers}
+    failures = []
+    for fam in fams:
+        layouts = suite.layouts(fam, quick=quick)
+        for c in controllers:
+            eps = [suite_episode(m, c, checkpoint) for m in layouts]
+            table[(fam, c)] = suite_rows(eps)
+            every[c] += eps
+            failures += [f"{c} {e['layout']} ({e['reason']})" for e in eps if not e["success"]]
+
+    def f(v, fmt):
+        return "-" if v is None else format(v, fmt)
+
+    print(f"suite benchmark (suite {suite.VERSION}{', quick' if quick else ''}): ddpg "
+          f"({checkpoint or 'default checkpoint'}) and mpc behind convex, one episode per "
+          f"layout from its start to its goal")
+    head = (f"{'family':<8} {'ctrl':<5} {'n':>3} {'success':>8} {'falls':>5} {'arrival_mps':>11} "
+            f"{'hits/ep':>7} {'median_t_s':>10} {'wall_s':>7}")
     print(head)
     print("-" * len(head))
-    print(f"{'env, random actions (baseline)':<34} {base:9.0f} {1.0:6.2f}")
-    print(f"{'env, policy actions (no learning)':<34} {policy:9.0f} {policy / base:6.2f}")
-    print(f"{'training (updates included)':<34} {sps:9.0f} {sps / base:6.2f}")
-    print(f"training: {result.total_episodes} episodes, {n_env} env steps "
-          f"({result.total_env_steps} agent steps), {agent.n_updates} updates "
-          f"({updates:.0f} updates/s, {agent.n_updates / max(result.total_env_steps, 1):.2f} per "
-          f"agent step) in {wall:.1f} s")
+    for (fam, c), r in table.items():
+        print(f"{fam:<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['falls']:5d} "
+              f"{f(r['arrival'], '11.3f')} {r['hits']:7.1f} {f(r['time'], '10.2f')} "
+              f"{r['wall']:7.1f}")
+    d, m = suite_rows(every["ddpg"]), suite_rows(every["mpc"])
+    for c, r in (("ddpg", d), ("mpc", m)):
+        print(f"{'all':<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['falls']:5d} "
+              f"{f(r['arrival'], '11.3f')} {r['hits']:7.1f} {f(r['time'], '10.2f')} "
+              f"{r['wall']:7.1f}")
+    if failures:
+        print("failures: " + "; ".join(failures))
+    checks = [("success >= 95 %", d["success"] >= 0.95, f"{d['success']:.1%}"),
+              ("no falls into holes", d["falls"] == 0, f"{d['falls']} falls"),
+              ("median arrival speed <= 2 cm/s", d["arrival"] is not None and d["arrival"] <= 0.02,
+               f(d["arrival"], ".3f") + " m/s"),
+              ("wall hits per episode <= 2 x mpc's", d["hits"] <= 2 * m["hits"],
+               f"{d['hits']:.1f} vs {m['hits']:.1f}"),
+              ("median time to goal <= mpc's", d["time"] is not None and m["time"] is not None
+               and d["time"] <= m["time"], f"{f(d['time'], '.2f')} s vs {f(m['time'], '.2f')} s")]
+    print()
+    for label, ok, detail in checks:
+        print(f"{'PASS' if ok else 'MISS'}  ddpg + convex: {label}: {detail}")
+    return 0
+
+
+# --------------------------------------------------------------------------- main
+def main(argv: list[str] | None = None) -> int:
+    import torch
+
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench rl")
+    parser.add_argument("--episodes", type=int, default=80, help="training episodes timed")
+    parser.add_argument("--steps", type=int, default=4000, help="random-action steps timed")
+    parser.add_argument("--max-episodes", type=int, default=2000,
+                        help="episode budget of the time-to-90 %% runs")
+    parser.add_argument("--no-target", action="store_true", help="skip the time-to-90 %% runs")
+    parser.add_argument("--peer", choices=["sb3"], help="also train SB3 DDPG + HER, TD3 + HER")
+    parser.add_argument("--peer-episodes", type=int, default=None,
+                        help="our episode budget in the SB3 comparison (default: the task's)")
+    parser.add_argument("--suite", action="store_true",
+                        help="the policy behind convex on the generalisation suite, with mpc")
+    parser.add_argument("--checkpoint", default=None, help="--suite: the policy (.pt)")
+    parser.add_argument("--quick", action="store_true", help="--suite: the quick subset")
+    parser.add_argument("--families", default=None, help="--suite: comma-separated families")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
+    args = parser.parse_args(argv)
+    if args.suite:
+        fams = [x.strip() for x in args.families.split(",")] if args.families else None
+        return run_suite(args.checkpoint, args.quick, fams)
+    overrides = list(args.overrides)
+    if not any(o.startswith("task=") for o in overrides):
+        overrides.insert(0, "task=local_vel")
+    if args.peer == "sb3":
+        import_sb3()  # fail before anything runs
+    cfg = _compose(overrides)
+    torch.set_num_threads(int(cfg.num_threads or 1))
+    if args.peer == "sb3":
+        return _peer(cfg, overrides, args)
+
+    from experiments.train import build_env
+
+    n = int(cfg.task.get("n_envs") or 1)
+    repeat = int(cfg.task.get("action_repeat") or 1)
+    rng = np.random.default_rng(0)
+    single = build_env(_unrepeated(cfg.task))
+    base = random_steps(single, args.steps, rng)
+    single.close()
+    vector = {}
+    for mode in ("sync", "async"):
+        if n > 1:
+            venv = _vector(cfg.task, n, mode)
+            try:
+                vector[mode] = random_vector_steps(venv, args.steps, rng)
+            finally:
+                venv.close()
+    today = _train_throughput(todays_schedule(overrides), args.episodes)
+    ours = _train_throughput(copy.deepcopy(cfg), args.episodes)
+    b = cfg.task.budget
+    print(f"rl benchmark: task {cfg.task.name} ({cfg.task.env_id}, goal size "
+          f"{4 if cfg.task.env.get('goal_velocity') else 2}), nets "
+          f"{list(cfg.rl.agent.hidden_sizes)}, action repeat {repeat}, torch threads "
+          f"{cfg.num_threads}; today: 1 env, 2 episodes + 40 updates of 256 per cycle; ours: "
+          f"{n} envs ({cfg.task.get('vector') or 'sync'}), {b.n_episodes_per_cycle} episodes + "
+          f"{b.n_batches} updates of {cfg.rl.schedule.batch_size} per cycle")
+    head = f"{'what':<44} {'env steps/s':>11} {'ratio':>6}"
+    print(head)
+    print("-" * len(head))
+    print(f"{'1 env, random actions (baseline)':<44} {base:11.0f} {1.0:6.2f}")
+    for mode, sps in vector.items():
+        label = f"{n} envs, {mode} vector env, random actions"
+        print(f"{label:<44} {sps:11.0f} {sps / base:6.2f}")
+    for label, r in (("training, today's (1 env)", today), (f"training, ours ({n} envs)", ours)):
+        print(f"{label:<44} {r['sps']:11.0f} {r['sps'] / base:6.2f}")
+    for label, r in (("today's", today), ("ours", ours)):
+        print(f"  {label}: {r['episodes']} episodes, {r['agent_steps']} agent steps, "
+              f"{r['n_updates']} updates ({r['updates']:.0f} updates/s) in {r['wall']:.1f} s")
+    if vector:
+        best = max(vector, key=vector.get)
+        print(f"vector env by measurement: {best} ({vector[best] / base:.2f} x one env)")
+    if args.no_target:
+        return 0
+    print()
+    print(f"wall time to {TARGET:.0%} on {cfg.task.name} (evaluations excluded; budget "
+          f"{args.max_episodes} episodes):")
+    runs = {"today's trainer": _to_target(todays_schedule(overrides), args.max_episodes, TARGET),
+            "ours": _to_target(copy.deepcopy(cfg), args.max_episodes, TARGET)}
+    for label, r in runs.items():
+        if r["wall"] is not None:
+            print(f"  {label:<16} {r['wall']:7.1f} s, {r['episodes']} episodes")
+        else:
+            print(f"  {label:<16} not reached: best {r['best']:.0%} after {r['total_episodes']} "
+                  f"episodes, {r['total_wall']:.1f} s")
+    if runs["ours"]["wall"] is not None and runs["today's trainer"]["wall"] is not None:
+        speedup = runs["today's trainer"]["wall"] / runs["ours"]["wall"]
+        print(f"  speed-up {speedup:.2f} x")
+    return 0
+
+
+def _peer(cfg, overrides: list[str], args) -> int:
+    """Ours, then SB3 DDPG + HER and TD3 + HER on the same task and budget; curves and times."""
+    from rl import train
+
+    env, eval_env, agent, buffer, config, _ = _setup(copy.deepcopy(cfg))
+    per_epoch = config.n_cycles * config.n_episodes_per_cycle
+    if args.peer_episodes is not None:
+        config.n_epochs = max(1, -(-args.peer_episodes // per_epoch))
+    try:
+        result = train(env, agent, buffer, config, eval_env=eval_env)
+    finally:
+        env.close()
+        eval_env.close()
+    total = result.total_env_steps
+    every = max(1, total // config.n_epochs)
+    rows = {"ours (DDPG+HER)": list(zip(result.wall_history, result.steps_history,
+                                        result.success_history, strict=True))}
+    for algo in ("DDPG", "TD3"):
+        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes)
+    repeat = int(cfg.task.get("action_repeat") or 1)
+    print(f"SB3 side by side: task {cfg.task.name} ({cfg.task.env_id}), action repeat {repeat}, "
+          f"chained hops {cfg.task.get('chain_hops') or 1}, budget {total} agent steps each, "
+          f"evaluation {config.n_eval_episodes} single hops every {every} agent steps "
+          f"(time excluded), torch threads {cfg.num_threads}")
+    _print_curves(rows)
+    print()
+    print(f"{'algorithm':<18} {'final':>6} {'best':>6} {f'wall s to {TARGET:.0%}':>12} "
+          f"{'agent steps to it':>17} {'train wall s':>12}")
+    firsts = {}
+    for name, hist in rows.items():
+        hit = _first(hist, TARGET)
+        firsts[name] = hit
+        print(f"{name:<18} {hist[-1][2]:6.0%} {max(h[2] for h in hist):6.0%} "
+              f"{(f'{hit[0]:.1f}' if hit else 'not reached'):>12} "
+              f"{(str(hit[1]) if hit else '-'):>17} {hist[-1][0]:12.1f}")
+    ours = firsts["ours (DDPG+HER)"]
+    peers = [h for k, h in firsts.items() if k.startswith("SB3") and h is not None]
+    if ours is not None:
+        verdict = "PASS" if not peers or ours[0] < min(p[0] for p in peers) else "MISS"
+        print(f"{verdict}  ours reaches {TARGET:.0%} in less wall time than SB3's better "
+              f"algorithm")
+    else:
+        print(f"MISS  ours did not reach {TARGET:.0%} within the budget")
     return 0
 
 

@@ -10,6 +10,13 @@ figures 4.12 to 4.14:
 - ``losses.png``: ``losses/actor`` and ``losses/critic``.
 
 Also prints the success curve as a table.
+
+``python -m experiments.report_training --ablations <sweep_dir> [--readme README.md]`` reads the
+``result.json`` of every run of an ablation sweep (``python -m experiments.train -m
++sweep=ablations``) and prints a markdown table of the last evaluation's success per setting
+(HER strategy, action repeat, chained hops: mean +- sd over seeds, and each seed's); with
+``--readme`` it replaces the table between the ``<!-- ablations:start -->`` and
+``<!-- ablations:end -->`` markers of that file.
 """
 
 from __future__ import annotations
@@ -67,12 +74,95 @@ def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
     return training_curves(scalars, out_dir, title=title)
 
 
+START, END = "<!-- ablations:start -->", "<!-- ablations:end -->"
+
+
+def ablation_rows(sweep_dir: str | Path) -> list[dict]:
+    """One row per setting of an ablation sweep: ``strategy``, ``repeat``, ``hops``, the last
+    evaluation's success of each seed (``seeds``: ``{seed: success}``), ``episodes`` and
+    ``agent_steps`` (of the first seed), ``wall_s`` (mean).
+
+    Raises:
+        FileNotFoundError: no ``result.json`` under ``sweep_dir``.
+    """
+    import json
+
+    files = sorted(Path(sweep_dir).rglob("result.json"))
+    if not files:
+        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
+    rows: dict[tuple, dict] = {}
+    for f in files:
+        r = json.loads(f.read_text())
+        cfg = r["config"]
+        key = (cfg["rl"]["replay"]["strategy"], int(cfg["task"].get("action_repeat") or 1),
+               int(cfg["task"].get("chain_hops") or 1))
+        row = rows.setdefault(key, {"strategy": key[0], "repeat": key[1], "hops": key[2],
+                                    "seeds": {}, "episodes": r["total_episodes"],
+                                    "agent_steps": r["total_agent_steps"], "wall": []})
+        row["seeds"][int(cfg["seed"])] = float(r["success_per_epoch"][-1]["success_rate"])
+        row["wall"].append(float(r["wall_time_s"]))
+    order = {"next": 0, "future": 1, "final": 2, "none": 3}
+    out = sorted(rows.values(), key=lambda x: (order.get(x["strategy"], 9), -x["repeat"],
+                                               -x["hops"]))
+    for row in out:
+        row["wall_s"] = float(np.mean(row.pop("wall")))
+    return out
+
+
+def ablation_table(rows: list[dict]) -> str:
+    """The markdown table of :func:`ablation_rows`."""
+    lines = ["| HER | action repeat | chained hops | success (mean ± sd) | per seed | "
+             "episodes | wall s / run |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
+        sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
+        seeds = " / ".join(f"{v:.0%}" for v in vals)
+        lines.append(f"| {r['strategy']} | {r['repeat']} | {'on' if r['hops'] > 1 else 'off'} "
+                     f"| {vals.mean():.0%}{sd} | {seeds} | {r['episodes']} | "
+                     f"{r['wall_s']:.0f} |")
+    return "\n".join(lines)
+
+
+def replace_between_markers(text: str, table: str) -> str:
+    """``text`` with the part between :data:`START` and :data:`END` replaced by ``table``.
+
+    Raises:
+        ValueError: the markers are missing or out of order.
+    """
+    i, j = text.find(START), text.find(END)
+    if i < 0 or j < i:
+        raise ValueError(f"no {START} ... {END} markers in the file")
+    return text[:i + len(START)] + "\n" + table + "\n" + text[j:]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m experiments.report_training",
                                      description=__doc__.split("\n\n")[0])
-    parser.add_argument("run_dir", help="a training run directory (outputs/train/<task>/<time>)")
+    parser.add_argument("run_dir", nargs="?", help="a training run directory "
+                        "(outputs/train/<task>/<time>)")
     parser.add_argument("--out", default=None, help="where the PNGs go (default: run_dir)")
+    parser.add_argument("--ablations", default=None, help="an ablation sweep directory")
+    parser.add_argument("--readme", default=None, help="with --ablations: the file whose "
+                        "marked table is replaced")
     args = parser.parse_args(argv)
+    if args.ablations:
+        try:
+            table = ablation_table(ablation_rows(args.ablations))
+        except FileNotFoundError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(table)
+        if args.readme:
+            path = Path(args.readme)
+            try:
+                path.write_text(replace_between_markers(path.read_text(), table))
+            except ValueError as exc:
+                print(f"error: {path}: {exc}", file=sys.stderr)
+                return 2
+            print(f"wrote the table into {path}")
+        return 0
+    if args.run_dir is None:
+        parser.error("give a run directory, or --ablations <sweep_dir>")
     try:
         scalars = read_scalars(args.run_dir)
     except NoEvents as exc:

@@ -55,7 +55,7 @@ log = logging.getLogger(__name__)
 # The gym wrappers live in maze.wrappers, evaluation and export in rl; re-exported here for code
 # that imported them from this entry point.
 __all__ = ["ActionRepeat", "ChainedHops", "ConfigError", "MultiLayoutEnv", "build_env",
-           "export_policy", "final_evaluation", "run_training"]
+           "build_vector_env", "export_policy", "final_evaluation", "run_training"]
 
 
 # --------------------------------------------------------------------------- config -> objects
@@ -66,31 +66,84 @@ def agent_steps(task: DictConfig) -> int:
     return -(-env_steps // int(task.get("action_repeat") or 1))
 
 
+BALL_DIAMETER = 0.0127  # m: the steel ball, unit of corridor widths in task.lattices
+MIN_WALL = 0.004  # m: drawn walls at least this thick (a physics step's travel, PHYSICS.md)
+
+
 def build_layouts(task: DictConfig) -> list:
-    """The task's layouts: built-in names (``layouts``) plus seeded ``generated`` ones."""
+    """The task's layouts: built-in names (``layouts``), seeded 2 cm grids (``generated``),
+    lattice mazes drawn at other cell sizes and corridor widths (``lattices``) and metric
+    boards with holes (``boards``). None of them is a layout of the generalisation suite
+    (``maze.suite``): give seeds it does not use (it uses 0 for grids and 1-6 for boards)."""
     from maze import Maze, generate
+    from maze.generate import board
 
     out = [Maze.named(str(name)) for name in task.get("layouts") or []]
     for spec in task.get("generated") or []:
-        spec = dict(spec)
-        unknown = set(spec) - {"kind", "size", "seed", "count"}
-        if unknown:
-            raise ConfigError(f"task.generated: unknown key(s) {sorted(unknown)}; known: kind, "
-                              f"size, seed, count")
+        spec = _spec("task.generated", spec, {"kind", "size", "seed", "count"})
         for i in range(int(spec.get("count", 1))):
             size = int(spec["size"])
             out.append(generate(str(spec["kind"]), size, size, seed=int(spec["seed"]) + i))
+    for spec in task.get("lattices") or []:
+        out += _lattice_layouts(_spec("task.lattices", spec, {"kind", "n", "seed", "count",
+                                                              "cells_mm", "corridors_d"}))
+    for spec in task.get("boards") or []:
+        spec = _spec("task.boards", spec, {"seed", "count", "size", "holes"})
+        for i in range(int(spec.get("count", 1))):
+            holes = tuple(int(h) for h in spec.get("holes", (24, 48)))
+            out.append(board(seed=int(spec["seed"]) + i,
+                                      size=tuple(float(v) for v in spec["size"]),
+                                      n_holes=holes))
     if not out:
-        raise ConfigError("task: no layouts (give task.layouts and/or task.generated)")
+        raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
     return out
 
 
-def build_env(task: DictConfig, evaluation: bool = False) -> gym.Env:
+def _spec(section: str, spec, known: set[str]) -> dict:
+    spec = dict(spec)
+    unknown = set(spec) - known
+    if unknown:
+        raise ConfigError(f"{section}: unknown key(s) {sorted(unknown)}; known: "
+                          f"{', '.join(sorted(known))}")
+    return spec
+
+
+def _lattice_layouts(spec: dict) -> list:
+    """One carved lattice per seed drawn at every cell size and corridor width of ``spec``
+    (corridors the whole number of cells nearest ``corridor_d`` ball diameters, never under
+    1.1; walls the fewest cells that make 4 mm)."""
+    from maze.generate import carve, lattice_maze
+
+    out = []
+    n = int(spec.get("n", 5))
+    kind = str(spec.get("kind", "backtracker"))
+    for i in range(int(spec.get("count", 1))):
+        seed = int(spec["seed"]) + i
+        lat = carve(kind, n, n, np.random.default_rng(seed))
+        for cell_mm in spec["cells_mm"]:
+            cell = float(cell_mm) / 1000.0
+            for d in spec["corridors_d"]:
+                width = max(1, round(float(d) * BALL_DIAMETER / cell))
+                while width * cell < 1.1 * BALL_DIAMETER:
+                    width += 1
+                wall = max(1, math.ceil(MIN_WALL / cell - 1e-9))
+                name = f"{kind}-n{n}-s{seed}-c{cell_mm:g}mm-w{float(d):g}d"
+                out.append(lattice_maze(lat, width, wall, cell, name, {"train": True},
+                                        centred=True))
+    return out
+
+
+def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots: int = 1
+              ) -> gym.Env:
     """The task's env: its env id with ``task.env`` kwargs, over the task's layouts.
 
     Args:
         task: the ``task`` config.
         evaluation: the evaluation env: single hops, no ``chain_hops`` (the task as defined).
+        slot: with ``n_slots`` > 1, the env of one of several envs stepped together
+            (:func:`build_vector_env`): it plays the layouts ``slot::n_slots`` (all of them
+            when there are fewer layouts than slots), so the envs share the layouts out.
+        n_slots: envs stepped together.
     """
     import maze as _maze  # noqa: F401  (registers the env ids)
 
@@ -102,12 +155,46 @@ def build_env(task: DictConfig, evaluation: bool = False) -> gym.Env:
                           "training with hindsight relabelling (rewards come from goals only)")
     hops = 1 if evaluation else int(task.get("chain_hops") or 1)
     kwargs["max_steps"] = int(task.max_episode_steps) * hops
-    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for m in build_layouts(task)]
+    layouts = build_layouts(task)
+    weights = task.get("weights")
+    if n_slots > 1 and len(layouts) > n_slots:
+        keep = list(range(slot % n_slots, len(layouts), n_slots))
+        layouts = [layouts[i] for i in keep]
+        weights = [weights[i] for i in keep] if weights is not None else None
+    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for m in layouts]
     if hops > 1:
         envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
-    env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=task.get("weights"))
+    env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
     repeat = int(task.get("action_repeat") or 1)
     return ActionRepeat(env, repeat) if repeat > 1 else env
+
+
+def _slot_env(task: dict, slot: int, n_slots: int) -> gym.Env:
+    """One env of a vector env (module level, so an asynchronous vector env can pickle it)."""
+    return build_env(OmegaConf.create(task), slot=slot, n_slots=n_slots)
+
+
+def build_vector_env(task: DictConfig):
+    """The task's training env: ``task.n_envs`` envs stepped together behind Gymnasium's vector
+    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env), or
+    one env when ``task.n_envs`` is 1 (or absent)."""
+    import functools
+
+    from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
+
+    n = int(task.get("n_envs") or 1)
+    if n == 1:
+        return build_env(task)
+    mode = str(task.get("vector") or "sync")
+    if mode not in ("sync", "async"):
+        raise ConfigError(f"task.vector: must be sync or async, got {mode!r}")
+    plain = OmegaConf.to_container(task, resolve=True)
+    fns = [functools.partial(_slot_env, plain, i, n) for i in range(n)]
+    if mode == "async":
+        return AsyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, context="spawn",
+                              observation_mode="different")
+    # "different": the envs play different layouts, so their observation bounds differ
+    return SyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, observation_mode="different")
 
 
 def _plain(node) -> dict:
@@ -155,7 +242,7 @@ def check_config(cfg: DictConfig) -> None:
     boolean(cfg, "progress")
     integer(cfg, "final_eval_episodes", low=0)
     integer(cfg, "task.max_episode_steps", low=1)
-    for key in ("task.action_repeat", "task.chain_hops"):
+    for key in ("task.action_repeat", "task.chain_hops", "task.n_envs"):
         integer(cfg, key, low=1, allow_none=True, default=None)
     for key, low in (("n_epochs", 1), ("n_cycles", 1), ("n_episodes_per_cycle", 1),
                      ("n_batches", 0), ("n_eval_episodes", 0)):
@@ -167,6 +254,11 @@ def check_config(cfg: DictConfig) -> None:
         if not path.is_file():
             raise ConfigError(f"resume: no checkpoint at {path} (give a run's "
                               f"checkpoints/last.pt)")
+    init = cfg.get("init")
+    if init is not None:
+        path = Path(hydra.utils.to_absolute_path(str(init)))
+        if not path.is_file():
+            raise ConfigError(f"init: no policy checkpoint at {path}")
     export = cfg.get("export")
     if export is not None and not str(export).endswith(".pt"):
         raise ConfigError(f"export: must be a .pt file path, got {export!r}")
@@ -232,11 +324,17 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
     agent_kw = agent_kwargs(cfg.rl)
     capacity, replay_kw = buffer_kwargs(cfg.rl)
     T = agent_steps(cfg.task)
-    env, eval_env = build_env(cfg.task), build_env(cfg.task, evaluation=True)
+    env, eval_env = build_vector_env(cfg.task), build_env(cfg.task, evaluation=True)
     try:
         seed = int(cfg.seed) if cfg.seed is not None else None
         agent, buffer = make_agent_and_buffer(env, seed, capacity=capacity, max_episode_steps=T,
                                               agent_kwargs=agent_kw, buffer_kwargs=replay_kw)
+        init = cfg.get("init")
+        if init and not cfg.get("resume"):
+            # Fine-tuning: start from a policy's networks and normalisers (shapes checked).
+            init_path = Path(hydra.utils.to_absolute_path(str(init)))
+            agent.load(init_path)  # (its noise generator's state too: deterministic)
+            log.info("starting from the policy %s", init_path)
         resume = cfg.get("resume")
         if resume:
             resume = hydra.utils.to_absolute_path(str(resume))
@@ -264,6 +362,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "config": OmegaConf.to_container(cfg, resolve=True),
         "wall_time_s": wall,
         "resumed_from": resume or None,
+        "init_from": str(cfg.get("init")) if cfg.get("init") else None,
         "epochs_trained": result.epochs_trained,
         "budget_spent": result.budget_spent,
         "action_repeat": int(cfg.task.get("action_repeat") or 1),

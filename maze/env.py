@@ -17,6 +17,17 @@ Observation (a float32 dict, HER-ready like panda-gym's goal envs):
 state also lists the goal; here it is ``desired_goal``, so a policy reads
 ``concat(observation, desired_goal)`` and hindsight relabelling stays consistent.
 
+Velocity goals (``goal_velocity=True``): a goal is a position *and* the velocity the ball should
+have there, ``(x, y, vx, vy)`` in metres and m/s (zero at the end of a plan, the speed profile's
+value at an intermediate waypoint); ``achieved_goal`` is the ball's ``(x, y, vx, vy)`` (its velocity
+relative to the board). Success needs both: the position within ``goal_tolerance`` and the
+velocity error ``|v - v_goal|`` within ``velocity_tolerance + velocity_rel_tolerance * |v_goal|``
+(2.5 cm/s at a stop, plus a quarter of the speed when the goal is passed at speed). The default
+stays the position-only goal of the reference. With ``arrival_ends=True`` an episode ends when the
+ball first comes within ``goal_tolerance`` of the goal: a success if its velocity is right then,
+a failure if not (a plan follower's env ends at that moment too, so a policy trained so arrives
+slowly instead of braking inside the tolerance disc).
+
 Reward is sparse: -1 per step until the ball is within ``goal_tolerance`` of the goal, 0 then,
 minus ``collision_penalty`` for each wall contact that began in the step.
 
@@ -46,6 +57,9 @@ logger = logging.getLogger(__name__)
 HISTORY = 4  # positions and tilts kept in the observation (reference, section 4.2.4)
 PLACE_MARGIN = 2e-4  # m beyond the ball's radius from walls where a ball is put down
 BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
+VELOCITY_TOLERANCE = 0.025  # m/s: velocity-goal success at a stop
+VELOCITY_REL_TOLERANCE = 0.25  # share of the goal's speed added to the tolerance at speed
+GOAL_SPEED_BOUND = 2.0  # m/s: bound of the velocity entries of goal spaces
 PACE = 3.0  # s per metre of the longest route
 
 
@@ -99,6 +113,14 @@ class LabyrinthEnv(gym.Env):
         goal_tolerance: success radius around the goal, metres.
         success_speed: if set, success also needs the ball slower than this, m/s.
         collision_penalty: reward subtracted per new wall contact.
+        goal_velocity: goals are ``(x, y, vx, vy)`` (position and velocity) instead of
+            ``(x, y)``; see the module docstring.
+        velocity_tolerance: velocity-goal success: the velocity error allowed at a stop, m/s.
+        velocity_rel_tolerance: velocity-goal success: the share of the goal's speed added to
+            ``velocity_tolerance`` (a relative tolerance at speed).
+        arrival_ends: velocity goals: the episode ends (terminated) when the ball first comes
+            within ``goal_tolerance`` of the goal, whatever its velocity (success only with the
+            velocity within tolerance).
         include_map: append the flattened free-space map to ``observation``.
         render_mode: ``rgb_array`` (overhead camera image) or ``human`` (PyBullet GUI).
         render_size: ``(width, height)`` of ``rgb_array`` frames, pixels.
@@ -122,9 +144,22 @@ class LabyrinthEnv(gym.Env):
         render_mode: str | None = None,
         render_size: tuple[int, int] = (256, 256),
         board_kwargs: dict | None = None,
+        goal_velocity: bool = False,
+        velocity_tolerance: float = VELOCITY_TOLERANCE,
+        velocity_rel_tolerance: float = VELOCITY_REL_TOLERANCE,
+        arrival_ends: bool = False,
     ) -> None:
         super().__init__()
         self.board = None
+        if not isinstance(goal_velocity, bool | np.bool_):
+            raise ValueError(f"goal_velocity must be True or False, got {goal_velocity!r}")
+        self.goal_velocity = bool(goal_velocity)
+        if not isinstance(arrival_ends, bool | np.bool_):
+            raise ValueError(f"arrival_ends must be True or False, got {arrival_ends!r}")
+        self.arrival_ends = bool(arrival_ends)
+        self.velocity_tolerance = _positive("velocity_tolerance", velocity_tolerance)
+        self.velocity_rel_tolerance = _positive("velocity_rel_tolerance", velocity_rel_tolerance,
+                                                allow_zero=True)
         self.maze = load_maze(maze)
         max_tilt_deg = _positive("max_tilt_deg", max_tilt_deg)
         if max_tilt_deg > 10.0:
@@ -188,7 +223,12 @@ class LabyrinthEnv(gym.Env):
         self._obs_buf = np.zeros_like(self._obs_low)
         if self.include_map:
             self._obs_buf[4 * HISTORY :] = self._map
-        goal_box = spaces.Box(-half, half, dtype=np.float32)
+        if self.goal_velocity:
+            vmax = np.full(2, GOAL_SPEED_BOUND, dtype=np.float32)
+            goal_box = spaces.Box(np.concatenate([-half, -vmax]), np.concatenate([half, vmax]),
+                                  dtype=np.float32)
+        else:
+            goal_box = spaces.Box(-half, half, dtype=np.float32)
         self.observation_space = spaces.Dict(
             {
                 "observation": spaces.Box(self._obs_low, self._obs_high, dtype=np.float32),
@@ -201,8 +241,10 @@ class LabyrinthEnv(gym.Env):
         self._pos_hist = np.zeros((HISTORY, 2), dtype=np.float32)
         self._tilt_hist = np.zeros((HISTORY, 2), dtype=np.float32)
         self.goal = np.zeros(2)
+        self.goal_vel = np.zeros(2)  # m/s: the velocity part of a velocity goal
         self.start = np.zeros(2)
         self._goal32 = self.goal.astype(np.float32)
+        self._vel = np.zeros(2)
         self._steps = 0
         self._collisions = 0
         self._limit = self.max_steps
@@ -216,20 +258,37 @@ class LabyrinthEnv(gym.Env):
         # Gymnasium's convention: a TimeLimit of gym.make(max_episode_steps=...) decides alone.
         self._limit = None if self.defer_time_limit else self.max_steps
         options = dict(options or {})
-        unknown = set(options) - {"start", "goal"}
+        unknown = set(options) - {"start", "goal", "goal_velocity"}
         if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: start, goal")
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: start, goal, "
+                             f"goal_velocity")
         start = options.get("start")
         goal = options.get("goal")
+        goal_vel = options.get("goal_velocity")
+        if goal_vel is not None and not self.goal_velocity:
+            raise ValueError("reset option goal_velocity needs an env made with "
+                             "goal_velocity=True")
+        if goal is not None and self.goal_velocity and np.size(goal) == 4:
+            if goal_vel is None:  # a whole (x, y, vx, vy) goal
+                goal_vel = np.asarray(goal, dtype=float).reshape(-1)[2:]
+            goal = np.asarray(goal, dtype=float).reshape(-1)[:2]
         start = self._checked_point(start, "start") if start is not None else self._draw_start()
+        drawn = goal is None
         goal = self._checked_point(goal, "goal") if goal is not None else self._draw_goal(start)
         self.start, self.goal = start, goal
-        self._goal32 = goal.astype(np.float32)
+        if goal_vel is not None:
+            self.goal_vel = self._checked_velocity(goal_vel)
+        elif self.goal_velocity and drawn:
+            self.goal_vel = self.draw_goal_velocity(start, goal)
+        else:
+            self.goal_vel = np.zeros(2)
+        self._goal32 = self._goal_vector()
         self.board.reset(start, goal_xy=goal)
         self._steps = 0
         self._collisions = 0
         self._pos_hist[:] = self.board.ball_position()
         self._tilt_hist[:] = self.board.tilt()
+        self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
         return self._obs(), self._info(None)
 
     def step(self, action):
@@ -250,11 +309,14 @@ class LabyrinthEnv(gym.Env):
         self._pos_hist[-1] = self.board.ball_position()
         self._tilt_hist[:-1] = self._tilt_hist[1:]
         self._tilt_hist[-1] = self.board.tilt()
+        self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
         obs = self._obs()
         info = self._info(events)
-        reward = -1.0 if info["distance"] > self.goal_tolerance else 0.0  # = compute_reward
+        reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
         reward -= self.collision_penalty * events.new_contacts
         terminated = bool(info["is_success"] or events.fell or events.in_hole)
+        if self.arrival_ends and info["distance"] <= self.goal_tolerance:
+            terminated = True
         truncated = self._limit is not None and self._steps >= self._limit and not terminated
         return obs, reward, terminated, truncated, info
 
@@ -293,8 +355,12 @@ class LabyrinthEnv(gym.Env):
             ``-1`` where the goal is farther than the tolerance, else ``0``; minus the collision
             penalty. A float for unbatched input, else a ``(B,)`` array.
         """
-        d = self.goal_distance(achieved_goal, desired_goal)
-        reward = -(d > self.goal_tolerance).astype(np.float64)
+        if self.goal_velocity:
+            reward = self.goal_success(achieved_goal, desired_goal).astype(np.float64) - 1.0
+            d = reward
+        else:
+            d = self.goal_distance(achieved_goal, desired_goal)
+            reward = -(d > self.goal_tolerance).astype(np.float64)
         if self.collision_penalty and info is not None:
             if isinstance(info, dict):
                 hits = np.asarray(info.get("collisions_step", 0), dtype=np.float64)
@@ -304,24 +370,94 @@ class LabyrinthEnv(gym.Env):
             reward = reward - self.collision_penalty * hits
         return float(reward) if np.ndim(reward) == 0 else reward
 
+    def goal_success(self, achieved_goal, desired_goal) -> np.ndarray:
+        """Whether achieved goals meet desired ones, vectorised over leading axes.
+
+        Args:
+            achieved_goal: ``(..., 2)`` positions, or ``(..., 4)`` positions and velocities
+                (metres, m/s) of a velocity-goal env.
+            desired_goal: the same shape.
+
+        Returns:
+            ``(...)`` bool: the position within ``goal_tolerance`` and, for velocity goals, the
+            velocity error within ``velocity_tolerance + velocity_rel_tolerance * |v_goal|``.
+        """
+        a = np.asarray(achieved_goal, dtype=np.float64)
+        g = np.asarray(desired_goal, dtype=np.float64)
+        ok = np.linalg.norm(a[..., :2] - g[..., :2], axis=-1) <= self.goal_tolerance
+        if a.shape[-1] == 4 and g.shape[-1] == 4:
+            err = np.linalg.norm(a[..., 2:] - g[..., 2:], axis=-1)
+            tol = self.velocity_tolerance + self.velocity_rel_tolerance * np.linalg.norm(
+                g[..., 2:], axis=-1)
+            ok = ok & (err <= tol)
+        return ok
+
+    def goal_arrived(self, achieved_goal, desired_goal) -> np.ndarray:
+        """Whether the ball is within ``goal_tolerance`` of the goal's position, vectorised:
+        ``(...)`` bool for ``(..., 2)`` or ``(..., 4)`` goals. With ``arrival_ends`` this ends
+        an episode (and a relabelled transition, in hindsight replay); else never."""
+        a = np.asarray(achieved_goal, dtype=np.float64)
+        g = np.asarray(desired_goal, dtype=np.float64)
+        near = np.linalg.norm(a[..., :2] - g[..., :2], axis=-1) <= self.goal_tolerance
+        return near & self.arrival_ends
+
+    def draw_goal_velocity(self, start, goal, rng: np.random.Generator | None = None
+                           ) -> np.ndarray:
+        """The velocity of a drawn goal, m/s: at rest here (a plan ends at rest); the local env
+        passes some goals at speed (:meth:`LabyrinthLocalEnv.draw_goal_velocity`)."""
+        del start, goal, rng
+        return np.zeros(2)
+
+    def _goal_vector(self) -> np.ndarray:
+        if self.goal_velocity:
+            return np.concatenate([self.goal, self.goal_vel]).astype(np.float32)
+        return self.goal.astype(np.float32)
+
+    def _goal_reached(self, distance: float) -> bool:
+        """Success of the current goal from the position error ``distance`` and the ball's
+        velocity (velocity goals)."""
+        if distance > self.goal_tolerance:
+            return False
+        if not self.goal_velocity:
+            return True
+        err = math.hypot(self._vel[0] - self.goal_vel[0], self._vel[1] - self.goal_vel[1])
+        tol = self.velocity_tolerance + self.velocity_rel_tolerance * math.hypot(*self.goal_vel)
+        return err <= tol
+
+    def _checked_velocity(self, v) -> np.ndarray:
+        try:
+            out = np.asarray(v, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"goal_velocity must be a finite (vx, vy) in m/s, got {v!r}"
+                             ) from None
+        if out.shape != (2,) or not np.all(np.isfinite(out)) or \
+                np.any(np.abs(out) > GOAL_SPEED_BOUND):
+            raise ValueError(f"goal_velocity must be a finite (vx, vy) within "
+                             f"+-{GOAL_SPEED_BOUND:g} m/s, got {v!r}")
+        return out
+
     # ------------------------------------------------------------------ internals
     def _obs(self) -> dict[str, np.ndarray]:
         vec = self._obs_buf
         vec[: 2 * HISTORY] = self._pos_hist.ravel()
         vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
         np.clip(vec, self._obs_low, self._obs_high, out=vec)
+        achieved = vec[2 * HISTORY - 2 : 2 * HISTORY].copy()
+        if self.goal_velocity:
+            vel = np.clip(self._vel, -GOAL_SPEED_BOUND, GOAL_SPEED_BOUND).astype(np.float32)
+            achieved = np.concatenate([achieved, vel])
         return {
             "observation": vec.copy(),
-            "achieved_goal": vec[2 * HISTORY - 2 : 2 * HISTORY].copy(),
+            "achieved_goal": achieved,
             "desired_goal": self._goal32.copy(),
         }
 
     def _info(self, events) -> dict[str, Any]:
-        vel = self.board.ball_velocity()
+        vel = self._vel
         speed = math.hypot(vel[0], vel[1])
         ball = self._pos_hist[-1]
         dist = math.hypot(float(ball[0]) - self.goal[0], float(ball[1]) - self.goal[1])
-        success = dist <= self.goal_tolerance
+        success = self._goal_reached(dist)
         if success and self.success_speed is not None:
             success = speed <= self.success_speed
         fell = bool(events.fell) if events is not None else False
@@ -337,6 +473,7 @@ class LabyrinthEnv(gym.Env):
             "speed": speed,
             "distance": dist,
             "steps": self._steps,
+            "velocity_error": math.hypot(vel[0] - self.goal_vel[0], vel[1] - self.goal_vel[1]),
         }
 
     def _checked_point(self, xy, what: str) -> np.ndarray:
@@ -468,6 +605,17 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         max_steps: episode length limit (default 100 steps = 1 s, a hop's time, whatever the
             layout's size).
         jitter: accepted for older configs and ignored (starts are drawn over the free area).
+        moving_goal_share: velocity goals (``goal_velocity=True``) only: the share of drawn
+            goals that are passed at speed, like a plan follower's intermediate waypoints
+            (the others are at rest, like the end of a plan).
+        goal_speed: ``(low, high)`` speed of a goal passed at speed, m/s; a hop of ``d``
+            metres gets at most ``sqrt(2 * goal_accel * d)`` (what the ball can gain on it).
+        goal_accel: acceleration behind that cap, m/s^2 (half of what a 5 degree tilt gives).
+        goal_turn_deg: a moving goal's velocity points along the hop turned by up to this many
+            degrees either way (the turn of a path at a waypoint).
+        axis_share: the share of hop directions drawn along the board's axes instead of at
+            any angle, so that hops are found along corridors barely wider than the ball
+            (where a hop at a random angle is almost never clear).
         **kwargs: as :class:`LabyrinthEnv`.
     """
 
@@ -479,9 +627,33 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         margin: float = DEFAULT_MARGIN,
         max_steps: int | None = 100,
         jitter: float | None = None,
+        moving_goal_share: float = 0.5,
+        goal_speed: tuple[float, float] = (0.03, 0.2),
+        goal_accel: float = 0.3,
+        goal_turn_deg: float = 45.0,
+        axis_share: float = 0.0,
         **kwargs,
     ) -> None:
         del jitter
+        axis_share = _positive("axis_share", axis_share, allow_zero=True)
+        if axis_share > 1.0:
+            raise ValueError(f"axis_share must lie in [0, 1], got {axis_share!r}")
+        self.axis_share = axis_share
+        share = _positive("moving_goal_share", moving_goal_share, allow_zero=True)
+        if share > 1.0:
+            raise ValueError(f"moving_goal_share must lie in [0, 1], got {moving_goal_share!r}")
+        try:
+            v_lo, v_hi = (float(v) for v in goal_speed)
+        except (TypeError, ValueError):
+            raise ValueError(f"goal_speed must be (low, high) in m/s, got {goal_speed!r}"
+                             ) from None
+        if not (math.isfinite(v_lo) and math.isfinite(v_hi) and 0 <= v_lo <= v_hi):
+            raise ValueError(f"goal_speed must be (low, high) with 0 <= low <= high, got "
+                             f"{goal_speed!r}")
+        self.moving_goal_share = share
+        self.goal_speed = (v_lo, v_hi)
+        self.goal_accel = _positive("goal_accel", goal_accel)
+        self.goal_turn = math.radians(_positive("goal_turn_deg", goal_turn_deg, allow_zero=True))
         lo = _positive("min_goal_dist", min_goal_dist)
         hi = _positive("max_goal_dist", max_goal_dist)
         if lo > hi:
@@ -500,6 +672,50 @@ class LabyrinthLocalEnv(LabyrinthEnv):
     def _draw_start(self) -> np.ndarray:
         return self.free_point()
 
+    def draw_goal_velocity(self, start, goal, rng: np.random.Generator | None = None,
+                           moving: bool | None = None) -> np.ndarray:
+        """The velocity of a drawn hop goal, m/s (zero unless ``goal_velocity``).
+
+        With probability ``moving_goal_share`` (or when ``moving`` is True) the goal is passed at
+        a speed drawn from ``goal_speed``, capped at ``sqrt(2 goal_accel |goal - start|)``, in
+        the hop's direction turned by up to ``goal_turn_deg``; otherwise it is at rest.
+
+        Args:
+            start: ``(2,)`` where the hop starts, m.
+            goal: ``(2,)`` the hop's goal, m.
+            rng: the generator (default the env's own).
+            moving: force a moving (True) or resting (False) goal; None draws it.
+        """
+        gen = self.np_random if rng is None else rng
+        if not self.goal_velocity:
+            return np.zeros(2)
+        u = gen.random(3)  # always three draws: the stream does not depend on the outcome
+        if moving is None:
+            moving = bool(u[0] < self.moving_goal_share)
+        d = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+        length = float(np.hypot(*d))
+        if not moving or length <= 0:
+            return np.zeros(2)
+        lo, hi = self.goal_speed
+        hi = min(hi, math.sqrt(2.0 * self.goal_accel * length))
+        speed = lo + u[1] * max(hi - lo, 0.0) if hi > lo else hi
+        angle = math.atan2(d[1], d[0]) + (2.0 * u[2] - 1.0) * self.goal_turn
+        return speed * np.array([math.cos(angle), math.sin(angle)])
+
+    def draw_hop(self, start, rng: np.random.Generator | None = None,
+                 moving: bool | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+        """A hop from ``start``: a goal at a hop's distance in clear line of sight (walls and
+        holes kept at the env's clearances) and its velocity (:meth:`draw_goal_velocity`).
+
+        Returns:
+            ``(goal (2,), velocity (2,))`` in metres and m/s, or None when no hop is clear.
+        """
+        gen = self.np_random if rng is None else rng
+        goal = self._goal_in_sight(np.asarray(start, dtype=float), rng=gen)
+        if goal is None:
+            return None
+        return goal, self.draw_goal_velocity(start, goal, rng=gen, moving=moving)
+
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
         goal = self._goal_in_sight(start)
         if goal is None:
@@ -508,14 +724,19 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         return goal
 
     def _goal_in_sight(self, start: np.ndarray, tries: int = 64,
-                       allow_short: bool = False) -> np.ndarray | None:
+                       allow_short: bool = False, rng: np.random.Generator | None = None
+                       ) -> np.ndarray | None:
         """A random point at a hop's distance in clear line of sight of ``start``, or None.
 
         With ``allow_short``, when no hop of at least ``min_goal_dist`` is clear the longest
         clear one among the tries (at least twice the goal tolerance) is returned instead.
         """
-        angles = self.np_random.uniform(0, 2 * np.pi, size=tries)
-        dists = self.np_random.uniform(self.min_goal_dist, self.max_goal_dist, size=tries)
+        gen = self.np_random if rng is None else rng
+        angles = gen.uniform(0, 2 * np.pi, size=tries)
+        dists = gen.uniform(self.min_goal_dist, self.max_goal_dist, size=tries)
+        if self.axis_share > 0:  # (no extra draws when 0: the position task's stream is kept)
+            axis = gen.random(tries) < self.axis_share
+            angles[axis] = np.round(angles[axis] / (np.pi / 2)) * (np.pi / 2)
         dirs = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         goals = start + dists[:, None] * dirs
         g = self.maze.geometry
@@ -558,4 +779,7 @@ class LabyrinthLocalEnv(LabyrinthEnv):
                 options["start"] = self._draw_start()
             else:
                 options["start"], options["goal"] = self._draw_start_and_goal()
+                if self.goal_velocity and "goal_velocity" not in options:
+                    options["goal_velocity"] = self.draw_goal_velocity(options["start"],
+                                                                       options["goal"])
         return super().reset(seed=seed, options=options)

@@ -83,6 +83,15 @@ class MultiLayoutEnv(gym.Env):
         """The sparse reward of the layouts (they share tolerance and penalty; see build_env)."""
         return self.envs[0].unwrapped.compute_reward(achieved_goal, desired_goal, info)
 
+    @property
+    def arrival_ends(self) -> bool:
+        """Whether the layouts' episodes end on arriving at the goal (``maze.env``)."""
+        return bool(getattr(self.envs[0].unwrapped, "arrival_ends", False))
+
+    def goal_arrived(self, achieved_goal, desired_goal):
+        """The layouts' vectorised arrival test (``maze.env.LabyrinthEnv.goal_arrived``)."""
+        return self.envs[0].unwrapped.goal_arrived(achieved_goal, desired_goal)
+
     def close(self) -> None:
         for env in self.envs:
             env.close()
@@ -121,9 +130,14 @@ class ChainedHops(gym.Wrapper):
     """Chains ``hops`` short hops into one episode of ``LabyrinthLocal-v0``.
 
     When the ball reaches a goal that is not the episode's last, a new goal is drawn at a hop's
-    distance in clear line of sight of the ball and the episode goes on from the moving ball, as
-    a plan follower switches to its next waypoint. A policy trained from rest only never sees a
-    ball that arrives at speed; chained hops show it.
+    distance in clear line of sight of the ball (walls and holes at the env's clearances) and
+    the episode goes on from the moving ball, as a plan follower switches to its next waypoint.
+    A policy trained from rest only never sees a ball that arrives at speed; chained hops show
+    it.
+
+    With velocity goals (``goal_velocity=True``) the intermediate goals are passed at speed with
+    the env's ``moving_goal_share`` (like a plan's waypoints under its speed profile) and the
+    last goal of the chain is at rest (the end of a plan).
 
     The wrapper owns the current goal: it writes it into ``desired_goal`` and recomputes reward
     (the env's ``compute_reward``), ``is_success``, ``distance`` and termination for it; the env's
@@ -142,22 +156,34 @@ class ChainedHops(gym.Wrapper):
             raise ValueError(f"chain_hops must be a positive integer, got {hops}")
         self.hops, self.hop_steps = int(hops), int(hop_steps)
         self._hop, self._since = 0, 0
-        self.goal = np.zeros(2)
+        self.goal = np.zeros(self.observation_space["desired_goal"].shape, dtype=np.float64)
 
     def reset(self, **kwargs):
         self._hop, self._since = 0, 0
         obs, info = self.env.reset(**kwargs)
+        base = self.env.unwrapped
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
+        if self.hops == 1 and getattr(base, "goal_velocity", False) and \
+                "goal_velocity" not in (kwargs.get("options") or {}):
+            self.goal[2:] = 0.0  # a chain of one hop ends at rest
+            obs = {**obs, "desired_goal": self.goal.astype(np.float32)}
         return obs, info
 
     def _next_goal(self, ball: np.ndarray) -> np.ndarray | None:
         base = self.env.unwrapped
+        last = self._hop + 1 >= self.hops - 1
+        if hasattr(base, "draw_hop"):
+            hop = base.draw_hop(ball[:2], moving=False if last else None)
+            if hop is None:
+                return None
+            goal, vel = hop
+            return np.concatenate([goal, vel]) if len(self.goal) == 4 else goal
         rng = base.np_random
         for _ in range(100):
             angle = rng.uniform(0.0, 2.0 * np.pi)
             dist = rng.uniform(base.min_goal_dist, base.max_goal_dist)
-            goal = ball + dist * np.array([np.cos(angle), np.sin(angle)])
-            if base.maze.segment_clear(ball, goal, base.clearance):
+            goal = ball[:2] + dist * np.array([np.cos(angle), np.sin(angle)])
+            if base.maze.segment_clear(ball[:2], goal, base.clearance):
                 return goal
         return None
 
@@ -168,11 +194,17 @@ class ChainedHops(gym.Wrapper):
         ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
         goal32 = self.goal.astype(np.float32)
         reward = float(base.compute_reward(obs["achieved_goal"], goal32, info))
-        distance = float(np.linalg.norm(ball - self.goal))
+        distance = float(np.linalg.norm(ball[:2] - self.goal[:2]))
         failed = bool(info["fell"] or info["hole"])
-        success = distance <= base.goal_tolerance and not failed
+        if hasattr(base, "goal_success"):
+            reached = bool(base.goal_success(ball, self.goal))
+        else:
+            reached = distance <= base.goal_tolerance
+        success = reached and not failed
         info = {**info, "is_success": success, "distance": distance}
         terminated = failed or success
+        if getattr(base, "arrival_ends", False) and distance <= base.goal_tolerance:
+            terminated = True  # arrived with the wrong velocity: the hop (and chain) failed
         if success and self._hop < self.hops - 1:
             goal = self._next_goal(ball)
             if goal is not None:

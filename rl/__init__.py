@@ -6,6 +6,7 @@ Importing the package registers the sanity task ``PointMassGoal-v0`` (:mod:`rl.p
 import gymnasium as gym
 
 from rl.checkpoint import check_env_dims, content_digest
+from rl.collect import VectorCollector, make_vector_env
 from rl.ddpg import DDPG, CheckpointError, polyak_update
 from rl.export import export_policy
 from rl.normalizer import Normalizer
@@ -25,11 +26,13 @@ __all__ = [
     "PointMassGoalEnv",
     "TrainConfig",
     "TrainResult",
+    "VectorCollector",
     "check_env_dims",
     "content_digest",
     "export_policy",
     "final_evaluation",
     "make_agent_and_buffer",
+    "make_vector_env",
     "polyak_update",
     "train",
 ]

@@ -117,8 +117,8 @@ def verify(path: Path, payload: dict, legacy_ok: bool) -> None:
                               f"content {actual[:12]}...)")
 
 
-def check_env_dims(path: str | Path, config: Mapping, env, *, map_free_obs: int | None = None
-                   ) -> None:
+def check_env_dims(path: str | Path, config: Mapping, env, *, map_free_obs: int | None = None,
+                   velocity_goal_ok: bool = False) -> None:
     """Refuses a checkpoint whose observation, goal or action size differs from ``env``'s.
 
     Args:
@@ -127,6 +127,8 @@ def check_env_dims(path: str | Path, config: Mapping, env, *, map_free_obs: int 
         env: a goal env with dict observations (wrapped or not).
         map_free_obs: the observation size without the env's map, when the env appends one; a
             policy of that size acts on the map-free part (its entries come first).
+        velocity_goal_ok: accept a velocity-goal policy (goal size 4) on an env with position
+            goals (size 2): a controller that makes the velocity part itself (``controllers.ddpg``).
 
     Raises:
         CheckpointError: naming the file, the size and both shapes.
@@ -141,10 +143,13 @@ def check_env_dims(path: str | Path, config: Mapping, env, *, map_free_obs: int 
         theirs = config.get(key)
         if key == "obs_dim" and map_free_obs is not None and theirs == map_free_obs:
             continue
+        if key == "goal_dim" and velocity_goal_ok and theirs == 4 and shape == (2,):
+            continue
         if not isinstance(theirs, int) or (theirs,) != shape:
             raise CheckpointError(
                 f"checkpoint {path}: {name} shape ({theirs},) does not match the env's {shape} "
-                f"(the policy was trained on another observation layout)")
+                f"(the policy was trained on another {'goal' if key == 'goal_dim' else name} "
+                f"layout)")
 
 
 def seal(path: str | Path, out: str | Path | None = None) -> Path:

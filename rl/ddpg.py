@@ -9,6 +9,14 @@ action and replaces a share ``random_eps`` of actions by uniform random ones.
 
 All tensors live on the CPU. Observations and goals are normalised with running statistics
 (:class:`rl.normalizer.Normalizer`) that are part of the agent's state.
+
+Input features (``features``): ``"raw"`` feeds the env's observation and goal as they are (the
+reference's setting). ``"relative"`` first turns them into what a ball controller reads: the
+ball's position, its last three velocities (position differences over ``FEATURE_DT``; positions
+10 ms apart differ by tenths of a millimetre, which normalised absolute positions cannot
+resolve), the tilts and any further entries as they are; and the goal relative to the ball
+(``goal_xy - ball_xy``, then any velocity part as it is). The features are computed from the raw
+observation and goal at every network input, so hindsight relabelling stays exact.
 """
 
 from __future__ import annotations
@@ -35,6 +43,9 @@ LEGACY_VERSIONS = (1,)
 REQUIRED_KEYS = ("config", "agent", "extra")
 # Config keys that fix the shapes of the networks: a checkpoint that differs in one is refused.
 SHAPE_KEYS = ("obs_dim", "goal_dim", "action_dim", "hidden_sizes")
+FEATURES = ("raw", "relative")
+HISTORY = 4  # ball positions and board tilts in the env's observation (maze.env)
+FEATURE_DT = 0.01  # s between the observation's positions (one env step)
 
 __all__ = ["DDPG", "CheckpointError", "polyak_update"]
 
@@ -43,9 +54,13 @@ def polyak_update(
     params: Iterable[torch.Tensor], target_params: Iterable[torch.Tensor], tau: float
 ) -> None:
     """In place ``target <- tau * param + (1 - tau) * target`` for each pair of tensors."""
-    with torch.no_grad():
-        for param, target in zip(params, target_params, strict=True):
-            target.mul_(1.0 - tau).add_(param, alpha=tau)
+    params, target_params = list(params), list(target_params)
+    if len(params) != len(target_params):
+        raise ValueError(f"polyak_update: {len(params)} parameters but {len(target_params)} "
+                         f"targets")
+    with torch.no_grad():  # one fused call per list (torch._foreach_*), same arithmetic
+        torch._foreach_mul_(target_params, 1.0 - tau)
+        torch._foreach_add_(target_params, params, alpha=tau)
 
 
 class DDPG:
@@ -66,6 +81,8 @@ class DDPG:
         clip_target: clip the critic's target to ``[-1 / (1 - gamma), 0]`` (sparse -1/0 reward).
         norm_eps: standard deviation floor of the normalisers.
         norm_clip: bound of normalised observations and goals.
+        features: ``"raw"`` or ``"relative"`` network inputs (module docstring); ``"relative"``
+            needs the env's observation layout (at least ``4 * HISTORY`` entries).
         rng: generator for exploration noise; it also seeds the torch generator that initialises
             the networks. Fresh entropy when None.
     """
@@ -87,8 +104,15 @@ class DDPG:
         clip_target: bool = True,
         norm_eps: float = 1e-2,
         norm_clip: float = 5.0,
+        features: str = "raw",
         rng: np.random.Generator | None = None,
     ) -> None:
+        if features not in FEATURES:
+            raise ValueError(f"features must be one of {FEATURES}, got {features!r}")
+        if features == "relative" and int(obs_dim) < 4 * HISTORY:
+            raise ValueError(f"features='relative' needs observations of at least "
+                             f"{4 * HISTORY} entries (ball positions and tilts), got {obs_dim}")
+        self.features = features
         if not 0.0 <= gamma < 1.0:
             raise ValueError(f"gamma must lie in [0, 1), got {gamma}")
         if not 0.0 < tau <= 1.0:
@@ -139,10 +163,28 @@ class DDPG:
             "clip_target": self.clip_target,
             "norm_eps": self.obs_norm.eps,
             "norm_clip": self.obs_norm.clip,
+            **({"features": self.features} if self.features != "raw" else {}),
         }
+
+    def input_features(self, obs: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The network's features ``(B, obs_dim)``, ``(B, goal_dim)`` of raw observations and
+        goals (the same arrays for ``features="raw"``; see the module docstring)."""
+        if self.features == "raw":
+            return obs, goal
+        obs = np.asarray(obs, dtype=np.float64)
+        goal = np.asarray(goal, dtype=np.float64)
+        n = 2 * HISTORY
+        pos = obs[..., :n]
+        ball = pos[..., n - 2:n]
+        vel = (pos[..., 2:] - pos[..., :-2]) / FEATURE_DT  # 3 velocities (x, y), oldest first
+        obs_f = np.concatenate([ball, vel, obs[..., n:]], axis=-1)
+        goal_f = goal.copy()
+        goal_f[..., :2] = goal[..., :2] - ball
+        return obs_f, goal_f
 
     def _inputs(self, obs: np.ndarray, goal: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
         """Normalised float32 tensors ``(B, dim)`` from raw observations and goals."""
+        obs, goal = self.input_features(obs, goal)
         return (
             torch.from_numpy(self.obs_norm.normalize(obs)),
             torch.from_numpy(self.goal_norm.normalize(goal)),
@@ -188,9 +230,35 @@ class DDPG:
         return action[0] if single else action
 
     def update_normalizers(self, obs: np.ndarray, goals: np.ndarray) -> None:
-        """Adds observations ``(N, obs_dim)`` and goals ``(M, goal_dim)`` to the statistics."""
+        """Adds observations ``(N, obs_dim)`` and goals ``(M, goal_dim)`` to the statistics
+        (``features="raw"``: the features are the inputs themselves)."""
         self.obs_norm.update(obs)
         self.goal_norm.update(goals)
+
+    def observe_episode(self, obs: np.ndarray, achieved_goal: np.ndarray,
+                        desired_goal: np.ndarray) -> None:
+        """Adds an episode to the normaliser statistics.
+
+        Args:
+            obs: ``(L + 1, obs_dim)`` observations.
+            achieved_goal: ``(L + 1, goal_dim)`` achieved goals.
+            desired_goal: ``(L, goal_dim)`` desired goals.
+
+        With ``features="raw"`` the statistics get the observations and all achieved and desired
+        goals (as :meth:`update_normalizers`); with ``"relative"`` the observations' features,
+        and the features of each step's desired goal and of the episode's last achieved goal
+        (a hindsight goal) as seen from that step.
+        """
+        if self.features == "raw":
+            self.update_normalizers(obs, np.concatenate([achieved_goal, desired_goal]))
+            return
+        steps = obs[:-1]
+        final = np.broadcast_to(achieved_goal[-1], (len(steps), achieved_goal.shape[-1]))
+        obs_f, goal_f = self.input_features(steps, desired_goal)
+        _, hind_f = self.input_features(steps, final)
+        self.obs_norm.update(self.input_features(obs[-1:], achieved_goal[-1:])[0])
+        self.obs_norm.update(obs_f)
+        self.goal_norm.update(np.concatenate([goal_f, hind_f]))
 
     # ---------------------------------------------------------------- learning
     def td_target(self, batch: Batch) -> torch.Tensor:
@@ -352,6 +420,10 @@ class DDPG:
         """
         payload = self.read_checkpoint(path)
         config, mine = payload["config"], self.config()
+        if config.get("features", "raw") != self.features:
+            raise CheckpointError(
+                f"checkpoint {path}: features {config.get('features', 'raw')!r} do not match "
+                f"the agent's {self.features!r}")
         for key in SHAPE_KEYS:
             theirs = config[key]
             if key == "hidden_sizes" and isinstance(theirs, list | tuple):

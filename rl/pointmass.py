@@ -5,6 +5,10 @@ The point lives in ``[-1, 1]^2``. With ``double_integrator=False`` the action is
 action``, ``pos += dt * vel``), which resembles the tilting board where tilt accelerates the ball.
 The reward is sparse: ``0`` within ``tolerance`` of the goal, ``-1`` otherwise, and
 :meth:`PointMassGoalEnv.compute_reward` is vectorised over a leading axis as HER needs.
+
+With ``velocity_goals=True`` (a double integrator) a goal is a position and a velocity, as on
+the board's velocity-goal task: ``achieved_goal`` is ``(x, y, vx, vy)`` and success also needs
+the velocity within ``velocity_tolerance`` of the goal's (a drawn goal is at rest: stop there).
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ class PointMassGoalEnv(gym.Env):
         accel: acceleration at full action (units / s^2).
         max_speed: speed limit of the double integrator per axis (units / s).
         terminate_on_success: end the episode (``terminated``) when the goal is reached.
+        velocity_goals: goals ``(x, y, vx, vy)``; needs ``double_integrator``.
+        velocity_tolerance: velocity-goal success: the largest velocity error (units / s).
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -46,7 +52,14 @@ class PointMassGoalEnv(gym.Env):
         accel: float = 2.0,
         max_speed: float = 2.0,
         terminate_on_success: bool = True,
+        velocity_goals: bool = False,
+        velocity_tolerance: float = 0.2,
     ) -> None:
+        if velocity_goals and not double_integrator:
+            raise ValueError("velocity_goals needs double_integrator=True (a point with a "
+                             "velocity)")
+        self.velocity_goals = bool(velocity_goals)
+        self.velocity_tolerance = float(velocity_tolerance)
         self.max_episode_steps = int(max_episode_steps)
         self.tolerance = float(tolerance)
         self.max_step = float(max_step)
@@ -56,6 +69,10 @@ class PointMassGoalEnv(gym.Env):
         high = [1.0, 1.0, self.max_speed, self.max_speed] if self.double_integrator else [1.0, 1.0]
         high = np.asarray(high, dtype=np.float32)
         box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        if self.velocity_goals:
+            v = self.max_speed
+            box = spaces.Box(np.array([-1, -1, -v, -v], np.float32),
+                             np.array([1, 1, v, v], np.float32), dtype=np.float32)
         self.observation_space = spaces.Dict(
             {
                 "observation": spaces.Box(-high, high, dtype=np.float32),
@@ -70,16 +87,24 @@ class PointMassGoalEnv(gym.Env):
         self._steps = 0
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> Any:
-        """Sparse reward ``-(distance > tolerance)``, float32 ``(...)`` for goals ``(..., 2)``."""
-        distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
-        return -(distance > self.tolerance).astype(np.float32)
+        """Sparse reward ``-(not reached)``, float32 ``(...)`` for goals ``(..., 2)`` (or
+        ``(..., 4)`` with velocity goals: the velocity within ``velocity_tolerance`` too)."""
+        a, g = np.asarray(achieved_goal), np.asarray(desired_goal)
+        ok = np.linalg.norm(a[..., :2] - g[..., :2], axis=-1) <= self.tolerance
+        if self.velocity_goals:
+            ok &= np.linalg.norm(a[..., 2:] - g[..., 2:], axis=-1) <= self.velocity_tolerance
+        return -(~ok).astype(np.float32)
 
     def _obs(self) -> dict[str, np.ndarray]:
         state = np.concatenate([self._pos, self._vel]) if self.double_integrator else self._pos
+        achieved, goal = self._pos, self._goal
+        if self.velocity_goals:
+            achieved = np.concatenate([self._pos, self._vel])
+            goal = np.concatenate([self._goal, np.zeros(2)])
         return {
             "observation": state.astype(np.float32),
-            "achieved_goal": self._pos.astype(np.float32),
-            "desired_goal": self._goal.astype(np.float32),
+            "achieved_goal": achieved.astype(np.float32),
+            "desired_goal": goal.astype(np.float32),
         }
 
     def reset(

@@ -91,6 +91,9 @@ class HerReplayBuffer:
             terminal when its recomputed reward is the success reward (0). Transitions the env
             terminated (success or failure, e.g. the ball fell into a hole) stay terminal under
             any goal. With ``False`` only the env's own terminations are terminal.
+        compute_done: optional ``(achieved (B, goal_dim), desired (B, goal_dim)) -> (B,)``
+            bool: where it is True a relabelled transition also ends its episode (an env whose
+            episode ends on arriving at the goal whatever the velocity, ``arrival_ends``).
         rng: random generator for sampling (fresh entropy when None).
     """
 
@@ -107,6 +110,7 @@ class HerReplayBuffer:
         k: int = 4,
         relabel_ratio: float | None = None,
         done_on_success: bool = True,
+        compute_done: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         if strategy not in STRATEGIES:
@@ -133,6 +137,7 @@ class HerReplayBuffer:
         else:
             self.relabel_ratio = 1.0 - 1.0 / (1.0 + self.k)
         self.done_on_success = bool(done_on_success)
+        self.compute_done = compute_done
         self.rng = rng if rng is not None else np.random.default_rng()
 
         C = self.capacity
@@ -266,6 +271,9 @@ class HerReplayBuffer:
             new_success = new_reward == SUCCESS_REWARD
             reward[relabel] = new_reward
             done[relabel] = self.terminated[e, tr] | (self.done_on_success & new_success)
+            if self.compute_done is not None:
+                done[relabel] |= np.asarray(
+                    self.compute_done(self.achieved_goal[e, tr + 1], goal[relabel]), dtype=bool)
         else:
             relabel[:] = False
         return Batch(

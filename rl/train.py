@@ -11,6 +11,10 @@ Scalars are logged against the total number of training env steps: ``eval/succes
 ``eval/episode_length``, ``charts/episode_length`` (mean training episode length of the epoch),
 ``charts/episodes_per_epoch``, ``charts/SPS`` (training env steps per wall-clock second,
 updates included), ``losses/actor`` and ``losses/critic`` (epoch means).
+
+The training env may be one env or a ``gymnasium.vector.VectorEnv`` of several
+(:mod:`rl.collect`): then each cycle collects its episodes from all envs at once, one batched
+actor call per step, and the cycle's gradient steps follow in one block.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
 from rl.checkpoint import file_digest
+from rl.collect import VectorCollector, env_rng_states, set_env_rng_states
 from rl.ddpg import DDPG
 from rl.replay import CheckpointError, HerReplayBuffer
 
@@ -58,6 +63,9 @@ class TrainConfig:
         num_threads: torch CPU threads during training (restored afterwards); None keeps the
             current setting.
         progress: show a tqdm progress bar.
+        target_success: stop after the first evaluation that reaches this success rate (the
+            time-to-target measurements of ``experiments.bench rl``); None trains the whole
+            budget.
     """
 
     n_epochs: int = 20
@@ -70,6 +78,7 @@ class TrainConfig:
     seed: int | None = 0
     num_threads: int | None = 1
     progress: bool = True
+    target_success: float | None = None
 
     def __post_init__(self) -> None:
         if self.target_update not in ("cycle", "batch"):
@@ -96,6 +105,10 @@ class TrainResult:
         epochs_trained: epochs run by this call (a resumed run's earlier epochs not counted).
         budget_spent: set when a resumed run had no epoch left to train: why nothing was
             trained (the resumed epochs already reach ``n_epochs``).
+        wall_history: training wall time (s, evaluations excluded) at each epoch's end, since
+            the start of this call.
+        episodes_history: training episodes collected at each epoch's end.
+        steps_history: training agent steps at each epoch's end.
     """
 
     success_history: list[float] = field(default_factory=list)
@@ -106,15 +119,20 @@ class TrainResult:
     best_checkpoint: Path | None = None
     epochs_trained: int = 0
     budget_spent: str | None = None
+    wall_history: list[float] = field(default_factory=list)
+    episodes_history: list[int] = field(default_factory=list)
+    steps_history: list[int] = field(default_factory=list)
 
 
 def env_dims(env: gym.Env) -> tuple[int, int, int]:
-    """``(obs_dim, goal_dim, action_dim)`` of a goal env with dict observations."""
-    space = env.observation_space
+    """``(obs_dim, goal_dim, action_dim)`` of a goal env (or vector env) with dict
+    observations."""
+    space = getattr(env, "single_observation_space", env.observation_space)
+    action_space = getattr(env, "single_action_space", env.action_space)
     return (
         int(space["observation"].shape[0]),
         int(space["desired_goal"].shape[0]),
-        int(env.action_space.shape[0]),
+        int(action_space.shape[0]),
     )
 
 
@@ -139,21 +157,37 @@ def make_agent_and_buffer(
         agent_kwargs: keyword arguments of :class:`rl.ddpg.DDPG`.
         buffer_kwargs: keyword arguments of :class:`rl.replay.HerReplayBuffer` (strategy, k, ...).
     """
-    if max_episode_steps is None:
+    vector = isinstance(env, gym.vector.VectorEnv)
+    if max_episode_steps is None and not vector:
         max_episode_steps = getattr(env.spec, "max_episode_steps", None) if env.spec else None
     for name in ("max_episode_steps", "max_steps"):
-        if max_episode_steps is None:
+        if max_episode_steps is None and not vector:
             max_episode_steps = getattr(env.unwrapped, name, None)
     if max_episode_steps is None:
         raise ValueError("the env has no time limit; pass max_episode_steps")
     obs_dim, goal_dim, action_dim = env_dims(env)
+    reward_fn = reward_function(env)
+    base = getattr(reward_fn, "__self__", None)
+    if getattr(base, "arrival_ends", False) and "compute_done" not in (buffer_kwargs or {}):
+        buffer_kwargs = {**(buffer_kwargs or {}), "compute_done": base.goal_arrived}
     agent_seq, buffer_seq = np.random.SeedSequence(seed).spawn(2)
     agent = DDPG(obs_dim, goal_dim, action_dim, rng=np.random.default_rng(agent_seq),
                  **(agent_kwargs or {}))
     buffer = HerReplayBuffer(capacity, int(max_episode_steps), obs_dim, goal_dim, action_dim,
-                             env.unwrapped.compute_reward, rng=np.random.default_rng(buffer_seq),
+                             reward_fn, rng=np.random.default_rng(buffer_seq),
                              **(buffer_kwargs or {}))
     return agent, buffer
+
+
+def reward_function(env: gym.Env | gym.vector.VectorEnv):
+    """The vectorised ``compute_reward`` of a goal env; of a vector env, that of a copy of its
+    env built in this process (``env_fns[0]``) for an asynchronous one."""
+    if isinstance(env, gym.vector.SyncVectorEnv):
+        return env.envs[0].unwrapped.compute_reward
+    if isinstance(env, gym.vector.VectorEnv):
+        local = env.env_fns[0]()
+        return local.unwrapped.compute_reward
+    return env.unwrapped.compute_reward
 
 
 def rollout(
@@ -200,10 +234,16 @@ def rollout(
 
 
 def evaluate(env: gym.Env, agent: DDPG, n_episodes: int, max_steps: int) -> tuple[float, float]:
-    """Success rate (last step's ``is_success``) and mean length of deterministic episodes."""
+    """Success rate (last step's ``is_success``) and mean length of deterministic episodes
+    (of one env, or of a vector env's envs together)."""
     if n_episodes == 0:
         return float("nan"), float("nan")
-    episodes = [rollout(env, agent, True, max_steps) for _ in range(n_episodes)]
+    if isinstance(env, gym.vector.VectorEnv):
+        collector = VectorCollector(env, max_steps)
+        collector.restart()
+        episodes = collector.collect(agent, n_episodes, deterministic=True)
+    else:
+        episodes = [rollout(env, agent, True, max_steps) for _ in range(n_episodes)]
     success = float(np.mean([bool(ep["success"]) for ep in episodes]))
     return success, float(np.mean([len(ep["action"]) for ep in episodes]))
 
@@ -213,10 +253,6 @@ def _hyperparameter_text(config: TrainConfig, agent: DDPG, buffer: HerReplayBuff
     rows += [f"|agent.{k}|{v}|" for k, v in agent.config().items()]
     rows += [f"|buffer.{k}|{v}|" for k, v in buffer.config().items()]
     return "|param|value|\n|-|-|\n" + "\n".join(rows)
-
-
-def _rng_of(env: gym.Env) -> np.random.Generator:
-    return env.unwrapped.np_random
 
 
 def train(
@@ -249,7 +285,7 @@ def train(
     Returns:
         The per-epoch evaluation history and counters.
     """
-    if not isinstance(env, gym.Env):
+    if not isinstance(env, gym.Env | gym.vector.VectorEnv):
         env = env()
     if env_dims(env) != (agent.obs_dim, agent.goal_dim, agent.action_dim):
         raise ValueError(f"env dims {env_dims(env)} do not match the agent's "
@@ -260,6 +296,7 @@ def train(
     env.reset(seed=seed)
     if eval_env is not env:
         eval_env.reset(seed=seed + 1 if seed is not None else None)
+    collector = VectorCollector(env, T) if isinstance(env, gym.vector.VectorEnv) else None
 
     result = TrainResult()
     start_epoch = 0
@@ -289,19 +326,24 @@ def train(
         torch.set_num_threads(config.num_threads)
     bar = tqdm(total=config.n_epochs * config.n_cycles, initial=start_epoch * config.n_cycles,
                disable=not config.progress, desc="train", unit="cycle")
+    train_wall = 0.0
     try:
         for epoch in range(start_epoch, config.n_epochs):
             start, steps_before = time.perf_counter(), result.total_env_steps
+            if collector is not None:
+                collector.restart()  # every epoch from fresh resets: a resume goes on exactly
             losses: list[dict[str, float]] = []
             lengths: list[int] = []
             for _ in range(config.n_cycles):
-                for _ in range(config.n_episodes_per_cycle):
-                    ep = rollout(env, agent, False, T)
+                if collector is not None:
+                    episodes = collector.collect(agent, config.n_episodes_per_cycle)
+                else:
+                    episodes = [rollout(env, agent, False, T)
+                                for _ in range(config.n_episodes_per_cycle)]
+                for ep in episodes:
                     buffer.store_episode(ep["obs"], ep["achieved_goal"], ep["desired_goal"],
                                          ep["action"], ep["reward"], ep["terminated"])
-                    agent.update_normalizers(
-                        ep["obs"], np.concatenate([ep["achieved_goal"], ep["desired_goal"]])
-                    )
+                    agent.observe_episode(ep["obs"], ep["achieved_goal"], ep["desired_goal"])
                     lengths.append(len(ep["action"]))
                     result.total_env_steps += len(ep["action"])
                     result.total_episodes += 1
@@ -312,9 +354,14 @@ def train(
                 if config.target_update == "cycle":
                     agent.update_targets()
                 bar.update(1)
-            sps = (result.total_env_steps - steps_before) / max(time.perf_counter() - start, 1e-9)
+            epoch_wall = time.perf_counter() - start
+            train_wall += epoch_wall
+            sps = (result.total_env_steps - steps_before) / max(epoch_wall, 1e-9)
             success, eval_length = evaluate(eval_env, agent, config.n_eval_episodes, T)
             result.success_history.append(success)
+            result.wall_history.append(train_wall)
+            result.episodes_history.append(result.total_episodes)
+            result.steps_history.append(result.total_env_steps)
             bar.set_postfix(success=f"{success:.2f}")
             log.info("epoch %d: eval success %.3f, episode length %.1f", epoch, success,
                      np.mean(lengths))
@@ -326,6 +373,7 @@ def train(
                     "charts/episode_length": float(np.mean(lengths)),
                     "charts/episodes_per_epoch": len(lengths),
                     "charts/SPS": sps,
+                    "charts/train_wall_s": train_wall,
                 }
                 if losses:
                     scalars["losses/actor"] = float(np.mean([x["actor"] for x in losses]))
@@ -339,6 +387,10 @@ def train(
             if ckpt_dir is not None:
                 _checkpoint(ckpt_dir, agent, buffer, env, eval_env, config, result, epoch + 1,
                             is_best)
+            if config.target_success is not None and success >= config.target_success:
+                log.info("epoch %d: success %.3f reached the target %.3f; stopping", epoch,
+                         success, config.target_success)
+                break
     finally:
         bar.close()
         if writer is not None:
@@ -357,8 +409,8 @@ def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.E
         "total_episodes": result.total_episodes,
         "success_history": list(result.success_history),
         "best_success": result.best_success,
-        "env_rng_state": _rng_of(env).bit_generator.state,
-        "eval_env_rng_state": _rng_of(eval_env).bit_generator.state,
+        "env_rng_states": env_rng_states(env),
+        "eval_env_rng_states": env_rng_states(eval_env),
         "train_config": dataclasses.asdict(config),
         "replay_file": LAST_REPLAY,
         "replay_n_stored_total": buffer.n_stored_total,
@@ -393,9 +445,16 @@ def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval
         if key not in _RESUME_FREE and getattr(config, key) != value:
             log.warning("resume %s: %s=%r differs from the checkpoint's %r", path, key,
                         getattr(config, key), value)
-    _rng_of(env).bit_generator.state = extra["env_rng_state"]
-    if eval_env is not env:
-        _rng_of(eval_env).bit_generator.state = extra["eval_env_rng_state"]
+    # Format 2 files of a single env hold one state under the older key.
+    states = extra.get("env_rng_states") or [extra["env_rng_state"]]
+    try:
+        set_env_rng_states(env, states)
+        if eval_env is not env:
+            set_env_rng_states(eval_env, extra.get("eval_env_rng_states")
+                               or [extra["eval_env_rng_state"]])
+    except ValueError as err:
+        raise CheckpointError(f"checkpoint {path}: {err} (resume with the run's n_envs)"
+                              ) from err
     result.success_history = list(extra["success_history"])
     result.best_success = float(extra["best_success"])
     result.total_env_steps = int(extra["total_env_steps"])

@@ -11,6 +11,7 @@ agent:                   # rl.DDPG keyword arguments
   clip_target: true      # clip critic targets to the sparse reward's return range
   norm_eps: 0.01         # std floor of the observation / goal normalisers
   norm_clip: 5.0         # bound of normalised inputs
+  features: raw          # network inputs: raw (the env's own) or relative (velocities, goal - ball)
 replay:                  # rl.HerReplayBuffer keyword arguments
   capacity: 4000         # episodes kept (the whole budget of a task)
   strategy: future       # HER goals: future, final, next (the reference's) or none

@@ -269,3 +269,89 @@ def test_the_wrappers_and_export_are_library_code_reexported_here():
     assert entry.ChainedHops is maze.wrappers.ChainedHops
     assert entry.export_policy is rl.export_policy
     assert entry.final_evaluation is rl.final_evaluation
+
+
+# ---------------------------------------------------------------------------- velocity goals
+# The velocity-goal task on two small layouts (a 2 cm grid and a metric board with holes), two
+# envs stepped together: one epoch of two cycles of two episodes.
+TINY_VEL = [
+    "task=local_vel", "rl=ddpg_vel", "task.layouts=[open]", "task.generated=[]",
+    "task.lattices=[]", "task.boards=[{seed: 1000, count: 1, size: [0.2, 0.2]}]",
+    "task.n_envs=2", "task.budget.n_epochs=1", "task.budget.n_cycles=2",
+    "task.budget.n_episodes_per_cycle=2", "task.budget.n_batches=2",
+    "task.budget.n_eval_episodes=2", "final_eval_episodes=2", "rl.agent.hidden_sizes=[32,32]",
+    "rl.replay.capacity=16", "rl.schedule.batch_size=16", "progress=false",
+]
+
+
+def test_velocity_task_trains_on_a_vector_env_and_exports(compose_cfg, tmp_path):
+    export = tmp_path / "vel.pt"
+    info = run_training(compose_cfg("train", [*TINY_VEL, f"export={export}"]), tmp_path / "run")
+    assert info["agent"]["goal_dim"] == 4 and info["agent"]["features"] == "relative"
+    assert info["total_episodes"] >= 4
+    agent = DDPG.from_checkpoint(export)
+    assert (agent.goal_dim, agent.features) == (4, "relative")
+    assert DDPG.read_checkpoint(export)["extra"]["action_repeat"] == 5
+
+
+def test_velocity_task_resume_continues_exactly_with_a_vector_env(compose_cfg, tmp_path):
+    two = [*TINY_VEL, "task.budget.n_epochs=2", "final_eval_episodes=0"]
+    straight = run_training(compose_cfg("train", two), tmp_path / "straight")
+    run_training(compose_cfg("train", [*TINY_VEL, "final_eval_episodes=0"]), tmp_path / "cut")
+    last = tmp_path / "cut" / "checkpoints" / "last.pt"
+    resumed = run_training(compose_cfg("train", [*two, f"resume={last}"]), tmp_path / "resumed")
+    assert resumed["total_agent_steps"] == straight["total_agent_steps"]
+    assert resumed["success_per_epoch"] == straight["success_per_epoch"]
+    a = DDPG.from_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
+    b = DDPG.from_checkpoint(tmp_path / "resumed" / "checkpoints" / "last.pt")
+    for key, value in a.actor.state_dict().items():
+        assert torch.equal(value, b.actor.state_dict()[key])
+
+
+def test_training_layouts_cover_cell_sizes_corridors_and_boards_but_not_the_suite(compose_cfg):
+    from experiments.train import build_layouts
+    from maze import suite
+
+    layouts = build_layouts(compose_cfg("train", ["task=local_vel"]).task)
+    cells = {m.cell_size for m in layouts if not m.is_board}
+    assert {0.002, 0.003, 0.004, 0.008, 0.015, 0.02} <= cells
+    assert sum(m.is_board and len(m.geometry.holes) > 0 for m in layouts) >= 3
+    suite_walls = {m.name: m for m in suite.layouts(None, quick=True)}
+    for m in layouts:  # none is a suite layout (same walls and holes)
+        for s in suite_walls.values():
+            same = (m.size_m == s.size_m and np.array_equal(m.geometry.walls, s.geometry.walls))
+            assert not same, f"{m.name} is the suite's {s.name}"
+
+
+def test_ablation_sweep_has_36_points_and_its_report_fills_the_readme(compose_cfg, tmp_path):
+    from experiments.report_training import END, START, ablation_rows, ablation_table, main
+
+    cfg = compose_cfg("train", ["+sweep=ablations"])
+    assert cfg.task.name == "local_vel" and cfg.rl.agent.features == "relative"
+    from hydra import compose
+
+    full = compose(config_name="train", overrides=["+sweep=ablations"], return_hydra_config=True)
+    params = full.hydra.sweeper.params
+    assert int(np.prod([len(str(v).split(",")) for v in params.values()])) == 36
+    for i, (strategy, seed) in enumerate([("future", 0), ("future", 1), ("none", 0)]):
+        run_training(compose_cfg("train", [*TINY_VEL, f"rl.replay.strategy={strategy}",
+                                           f"seed={seed}", "final_eval_episodes=0"]),
+                     tmp_path / "sweep" / str(i))
+    rows = ablation_rows(tmp_path / "sweep")
+    assert [(r["strategy"], sorted(r["seeds"])) for r in rows] == [("future", [0, 1]),
+                                                                   ("none", [0])]
+    table = ablation_table(rows)
+    assert table.count("\n") == 3 and "| future | 5 | on |" in table
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{START}\nold table\n{END}\nrest\n")
+    assert main(["--ablations", str(tmp_path / "sweep"), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "old table" not in text and table in text and text.endswith(f"{END}\nrest\n")
+
+
+def test_bench_rl_names_the_extra_when_sb3_is_missing(monkeypatch):
+    from experiments import bench_rl
+
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # an uninstalled package
+    with pytest.raises(ImportError, match=r"pip install -e \.\[bench\]"):
+        bench_rl.main(["--peer", "sb3"])

@@ -273,3 +273,89 @@ def test_closed_env_refuses_to_go_on():
         env.unwrapped.step(np.zeros(2, np.float32))
     with pytest.raises(RuntimeError, match="closed"):
         env.unwrapped.reset(seed=0)
+
+
+# ---------------------------------------------------------------------------- velocity goals
+def test_velocity_goals_are_position_and_velocity():
+    env = gym.make("LabyrinthLocal-v0", maze="open", goal_velocity=True, moving_goal_share=1.0)
+    obs, _ = env.reset(seed=0)
+    for key in ("achieved_goal", "desired_goal"):
+        assert obs[key].shape == (4,) and obs[key].dtype == np.float32
+        assert env.observation_space[key].shape == (4,)
+    goal = obs["desired_goal"]
+    hop = goal[:2] - obs["achieved_goal"][:2]
+    speed = np.hypot(*goal[2:])
+    base = env.unwrapped
+    assert base.goal_speed[0] - 1e-6 <= speed <= base.goal_speed[1] + 1e-6
+    assert speed <= np.sqrt(2 * base.goal_accel * np.hypot(*hop)) + 1e-6
+    cos = float(goal[2:] @ hop) / (speed * np.hypot(*hop))
+    assert cos >= np.cos(np.deg2rad(45)) - 1e-6  # along the hop, turned by <= 45 degrees
+    for _ in range(15):
+        obs, _, _, _, info = env.step(np.array([1.0, 0.0], np.float32))
+    np.testing.assert_allclose(obs["achieved_goal"][:2], obs["observation"][6:8])
+    np.testing.assert_allclose(obs["achieved_goal"][2:], info["ball_velocity"], atol=1e-6)
+    assert obs["achieved_goal"][2] > 0.02  # rolling to +x
+    env.close()
+    plain = gym.make("LabyrinthLocal-v0", maze="open")  # the default stays position-only
+    assert plain.reset(seed=0)[0]["desired_goal"].shape == (2,)
+    plain.close()
+
+
+def test_velocity_goal_success_needs_both_tolerances():
+    env = gym.make("Labyrinth-v0", maze="open", goal_velocity=True)
+    base = env.unwrapped
+    # The ball at rest on its goal: success when the goal is at rest, not when it is at speed.
+    _, info = env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.0, 0.0)})
+    assert info["is_success"]
+    _, info = env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.0, 0.0, 0.1, 0.0)})
+    assert not info["is_success"] and info["velocity_error"] == pytest.approx(0.1)
+    g = np.array([0.0, 0.0, 0.2, 0.0])
+    tol = base.velocity_tolerance + base.velocity_rel_tolerance * 0.2  # 2.5 cm/s + 25 %
+    cases = {(0.005, 0.0, 0.2, 0.0): 0.0, (0.005, 0.0, 0.2 + 0.99 * tol, 0.0): 0.0,
+             (0.0, 0.0, 0.2 + 1.01 * tol, 0.0): -1.0, (0.011, 0.0, 0.2, 0.0): -1.0}
+    for ach, want in cases.items():
+        assert base.compute_reward(np.array(ach), g, {}) == want
+    with pytest.raises(ValueError, match="goal_velocity"):
+        env.reset(options={"goal_velocity": (5.0, 0.0)})
+    pos = gym.make("Labyrinth-v0", maze="open")
+    with pytest.raises(ValueError, match="goal_velocity=True"):
+        pos.reset(options={"goal_velocity": (0.1, 0.0)})
+    pos.close()
+    env.close()
+
+
+def test_velocity_reward_batched_equals_scalar():
+    env = gym.make("LabyrinthLocal-v0", maze="open", goal_velocity=True)
+    base = env.unwrapped
+    rng = np.random.default_rng(0)
+    desired = np.concatenate([rng.uniform(-0.05, 0.05, (300, 2)),
+                              rng.uniform(-0.2, 0.2, (300, 2)) * (rng.random((300, 1)) < 0.5)], 1)
+    achieved = desired + np.concatenate([rng.normal(0, 0.008, (300, 2)),
+                                         rng.normal(0, 0.03, (300, 2))], 1)
+    batched = base.compute_reward(achieved, desired, [{}] * 300)
+    scalar = np.array([base.compute_reward(a, d, {}) for a, d in zip(achieved, desired,
+                                                                       strict=True)])
+    assert batched.shape == (300,)
+    np.testing.assert_array_equal(batched, scalar)
+    assert 0.1 < (batched == 0).mean() < 0.9  # both outcomes occur
+    np.testing.assert_array_equal(batched == 0, base.goal_success(achieved, desired))
+    env.close()
+
+
+def test_arrival_ends_an_episode_whatever_the_velocity():
+    env = gym.make("Labyrinth-v0", maze="open", goal_velocity=True, arrival_ends=True)
+    base = env.unwrapped
+    env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.03, 0.0)})
+    terminated, t = False, 0
+    while not terminated and t < 300:  # full tilt at the goal: it arrives fast
+        _, reward, terminated, _, info = env.step(np.array([1.0, 0.0], np.float32))
+        t += 1
+    assert terminated and info["distance"] <= 0.01 and info["speed"] > 0.1
+    assert not info["is_success"] and reward == -1.0
+    ach = np.array([[0.025, 0.0, 0.3, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(base.goal_arrived(ach, np.array([0.03, 0.0, 0.0, 0.0])),
+                                  [True, False])
+    free = gym.make("Labyrinth-v0", maze="open", goal_velocity=True).unwrapped
+    assert not free.goal_arrived(ach, np.array([0.03, 0.0, 0.0, 0.0])).any()
+    env.close()
+    free.close()

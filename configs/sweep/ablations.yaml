@@ -1,0 +1,33 @@
+# @package _global_
+# Ablations of the velocity-goal skill: HER next / future / none x action repeat 1 / 5 x chained
+# hops on / off x 3 seeds (36 runs, 2 at a time), each on a fixed budget of 320 training
+# episodes (4 epochs of 80), scored by its last evaluation (100 single hops):
+#   python -m experiments.train -m +sweep=ablations
+#   python -m experiments.report_training --ablations multirun/ablations/<time> --readme README.md
+# With action repeat 1 an agent step is 10 ms, so gamma and the episode limit in agent steps are
+# those of the task at its own repeat (the ablation changes the repeat alone).
+defaults:
+  - override /task: local_vel
+  - override /rl: ddpg_vel
+  - override /hydra/launcher: local
+
+progress: false
+final_eval_episodes: 0   # the score is the last epoch's evaluation
+task:
+  budget:
+    n_epochs: 4          # 4 x 10 cycles x 8 episodes = 320 episodes
+    n_eval_episodes: 100
+rl:
+  replay:
+    capacity: 400        # episodes: the whole budget
+
+hydra:
+  sweep:
+    dir: multirun/ablations/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  sweeper:
+    params:
+      rl.replay.strategy: next,future,none
+      task.action_repeat: 1,5
+      task.chain_hops: 1,3
+      seed: 0,1,2
