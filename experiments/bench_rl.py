@@ -1,7 +1,8 @@
 """Benchmark of training: ``python -m experiments.bench rl [--peer sb3] [options] [overrides]``.
 
 On the training env of a task (``configs/task/``, default ``local_vel``: velocity goals on any
-board) and the agent of ``configs/rl/``, measured in the same run:
+board) and the agent of ``configs/rl/`` (default ``ddpg_vel`` with ``local_vel``), measured in
+the same run:
 
 1. **Throughput**, in env steps (10 ms of simulated time) per wall-clock second: plain env
    stepping with random actions (the baseline), ``N`` envs behind Gymnasium's vector API in
@@ -10,9 +11,10 @@ board) and the agent of ``configs/rl/``, measured in the same run:
    policy was trained (one env, ``task=local``'s schedule) and with the task's own collection
    from ``N`` envs and its schedule; each as a ratio to the baseline.
 2. **Wall time to 90 %** on the task: today's trainer (one env, 2 episodes then 40 updates of
-   256 a cycle) against the task's (``N`` envs, its schedule), both stopping at the first
-   evaluation of at least 90 % (or at the budget), evaluation time excluded
-   (``--no-target`` skips it).
+   256 a cycle, the raw observation as network input: how the shipped position policy was
+   trained) against ours (``N`` envs, the task's schedule, the config's input features), both
+   stopping at the first evaluation of at least 90 % (or at ``--max-episodes``), evaluation
+   time excluded (``--no-target`` skips it).
 3. With ``--peer sb3``: Stable-Baselines3's DDPG + HER and TD3 + HER trained on exactly the
    same task (the same env, the same action repeat, chained hops and layouts; the same budget
    in agent steps as ours; the same evaluation episodes) after ours, one after the other, with
@@ -142,8 +144,9 @@ def _setup(cfg, seed: int = 0):
 
 def todays_schedule(overrides: list[str]):
     """The config of today's trainer on the same task: one env, 2 episodes then 40 updates of
-    256 per cycle (``task=local``'s schedule), 25 cycles an epoch."""
+    256 per cycle (``task=local``'s schedule), 25 cycles an epoch, raw network inputs."""
     cfg = _compose(overrides)
+    cfg.rl.agent.features = "raw"
     cfg.task.n_envs = 1
     cfg.task.budget.n_cycles = 25
     cfg.task.budget.n_episodes_per_cycle = 2
@@ -409,6 +412,8 @@ def main(argv: list[str] | None = None) -> int:
     overrides = list(args.overrides)
     if not any(o.startswith("task=") for o in overrides):
         overrides.insert(0, "task=local_vel")
+        if not any(o.startswith("rl=") for o in overrides):
+            overrides.insert(1, "rl=ddpg_vel")
     if args.peer == "sb3":
         import_sb3()  # fail before anything runs
     cfg = _compose(overrides)

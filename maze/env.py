@@ -57,10 +57,10 @@ logger = logging.getLogger(__name__)
 HISTORY = 4  # positions and tilts kept in the observation (reference, section 4.2.4)
 PLACE_MARGIN = 2e-4  # m beyond the ball's radius from walls where a ball is put down
 BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
+PACE = 3.0  # s per metre of the longest route
 VELOCITY_TOLERANCE = 0.025  # m/s: velocity-goal success at a stop
 VELOCITY_REL_TOLERANCE = 0.25  # share of the goal's speed added to the tolerance at speed
 GOAL_SPEED_BOUND = 2.0  # m/s: bound of the velocity entries of goal spaces
-PACE = 3.0  # s per metre of the longest route
 
 
 class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):

@@ -172,13 +172,13 @@ class ChainedHops(gym.Wrapper):
     def _next_goal(self, ball: np.ndarray) -> np.ndarray | None:
         base = self.env.unwrapped
         last = self._hop + 1 >= self.hops - 1
-        if hasattr(base, "draw_hop"):
+        if getattr(base, "goal_velocity", False):
             hop = base.draw_hop(ball[:2], moving=False if last else None)
             if hop is None:
                 return None
             goal, vel = hop
             return np.concatenate([goal, vel]) if len(self.goal) == 4 else goal
-        rng = base.np_random
+        rng = base.np_random  # position goals: the draws of the position-only skill, as before
         for _ in range(100):
             angle = rng.uniform(0.0, 2.0 * np.pi)
             dist = rng.uniform(base.min_goal_dist, base.max_goal_dist)

@@ -1,11 +1,11 @@
 # @package _global_
 # Ablations of the velocity-goal skill: HER next / future / none x action repeat 1 / 5 x chained
-# hops on / off x 3 seeds (36 runs, 2 at a time), each on a fixed budget of 320 training
-# episodes (4 epochs of 80), scored by its last evaluation (100 single hops):
+# hops on / off x 3 seeds (36 runs, 2 at a time), each on a fixed budget of 80 training
+# episodes (10 cycles of 8), scored by its evaluation after them (50 single hops):
 #   python -m experiments.train -m +sweep=ablations
 #   python -m experiments.report_training --ablations multirun/ablations/<time> --readme README.md
-# With action repeat 1 an agent step is 10 ms, so gamma and the episode limit in agent steps are
-# those of the task at its own repeat (the ablation changes the repeat alone).
+# With action repeat 1 an agent step is 10 ms: gamma (per agent step) and the per-hop limit in env
+# steps stay as they are, so the ablation changes the repeat alone.
 defaults:
   - override /task: local_vel
   - override /rl: ddpg_vel
@@ -15,11 +15,11 @@ progress: false
 final_eval_episodes: 0   # the score is the last epoch's evaluation
 task:
   budget:
-    n_epochs: 4          # 4 x 10 cycles x 8 episodes = 320 episodes
-    n_eval_episodes: 100
+    n_epochs: 1          # 1 x 10 cycles x 8 episodes = 80 episodes (the sweep fits in about
+    n_eval_episodes: 50  # an hour on 2 shared cores)
 rl:
   replay:
-    capacity: 400        # episodes: the whole budget
+    capacity: 100        # episodes: the whole budget
 
 hydra:
   sweep:

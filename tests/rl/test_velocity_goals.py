@@ -226,9 +226,21 @@ def test_controller_turns_the_reference_into_a_position_and_velocity_goal(tmp_pa
     goal = c.goal(obs, (0.1, 0.0), reference=ref)
     k = int(np.flatnonzero(xs >= c.lead)[0])  # the first point >= lead (3 cm) from the ball
     np.testing.assert_allclose(goal, [xs[k], 0.0, 0.2, 0.0], atol=1e-6)
-    np.testing.assert_allclose(c.goal(obs, (0.1, 0.0)), [0.1, 0.0, 0.0, 0.0])  # waypoint at rest
+    # A waypoint within max_hop (6 cm) is the goal at rest; a farther one is approached through
+    # a point 6 cm ahead passed at min(0.15, sqrt(2 * 0.3 * (d - 0.06))) m/s.
+    np.testing.assert_allclose(c.goal(obs, (0.0, 0.05)), [0.0, 0.05, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(c.goal(obs, (0.0, -0.07)),
+                               [0.0, -0.06, 0.0, -np.sqrt(2 * 0.3 * 0.01)], atol=1e-6)
+    np.testing.assert_allclose(c.goal(obs, (0.0, 0.2)), [0.0, 0.06, 0.0, 0.15], atol=1e-6)
     near = Reference(np.array([[0.01, 0.0], [0.012, 0.0]]), np.zeros((2, 2)))
-    np.testing.assert_allclose(c.goal(obs, (0.1, 0.0), reference=near), [0.012, 0, 0, 0])
+    np.testing.assert_allclose(c.goal(obs, (0.1, 0.0), reference=near), [0.012, 0, 0, 0],
+                               atol=1e-6)
+    # Within 4 cm of the episode's own goal the goal point is 8 mm short of it, at 2 cm/s.
+    obs2, _ = env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.03, 0.0)})
+    np.testing.assert_allclose(c.goal(obs2, (0.03, 0.0)), [0.022, 0.0, 0.02, 0.0], atol=1e-6)
+    plain = make_controller("ddpg", env=env, checkpoint=str(tmp_path / "vel.pt"),
+                            creep_distance=0.0)
+    np.testing.assert_allclose(plain.goal(obs2, (0.03, 0.0)), [0.03, 0.0, 0.0, 0.0], atol=1e-6)
     # Acting on a moving reference holds each action for the repeat (5 steps).
     actions = []
     for i in range(6):
