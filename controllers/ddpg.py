@@ -16,9 +16,11 @@ reference=ref)``, a :class:`controllers.cmpc.Reference`) its goal is the first r
 at least ``lead`` metres from the ball (the last one when none is that far: near the goal, where
 the reference brakes to rest) with the reference's velocity there. Without a reference it is the
 waypoint at rest when the waypoint is at most ``max_hop`` metres away (the hops the policy was
-trained on are 1.5-10 cm); a farther waypoint is approached through a point ``max_hop`` ahead on
-the line to it, passed at ``min(cruise_speed, sqrt(2 brake_accel (d - max_hop)))`` towards it
-(``d`` the distance to the waypoint), so the ball brakes to rest at every waypoint. A
+trained on are 1.5-10 cm); a farther waypoint is approached through intermediate goals, as in
+the chained hops of training: a point ``max_hop`` ahead on the line to it, passed at
+``min(cruise_speed, sqrt(2 brake_accel (d - max_hop)))`` towards it (``d`` the distance to the
+waypoint) and kept until the ball reaches or passes it, so the ball brakes to rest at every
+waypoint. A
 position-only policy gets that reference point, or the waypoint, as its ``(x, y)`` goal.
 
 The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
@@ -139,11 +141,13 @@ class DdpgController(Controller):
         self._held: np.ndarray | None = None
         self._held_goal: np.ndarray | None = None
         self._held_target: np.ndarray | None = None
+        self._sub: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._age = 0
 
     def reset(self, obs: dict) -> None:
         super().reset(obs)
         self._held, self._held_goal, self._held_target, self._age = None, None, None, 0
+        self._sub = None
 
     def goal(self, obs: dict, target_xy, reference=None) -> np.ndarray:
         """The policy's goal, float32 ``(2,)`` or ``(4,)`` (the checkpoint's goal size).
@@ -160,10 +164,9 @@ class DdpgController(Controller):
             pos, vel = self.target(target_xy), np.zeros(2)
             dist = float(np.hypot(*(pos - ball)))
             if self.velocity_goals and dist > self.max_hop:
-                u = (pos - ball) / dist
-                pos = ball + self.max_hop * u
-                vel = u * min(self.cruise_speed,
-                              float(np.sqrt(2.0 * self.brake_accel * (dist - self.max_hop))))
+                pos, vel = self._stage(ball, pos, dist)
+            else:
+                self._sub = None
         else:
             ref_pos = np.asarray(reference.pos, dtype=np.float64).reshape(-1, 2)
             ref_vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)
@@ -179,6 +182,26 @@ class DdpgController(Controller):
             pos, vel = final - self.creep_offset * u, self.creep_speed * u
         out = np.concatenate([pos, vel]) if self.velocity_goals else pos
         return out.astype(np.float32)
+
+    def _stage(self, ball: np.ndarray, target: np.ndarray, dist: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """The intermediate goal on the way to a waypoint ``dist`` > ``max_hop`` metres away.
+
+        Like the chained hops of training, it stays put until the ball reaches it (within 1 cm)
+        or passes it; then the next one is set ``max_hop`` ahead of the ball on the line to the
+        waypoint, passed at ``min(cruise_speed, sqrt(2 brake_accel (d - max_hop)))``.
+        """
+        sub = self._sub
+        if sub is not None and np.array_equal(sub[2], target):
+            to_sub = sub[0] - ball
+            u_sub = sub[1] / max(float(np.hypot(*sub[1])), 1e-12)
+            if float(np.hypot(*to_sub)) > 0.01 and float(to_sub @ u_sub) > 0:
+                return sub[0], sub[1]
+        u = (target - ball) / dist
+        speed = min(self.cruise_speed,
+                    float(np.sqrt(2.0 * self.brake_accel * (dist - self.max_hop))))
+        self._sub = (ball + self.max_hop * u, speed * u, target.copy())
+        return self._sub[0], self._sub[1]
 
     def act(self, obs: dict, target_xy, reference=None) -> np.ndarray:
         """The action ``(2,)`` for the waypoint ``target_xy`` (m) or, when given, the plan

@@ -329,24 +329,44 @@ def suite_rows(episodes: list[dict]) -> dict:
         vals = [e[key] for e in ok if e[key] is not None]
         return float(np.median(vals)) if vals else None
 
+    planned = [e for e in episodes if not str(e.get("reason") or "").startswith(("no plan",
+                                                                              "ValueError"))]
     return {"n": len(episodes), "success": float(np.mean([e["success"] for e in episodes])),
+            "planned": len(planned),
+            "success_planned": float(np.mean([e["success"] for e in planned])) if planned
+            else None,
             "falls": int(sum(e["falls"] for e in episodes)), "arrival": med("arrival_speed_mps"),
             "hits": float(np.mean([e["wall_hits"] for e in episodes])),
             "time": med("time_to_goal_s"), "wall": float(sum(e["wall_s"] for e in episodes))}
 
 
-def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None) -> int:
+def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
+              save: str | None = None, combine: list[str] | None = None) -> int:
+    """Runs (or, with ``combine``, reads the saved episodes of earlier runs) and prints the
+    suite table and the targets; ``save`` writes the episodes as JSON."""
+    import json
+
     from maze import suite
 
-    fams = families or suite.families()
     controllers = ("ddpg", "mpc")
+    if combine:
+        episodes = [e for path in combine for e in json.loads(Path(path).read_text())]
+    else:
+        episodes = []
+        for fam in families or suite.families():
+            for m in suite.layouts(fam, quick=quick):
+                for c in controllers:
+                    episodes.append({**suite_episode(m, c, checkpoint), "family": fam,
+                                     "controller": c})
+    if save:
+        Path(save).write_text(json.dumps(episodes, indent=1, default=str) + "\n")
+    fams = list(dict.fromkeys(e["family"] for e in episodes))
     table: dict[tuple[str, str], dict] = {}
     every: dict[str, list[dict]] = {c: [] for c in controllers}
     failures = []
     for fam in fams:
-        layouts = suite.layouts(fam, quick=quick)
         for c in controllers:
-            eps = [suite_episode(m, c, checkpoint) for m in layouts]
+            eps = [e for e in episodes if e["family"] == fam and e["controller"] == c]
             table[(fam, c)] = suite_rows(eps)
             every[c] += eps
             failures += [f"{c} {e['layout']} ({e['reason']})" for e in eps if not e["success"]]
@@ -357,22 +377,27 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None) -
     print(f"suite benchmark (suite {suite.VERSION}{', quick' if quick else ''}): ddpg "
           f"({checkpoint or 'default checkpoint'}) and mpc behind convex, one episode per "
           f"layout from its start to its goal")
-    head = (f"{'family':<8} {'ctrl':<5} {'n':>3} {'success':>8} {'falls':>5} {'arrival_mps':>11} "
-            f"{'hits/ep':>7} {'median_t_s':>10} {'wall_s':>7}")
+    head = (f"{'family':<8} {'ctrl':<5} {'n':>3} {'success':>8} {'planned':>7} {'succ|plan':>9} "
+            f"{'falls':>5} {'arrival_mps':>11} {'hits/ep':>7} {'median_t_s':>10} {'wall_s':>7}")
     print(head)
     print("-" * len(head))
-    for (fam, c), r in table.items():
-        print(f"{fam:<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['falls']:5d} "
+    def line(fam, c, r):
+        print(f"{fam:<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['planned']:7d} "
+              f"{f(r['success_planned'], '9.0%')} {r['falls']:5d} "
               f"{f(r['arrival'], '11.3f')} {r['hits']:7.1f} {f(r['time'], '10.2f')} "
               f"{r['wall']:7.1f}")
+
+    for (fam, c), r in table.items():
+        line(fam, c, r)
     d, m = suite_rows(every["ddpg"]), suite_rows(every["mpc"])
     for c, r in (("ddpg", d), ("mpc", m)):
-        print(f"{'all':<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['falls']:5d} "
-              f"{f(r['arrival'], '11.3f')} {r['hits']:7.1f} {f(r['time'], '10.2f')} "
-              f"{r['wall']:7.1f}")
+        line("all", c, r)
+    print("planned: episodes the planner could plan (the others fail before any control: "
+          "'no plan' or a planner error); succ|plan: success among them")
     if failures:
         print("failures: " + "; ".join(failures))
-    checks = [("success >= 95 %", d["success"] >= 0.95, f"{d['success']:.1%}"),
+    checks = [("success >= 95 %", d["success"] >= 0.95,
+               f"{d['success']:.1%} ({f(d['success_planned'], '.1%')} of the planned episodes)"),
               ("no falls into holes", d["falls"] == 0, f"{d['falls']} falls"),
               ("median arrival speed <= 2 cm/s", d["arrival"] is not None and d["arrival"] <= 0.02,
                f(d["arrival"], ".3f") + " m/s"),
@@ -404,11 +429,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--checkpoint", default=None, help="--suite: the policy (.pt)")
     parser.add_argument("--quick", action="store_true", help="--suite: the quick subset")
     parser.add_argument("--families", default=None, help="--suite: comma-separated families")
+    parser.add_argument("--save", default=None, help="--suite: write the episodes to this JSON")
+    parser.add_argument("--combine", nargs="+", default=None,
+                        help="--suite: print the table of episodes saved by earlier runs")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
     if args.suite:
         fams = [x.strip() for x in args.families.split(",")] if args.families else None
-        return run_suite(args.checkpoint, args.quick, fams)
+        return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine)
     overrides = list(args.overrides)
     if not any(o.startswith("task=") for o in overrides):
         overrides.insert(0, "task=local_vel")
