@@ -26,7 +26,9 @@ the same run:
    from its start to its goal, per family: success, falls, median arrival speed (the ball's
    speed when it first comes within 1 cm of the goal), wall hits per episode and median time to
    goal, next to the ``mpc`` controller on the same episodes (``--checkpoint`` picks the policy,
-   ``--quick`` the suite's quick subset, ``--families`` some families).
+   ``--quick`` the suite's quick subset, ``--families`` some families; ``--save`` writes the
+   episodes as JSON and ``--combine a.json b.json ...`` prints the table of saved ones, so the
+   families can run in parallel processes).
 
 Extra arguments are Hydra overrides of the ``train`` config, e.g. ``task=local``.
 """
@@ -374,9 +376,11 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
     def f(v, fmt):
         return "-" if v is None else format(v, fmt)
 
+    source = (f"episodes saved by {len(combine)} runs" if combine
+              else checkpoint or "the default checkpoint")
     print(f"suite benchmark (suite {suite.VERSION}{', quick' if quick else ''}): ddpg "
-          f"({checkpoint or 'default checkpoint'}) and mpc behind convex, one episode per "
-          f"layout from its start to its goal")
+          f"({source}) and mpc behind convex, one episode per layout from its start to its "
+          f"goal")
     head = (f"{'family':<8} {'ctrl':<5} {'n':>3} {'success':>8} {'planned':>7} {'succ|plan':>9} "
             f"{'falls':>5} {'arrival_mps':>11} {'hits/ep':>7} {'median_t_s':>10} {'wall_s':>7}")
     print(head)
