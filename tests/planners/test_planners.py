@@ -212,7 +212,7 @@ def test_build_takes_a_layout_name_or_file_like_gym_make(tmp_path):
     ({"hole_clearance": -0.002}, "hole_clearance=-0.002: must be a finite non-negative"),
     ({"seed": "abc"}, "seed must be a non-negative integer or None, got 'abc'"),
     ({"px_per_cell": 0}, "px_per_cell is gone"),
-    ({"res": -1.0}, "res must be a positive number of metres, got -1.0"),
+    ({"res": -1.0}, "res=-1.0 m must be a positive pixel edge"),
     ({"rng": 3}, "rng must be a numpy Generator"),
     ({"link_gateways": "yes"}, "link_gateways='yes' must be true or false"),
 ])
