@@ -1,10 +1,12 @@
 """A learnt low-level controller: our DDPG policy (reference, section 4.2.4).
 
 The policy is goal-conditioned (a universal value function approximator): it reads the env's
-observation vector and a goal, here the current waypoint. It is trained on the local task
-(``LabyrinthLocal-v0``: short hops in line of sight) by
-``python -m experiments.train task=local export=checkpoints/ddpg_local.pt``, which writes
-``checkpoints/ddpg_local.pt``; another file is picked with ``controller.checkpoint=<file.pt>``.
+observation vector and a goal, here the current waypoint. The shipped policy,
+``checkpoints/ddpg_local_vel.pt``, is trained on short hops with velocity goals on boards of
+every kind by ``python -m experiments.train task=local_vel rl=ddpg_vel
+export=checkpoints/ddpg_local_vel.pt``; the reference's position-goal policy,
+``checkpoints/ddpg_local.pt`` (``task=local``), still loads with
+``controller.checkpoint=checkpoints/ddpg_local.pt``, and any other file the same way.
 
 A checkpoint is checked before it acts: its checksum (:mod:`rl.checkpoint`), and its
 observation, goal and action sizes against the env's. A policy trained without the map acts on
@@ -38,7 +40,7 @@ import numpy as np
 
 from controllers.base import HISTORY, Controller, Physics
 
-DEFAULT_CHECKPOINT = "checkpoints/ddpg_local.pt"
+DEFAULT_CHECKPOINT = "checkpoints/ddpg_local_vel.pt"
 DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
 DEFAULT_MAX_HOP = 0.06  # m: farthest goal handed to a velocity-goal policy without a reference
 DEFAULT_CRUISE = 0.15  # m/s: speed of the intermediate goal on the way to a far waypoint
@@ -47,7 +49,7 @@ DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approa
 DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
 DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
-TRAIN_COMMAND = f"python -m experiments.train task=local export={DEFAULT_CHECKPOINT}"
+TRAIN_COMMAND = f"python -m experiments.train task=local_vel rl=ddpg_vel export={DEFAULT_CHECKPOINT}"
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
 
 

@@ -400,7 +400,7 @@ def cases() -> list[Case]:
              lambda t: _controller("mpc", q_pos="x"), ("q_pos", "'x'")),
         Case(C, "make_controller('ddpg', checkpoint=<missing>)",
              lambda t: _controller("ddpg", checkpoint=str(t / "none.pt")),
-             ("export=checkpoints/ddpg_local.pt", "controller.checkpoint=")),
+             ("export=checkpoints/ddpg_local_vel.pt", "controller.checkpoint=")),
         Case(C, "ddpg controller: an 8-entry policy on the 16-entry env",
              lambda t: _controller("ddpg", env=_env(), checkpoint=str(_policy(t, 8))),
              ("p.pt", "(8,)", "(16,)")),

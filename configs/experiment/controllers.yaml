@@ -1,7 +1,7 @@
 # @package _global_
 # Every controller behind one planner (convex), on the built-in layouts, three seeds:
 #   python -m experiments.run -m experiment=controllers
-# ddpg uses the shipped checkpoints/ddpg_local.pt (python -m experiments.train task=local).
+# ddpg uses the shipped checkpoints/ddpg_local_vel.pt (python -m experiments.train task=local_vel).
 defaults:
   - /planner: convex
   - override /hydra/launcher: local

@@ -56,7 +56,7 @@ def test_planners_experiment_sweeps_every_planner_behind_one_controller(compose_
 def test_controllers_experiment_sweeps_every_controller(compose_full):
     cfg = compose_full(["experiment=controllers"])
     swept = set(str(cfg.hydra.sweeper.params["controller"]).split(","))
-    # ddpg included: its policy ships in checkpoints/ddpg_local.pt.
+    # ddpg included: its policy ships in checkpoints/ddpg_local_vel.pt.
     assert swept == set(controllers.available())
     assert cfg.planner.name == "convex"
 
