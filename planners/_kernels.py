@@ -159,6 +159,21 @@ def _side_length(r0, r1, c0, c1, side, h, w):
 
 
 @njit(cache=True)
+def _run_end(owner, r0, r1, c0, c1, side, s, n):
+    """The owner of pixel ``s`` of a rectangle's outer side and the last index of the run of
+    pixels with that same owner from ``s`` on."""
+    a, b, _, _ = _side_pixel(r0, r1, c0, c1, side, s)
+    lab = owner[a, b]
+    e = s
+    while e + 1 < n:
+        a, b, _, _ = _side_pixel(r0, r1, c0, c1, side, e + 1)
+        if owner[a, b] != lab:
+            break
+        e += 1
+    return lab, e
+
+
+@njit(cache=True)
 def decompose(free, rand):
     """Algorithm 2 over a free-pixel raster.
 
@@ -241,14 +256,7 @@ def decompose(free, rand):
                     n = _side_length(q0, q1, p0, p1, side, h, w)
                     s = 0
                     while s < n:
-                        orr, occ, _, _ = _side_pixel(q0, q1, p0, p1, side, s)
-                        lab = owner[orr, occ]
-                        e = s
-                        while e + 1 < n:
-                            a, b, _, _ = _side_pixel(q0, q1, p0, p1, side, e + 1)
-                            if owner[a, b] != lab:
-                                break
-                            e += 1
+                        lab, e = _run_end(owner, q0, q1, p0, p1, side, s, n)
                         if lab == 0:
                             mr, mc, _, _ = _side_pixel(q0, q1, p0, p1, side, s + (e - s) // 2)
                             if owner[mr, mc] == 0:
@@ -270,14 +278,7 @@ def decompose(free, rand):
                 n = _side_length(q0, q1, p0, p1, side, h, w)
                 s = 0
                 while s < n:
-                    orr, occ, _, _ = _side_pixel(q0, q1, p0, p1, side, s)
-                    lab = owner[orr, occ]
-                    e = s
-                    while e + 1 < n:
-                        a, b, _, _ = _side_pixel(q0, q1, p0, p1, side, e + 1)
-                        if owner[a, b] != lab:
-                            break
-                        e += 1
+                    lab, e = _run_end(owner, q0, q1, p0, p1, side, s, n)
                     if lab > 0 and not done[lab - 1]:
                         out_r, out_c, in_r, in_c = _side_pixel(q0, q1, p0, p1, side,
                                                                s + (e - s) // 2)
