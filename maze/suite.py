@@ -55,7 +55,7 @@ from maze.generate import board, carve, generate, lattice_maze, polyline_distanc
 from maze.geometry import EPS, STEEL_BALL_RADIUS, Geometry
 from maze.layout import LayoutError, Maze
 
-VERSION = 1  # bumped whenever a layout of the suite changes
+VERSION = 2  # bumped whenever a layout of the suite changes
 
 BALL_RADIUS = STEEL_BALL_RADIUS  # m: the suite is sized for the classic steel ball
 BALL_DIAMETER = 2.0 * STEEL_BALL_RADIUS  # m
@@ -214,8 +214,9 @@ def _boards_specs() -> list[_Spec]:
     for builtin in BOARD_BUILTINS:
         def build(builtin=builtin) -> Maze:
             m = Maze.named(builtin)
+            # the board's own meta (its plan margins) stays; the suite's entries are added
             return dataclasses.replace(m, name=f"boards/{builtin}",
-                                       meta=_board_meta(m, "builtin", None))
+                                       meta={**m.meta, **_board_meta(m, "builtin", None)})
 
         out.append(_Spec("boards", builtin, build))
     for seed, (w, h) in zip(BOARD_SEEDS, BOARD_SIZES, strict=True):
@@ -223,7 +224,7 @@ def _boards_specs() -> list[_Spec]:
 
         def build(seed=seed, size=(w, h), name=name) -> Maze:
             m = board(seed=seed, size=size, name=f"boards/{name}")
-            return dataclasses.replace(m, meta=_board_meta(m, "generated", seed))
+            return dataclasses.replace(m, meta={**m.meta, **_board_meta(m, "generated", seed)})
 
         out.append(_Spec("boards", name, build))
     return out

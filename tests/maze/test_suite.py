@@ -195,3 +195,15 @@ def test_env_builds_and_resets_on_the_quick_subset(name):
         assert not info["fell"]
     finally:
         env.close()
+
+
+def test_built_in_boards_keep_their_plan_margins():
+    # the suite's copy of a board must plan with the board's own margins, or passages that the
+    # real board leaves open close (the wooden board's 13.3 mm passages with a 12.7 mm ball)
+    from maze import Maze
+
+    for name in suite.BOARD_BUILTINS:
+        m = suite.layout(f"boards/{name}")
+        ref = Maze.named(name)
+        assert (m.margin, m.hole_margin) == (ref.margin, ref.hole_margin)
+        assert m.meta["family"] == "boards"
