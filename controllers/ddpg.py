@@ -49,7 +49,8 @@ DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approa
 DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
 DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
-TRAIN_COMMAND = f"python -m experiments.train task=local_vel rl=ddpg_vel export={DEFAULT_CHECKPOINT}"
+TRAIN_COMMAND = (f"python -m experiments.train task=local_vel rl=ddpg_vel "
+                 f"export={DEFAULT_CHECKPOINT}")
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
 
 
