@@ -1,4 +1,5 @@
-"""Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--quick] [--out DIR]``.
+"""Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--quick]
+[--families F,...] [--no-scaling]``.
 
 1. Scaling: ``convex``, ``attraction`` and ``astar`` on ``generate("backtracker", n, n, seed=0)``
    for n = 25, 50, 100, 150, 300 cells (2 cm): build time (C-space included) as the best of
@@ -10,7 +11,8 @@
    shortest path (:class:`planners.evaluate.Reference`) after shortcutting, coverage; then the
    targets of ``convex`` and ``attraction``, each PASS or MISS. Nothing here is tuned on these
    layouts. Planners that cannot run on a layout in the time of the benchmark are skipped
-   with the reason printed.
+   with the reason printed. ``--families`` runs some families only and ``--no-scaling`` skips
+   part 1, so that families can run in parallel processes.
 """
 
 from __future__ import annotations
@@ -146,15 +148,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the suite's quick layouts, smaller "
                     "scaling sides")
     ap.add_argument("--out", default="outputs/bench", help="(unused; kept for old scripts)")
+    ap.add_argument("--families", default=None, help="comma-separated suite families "
+                    "(default: all)")
+    ap.add_argument("--no-scaling", action="store_true", help="skip the scaling runs")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     print(f"planner benchmark ({load()})")
     targets: list[tuple[str, bool, str]] = []
-    targets += scaling(SIDES[:3] + (300,) if args.quick else SIDES)
+    if not args.no_scaling:
+        targets += scaling(SIDES[:3] + (300,) if args.quick else SIDES)
     names = planners.available()
     from maze import suite
 
-    for family in suite.families():
+    families = suite.families()
+    if args.families:
+        chosen = [f.strip() for f in args.families.split(",") if f.strip()]
+        unknown = sorted(set(chosen) - set(families))
+        if unknown:
+            ap.error(f"unknown families {unknown}; the suite has {families}")
+        families = chosen
+    for family in families:
         mazes = suite.layouts(family, quick=args.quick)
         t_fam = time.perf_counter()
         print(f"\nfamily {family}: {len(mazes)} layouts, {args.pairs} pairs each; medians over "
