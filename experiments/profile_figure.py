@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     bx.set_ylabel("speed (m/s)")
     bx.set_xlim(0, prof.length)
     bx.set_ylim(0, args.max_speed * 1.08)
-    bx.legend(fontsize=7, loc="upper right")
+    bx.legend(fontsize=7, loc="lower center")
     bx.set_title(f"{prof.length:.2f} m in {prof.duration():.1f} s at the profile "
                  f"({prof.length / prof.duration():.2f} m/s mean)", fontsize=9)
     fig.tight_layout()
