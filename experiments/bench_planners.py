@@ -1,5 +1,5 @@
 """Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--quick]
-[--families F,...] [--no-scaling]``.
+[--families F,...] [--no-scaling] [--planners P,...]``.
 
 1. Scaling: ``convex``, ``attraction`` and ``astar`` on ``generate("backtracker", n, n, seed=0)``
    for n = 25, 50, 100, 150, 300 cells (2 cm): build time (C-space included) as the best of
@@ -12,7 +12,8 @@
    targets of ``convex`` and ``attraction``, each PASS or MISS. Nothing here is tuned on these
    layouts. Planners that cannot run on a layout in the time of the benchmark are skipped
    with the reason printed. ``--families`` runs some families only and ``--no-scaling`` skips
-   part 1, so that families can run in parallel processes.
+   part 1, so that families can run in parallel processes; ``--planners`` leaves the others out
+   of the tables.
 """
 
 from __future__ import annotations
@@ -151,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--families", default=None, help="comma-separated suite families "
                     "(default: all)")
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling runs")
+    ap.add_argument("--planners", default=None, help="comma-separated planners for the suite "
+                    "tables (default: all; convex and attraction are always run)")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     print(f"planner benchmark ({load()})")
@@ -158,6 +161,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_scaling:
         targets += scaling(SIDES[:3] + (300,) if args.quick else SIDES)
     names = planners.available()
+    if args.planners:
+        chosen = {p.strip() for p in args.planners.split(",") if p.strip()}
+        unknown = sorted(chosen - set(names))
+        if unknown:
+            ap.error(f"unknown planners {unknown}; known: {names}")
+        names = [n for n in names if n in chosen | {"convex", "attraction"}]
     from maze import suite
 
     families = suite.families()
