@@ -299,8 +299,17 @@ def _print_curves(rows: dict[str, list[tuple[float, int, float]]]) -> None:
 
 
 # --------------------------------------------------------------------------- the suite
-def suite_episode(m, name: str, checkpoint: str | None, seed: int = 0) -> dict:
-    """One episode of controller ``name`` behind ``convex`` on layout ``m`` (start to goal)."""
+def _failed_episode(m, exc: Exception) -> dict:
+    """The record of an episode that could not run (a planner that cannot build, a controller
+    that cannot load): a failure with the exception as its reason."""
+    return {"success": False, "falls": 0, "wall_hits": 0, "time_to_goal_s": None,
+            "arrival_speed_mps": None, "reason": f"{type(exc).__name__}: {exc}", "wall_s": 0.0,
+            "layout": m.name}
+
+
+def suite_episode(m, name: str, checkpoint: str | None, graph, seed: int = 0) -> dict:
+    """One episode of controller ``name`` behind ``graph`` (the layout's ``convex`` graph, built
+    once for every controller) on layout ``m``, from its start to its goal."""
     import maze as _maze  # noqa: F401  (registers the env ids)
     from controllers import PlanFollower, make_controller
     from experiments.run import run_episode
@@ -309,14 +318,12 @@ def suite_episode(m, name: str, checkpoint: str | None, seed: int = 0) -> dict:
     try:
         params = {"checkpoint": checkpoint} if name == "ddpg" and checkpoint else {}
         low = make_controller(name, env=env, **params)
-        follower = PlanFollower(maze=m, planner="convex", low=low, env=env, seed=seed)
+        follower = PlanFollower(maze=m, planner=graph, low=low, env=env, seed=seed)
         t0 = time.perf_counter()
         rec, _ = run_episode(env, follower, None, seed=seed)
         rec["wall_s"] = time.perf_counter() - t0
-    except Exception as exc:  # a planner that cannot build counts as a failed episode
-        rec = {"success": False, "falls": 0, "wall_hits": 0, "time_to_goal_s": None,
-               "arrival_speed_mps": None, "reason": f"{type(exc).__name__}: {exc}",
-               "wall_s": 0.0}
+    except Exception as exc:  # any failure counts as a failed episode
+        rec = _failed_episode(m, exc)
     finally:
         env.close()
     rec["layout"] = m.name
@@ -355,11 +362,18 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
         episodes = [e for path in combine for e in json.loads(Path(path).read_text())]
     else:
         episodes = []
+        import planners
+
         for fam in families or suite.families():
             for m in suite.layouts(fam, quick=quick):
+                try:  # one plan for both controllers, as the control benchmark does
+                    graph, error = planners.build("convex", m, seed=0), None
+                except Exception as exc:  # a planner that cannot build
+                    graph, error = None, exc
                 for c in controllers:
-                    episodes.append({**suite_episode(m, c, checkpoint), "family": fam,
-                                     "controller": c})
+                    rec = (_failed_episode(m, error) if error is not None
+                           else suite_episode(m, c, checkpoint, graph))
+                    episodes.append({**rec, "family": fam, "controller": c})
     if save:
         Path(save).write_text(json.dumps(episodes, indent=1, default=str) + "\n")
     fams = list(dict.fromkeys(e["family"] for e in episodes))
