@@ -38,7 +38,8 @@ DEFAULT_CELL_SIZE = 0.02  # metres; a 12x12 layout is then 24 cm wide, like a ha
 BOARD_GRID_CELL = 0.001  # metres: cell of the grid view of a metric board (pictures, maps)
 BOARD_SUFFIXES = (".yaml", ".yml")
 
-__all__ = ["DEFAULT_CELL_SIZE", "LayoutError", "Maze", "load_maze"]
+__all__ = ["DEFAULT_CELL_SIZE", "CourseMargins", "LayoutError", "Maze", "course_margins",
+           "load_maze"]
 
 
 Cell = tuple[int, int]
@@ -434,12 +435,19 @@ class Maze:
         """
         g = Geometry(size, walls, holes, pits, course, source=source, lines=lines)
         points = {}
-        for what, value in (("start", start), ("goal", goal)):
+        for what, value, end in (("start", start, 0), ("goal", goal, -1)):
             p = _as_point(value, what, g._loc)
+            by_course = p is None and g.course is not None
+            if by_course:  # a board with a course runs from its first waypoint to its last
+                p = g.course[end].copy()
             if p is not None:
                 problem = _fit_problem(g, p, float(ball_radius))
                 if problem:
-                    raise LayoutError(f"{g._loc(what)} ({_fmt(p[0])}, {_fmt(p[1])}) m {problem}")
+                    whose = (f" (the course's {'first' if end == 0 else 'last'} waypoint, "
+                             f"{g._loc('course', end if end == 0 else len(g.course) - 1)})"
+                             if by_course else "")
+                    raise LayoutError(f"{g._loc(what)}{whose} ({_fmt(p[0])}, {_fmt(p[1])}) m "
+                                      f"{problem}")
             points[what] = p
         try:
             grid_cell = float(grid_cell)
@@ -469,6 +477,23 @@ class Maze:
                     raise LayoutError(f"{g._loc(what)} must be a number of metres >= 0, got "
                                       f"{value!r}")
                 meta[what] = v
+        if g.course is not None and (margin is None or hole_margin is None):
+            rule = course_margins(g, float(ball_radius))
+            for what, given, value in (("margin", margin, rule.margin),
+                                       ("hole_margin", hole_margin, rule.hole_margin)):
+                if given is None and value < (DEFAULT_MARGIN if what == "margin"
+                                              else DEFAULT_HOLE_CLEARANCE) - 1e-12:
+                    meta[what] = value
+            lowered = [k for k in ("margin", "hole_margin") if k in meta and (
+                k == "margin" and margin is None or k == "hole_margin" and hole_margin is None)]
+            if lowered:
+                logger.info("%s: no %s given: the plan keeps %s, the most (up to 1 mm) that "
+                            "leaves the course open; %s", label, " or ".join(lowered),
+                            " and ".join(f"{meta[k] * 1000:.2f} mm from "
+                                         f"{'walls beyond the ball' if k == 'margin' else 'holes'}"
+                                         for k in lowered), rule.note)
+            for text in rule.blocked:
+                logger.warning("%s: %s", label, text)
         return cls(wall_grid, hole_grid, cells["start"], cells["goal"], grid_cell, label, meta,
                    board=g, board_start=points["start"], board_goal=points["goal"])
 
@@ -707,6 +732,97 @@ class Maze:
         return cls.from_yaml(text, source=res.name, name=name)
 
 
+
+
+MARGIN_ROOM = 1e-4  # m: what the margin rule leaves a side where the course is tightest
+MARGIN_STEP = 1e-5  # m: the rule's margins are whole hundredths of a millimetre (rounded down)
+
+
+@dataclass(frozen=True)
+class CourseMargins:
+    """The plan margins a board's course leaves open (:func:`course_margins`).
+
+    Attributes:
+        margin: beyond the ball's radius from walls, metres (at most 1 mm).
+        hole_margin: outside the holes' edges, metres (at most 1 mm).
+        note: where the course is tightest (segment, point, room, obstacle), for the log.
+        blocked: one message per segment the ball cannot follow at all (naming the obstacle).
+    """
+
+    margin: float
+    hole_margin: float
+    note: str
+    blocked: tuple[str, ...] = ()
+
+
+def course_margins(g: Geometry, ball_radius: float = STEEL_BALL_RADIUS) -> CourseMargins:
+    """The largest plan margins (each at most 1 mm) that keep a board's course open.
+
+    The rule for a board given without ``margin`` (or ``hole_margin``): measure exactly what
+    every course segment keeps from the walls and the frame beyond the ball's radius, and
+    from the holes' edges (:func:`maze.measure.course_room`); the margin is the least of these
+    less :data:`MARGIN_ROOM` (so that the plan's free band in the tightest passage stays 0.2 mm
+    wide, enough for the planners' raster), rounded down to 0.01 mm, and at most 1 mm
+    (:data:`maze.geometry.DEFAULT_MARGIN`). A segment the ball cannot follow at all (through a
+    wall, over a hole) does not count; it is named in ``blocked``.
+
+    Args:
+        g: the board, with a course.
+        ball_radius: the ball the course is for, metres.
+
+    Raises:
+        LayoutError: the board has no course.
+    """
+    import shapely
+
+    from maze.measure import course_room
+
+    if g.course is None:
+        raise LayoutError(f"{g.source}: no course to take margins from")
+    room = course_room(g, None, ball_radius)
+    c = g.course
+    blocked = []
+    for i in room.blocked():
+        if room.wall[i] < ball_radius - 1e-9:
+            k = int(room.wall_index[i])
+            what = f"walls[{k}]" if k >= 0 else "the frame"
+            how = ("runs through" if room.wall[i] <= 0 else
+                   f"passes {room.wall[i] * 1000:.2f} mm from")
+        else:
+            what, how = f"holes[{int(room.hole_index[i])}]", "crosses"
+        blocked.append(f"course segment {i} ({i} -> {i + 1}, {_fmt(c[i, 0])}, {_fmt(c[i, 1])} -> "
+                       f"{_fmt(c[i + 1, 0])}, {_fmt(c[i + 1, 1])} m) {how} {what}, closer than "
+                       f"the ball's radius ({ball_radius * 1000:.2f} mm) allows: the ball cannot "
+                       f"follow it")
+
+    def rounded(v: float, cap: float) -> float:
+        return max(0.0, min(cap, math.floor((v - MARGIN_ROOM) / MARGIN_STEP + 1e-6)
+                            * MARGIN_STEP))
+
+    i = room.tightest()
+    if i is None:
+        return CourseMargins(DEFAULT_MARGIN, DEFAULT_HOLE_CLEARANCE,
+                             "no course segment is open to the ball", tuple(blocked))
+    side = float(room.wall[i]) - ball_radius
+    margin = rounded(side, DEFAULT_MARGIN)
+    k = int(room.wall_index[i])
+    seg = shapely.LineString(c[i:i + 2])
+    if k >= 0:
+        near = shapely.get_coordinates(shapely.shortest_line(seg, shapely.box(*g.walls[k])))[0]
+    else:
+        near = (c[i] + c[i + 1]) / 2.0
+    obstacle = f"walls[{k}]" if k >= 0 else "the frame"
+    note = (f"the course is tightest on segment {i} ({i} -> {i + 1}) near "
+            f"({near[0] * 1000:.1f}, {near[1] * 1000:.1f}) mm, where it leaves "
+            f"{side * 1000:.3f} mm between the ball and {obstacle}")
+    j = room.tightest_hole()
+    hole_margin = DEFAULT_HOLE_CLEARANCE
+    if j is not None:
+        hole_margin = rounded(float(room.hole[j]), DEFAULT_HOLE_CLEARANCE)
+        if hole_margin < DEFAULT_HOLE_CLEARANCE:
+            note += (f"; segment {j} passes {float(room.hole[j]) * 1000:.3f} mm from the edge of "
+                     f"holes[{int(room.hole_index[j])}]")
+    return CourseMargins(margin, hole_margin, note, tuple(blocked))
 
 
 def _fit_problem(g: Geometry, p: np.ndarray, ball_radius: float) -> str | None:

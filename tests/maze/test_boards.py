@@ -1,6 +1,4 @@
-"""The built-in wooden boards, checked with the exact engine, and the board measurements."""
-
-import math
+"""The built-in wooden boards (wooden, wooden_easy, wooden_hard), checked with the exact engine."""
 
 import cv2
 import gymnasium as gym
@@ -10,18 +8,19 @@ import shapely
 
 import maze  # noqa: F401  (registers the env ids)
 from maze import Maze
-from maze.generate import polyline_distance
-from maze.suite import (
+from maze.measure import (
     BALL_DIAMETER,
     BALL_RADIUS,
-    board_figures,
+    TIGHT,
     board_problems,
     course_length,
+    holes_near_turns,
     passages,
-    ray_distance,
+    polyline_distance,
+    segment_widths,
     widths_along,
-    write_pictures,
 )
+from maze.suite import write_pictures
 
 R = BALL_RADIUS
 WALL_CLEARANCE = R + 1e-4  # the course keeps the ball radius + 0.1 mm from walls
@@ -40,8 +39,8 @@ def easy():
 
 def test_the_boards_are_built_in():
     names = Maze.names()
-    assert "wooden" in names and "wooden_easy" in names
-    for name in ("wooden", "wooden_easy"):
+    assert {"wooden", "wooden_easy", "wooden_hard"} <= set(names)
+    for name in ("wooden", "wooden_easy", "wooden_hard"):
         m = Maze.named(name)
         assert m.is_board and m.name == name
         assert m.size_m == pytest.approx((0.276, 0.231))
@@ -51,7 +50,7 @@ def _thickness(g) -> np.ndarray:
     return np.minimum(g.walls[:, 2] - g.walls[:, 0], g.walls[:, 3] - g.walls[:, 1])
 
 
-@pytest.mark.parametrize("name", ["wooden", "wooden_easy"])
+@pytest.mark.parametrize("name", ["wooden", "wooden_easy", "wooden_hard"])
 def test_course_fits_the_ball_and_keeps_its_clearances(name):
     m = Maze.named(name)
     g = m.geometry
@@ -69,7 +68,7 @@ def test_course_fits_the_ball_and_keeps_its_clearances(name):
     assert board_problems(m) == []
 
 
-@pytest.mark.parametrize("name", ["wooden", "wooden_easy"])
+@pytest.mark.parametrize("name", ["wooden", "wooden_easy", "wooden_hard"])
 def test_holes_lie_beside_the_route_and_walls_are_real(name):
     g = Maze.named(name).geometry
     d = polyline_distance(g.holes[:, :2], g.course)
@@ -107,76 +106,39 @@ def test_wooden_easy_is_the_stepping_stone(wooden, easy):
     assert 0.8 <= course_length(g.course) <= 1.2 < course_length(hard.course)
 
 
-def test_widths_are_measured_exactly_across_a_gap():
-    # A corridor along x, blocked by a cross wall with a 13.45 mm gap against the top frame, and
-    # a second cross wall with a 20 mm gap between two walls.
-    walls = [(-0.0400, -0.0500, -0.0355, 0.03655),   # gap above to the frame at y = 0.05
-             (0.0300, -0.0500, 0.0345, -0.0100),     # lower part of the second cross wall
-             (0.0300, 0.0100, 0.0345, 0.0500)]       # upper part: a 20 mm gap between them
-    m = Maze.from_geometry((0.2, 0.1), walls, (), course=[(-0.09, 0.04327), (-0.02, 0.04327),
-                                                          (0.0, 0.0), (0.09, 0.0)])
+def test_wooden_hard_is_as_hard_as_a_competition_board():
+    m = Maze.named("wooden_hard")
     g = m.geometry
-    found = passages(g, g.course, 0.0132, 0.0137)
-    assert len(found) == 1
-    assert found[0].width == pytest.approx(0.01345, abs=1e-12)
-    assert -0.0400 <= found[0].xy[0] <= -0.0355
-    assert found[0].end - found[0].start == pytest.approx(0.0045, abs=5e-4)
-    wide = passages(g, g.course, 0.019, 0.021)
-    assert len(wide) == 1 and wide[0].width == pytest.approx(0.020, abs=1e-12)
-    # rays: to a wall face, to the frame, from inside a wall
-    p = np.array([[0.0, 0.02], [0.0, 0.0], [0.032, 0.0]])
-    u = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
-    np.testing.assert_allclose(ray_distance(g, p, u), [0.03, 0.05, 0.01], atol=1e-12)
-    diag = np.array([[math.sqrt(0.5), math.sqrt(0.5)]])
-    np.testing.assert_allclose(ray_distance(g, [[0.0, 0.0]], diag), [0.03 * math.sqrt(2)],
-                               atol=1e-12)
-    assert ray_distance(g, [[-0.038, 0.0]], [[1.0, 0.0]])[0] == 0.0  # inside a wall
-
-
-def test_board_problems_names_what_is_wrong():
-    walls = [(-0.01, -0.05, 0.01, 0.0)]
-    holes = [(0.05, 0.0, 0.0075), (-0.06, -0.005, 0.0072)]
-    course = [(-0.08, 0.02), (0.08, 0.02)]
-    m = Maze.from_geometry((0.2, 0.1), walls, holes, (-0.08, 0.02), (0.08, 0.02), course)
-    assert board_problems(m) == []
-    # the course crosses a hole's disc
-    bad = Maze.from_geometry((0.2, 0.1), walls, [(0.05, 0.02, 0.0075)], (-0.08, 0.02),
-                             (0.08, 0.02), course)
-    assert any("course[0] -> course[1]: not clear" in p for p in board_problems(bad))
-    # a hole far from the route
-    far = Maze.from_geometry((0.2, 0.1), walls, [(-0.08, -0.04, 0.0075)], (-0.08, 0.02),
-                             (0.08, 0.02), course)
-    assert any("holes[0]" in p and "from the course" in p for p in board_problems(far))
-    # a course through a wall, and a goal that is not the course's end
-    blocked = Maze.from_geometry((0.2, 0.1), [(-0.01, -0.05, 0.01, 0.05)], (), (-0.08, 0.02),
-                                 (0.07, 0.0), course)
-    problems = board_problems(blocked)
-    assert any("not clear" in p for p in problems)
-    assert any("goal is not the course's last" in p for p in problems)
-    assert any("different free regions" in p for p in problems)
+    assert 35 <= len(g.holes) <= 50
+    turns = holes_near_turns(g, g.course)
+    assert len(turns) >= 15 and all(t.turn_deg >= 90 and t.gap <= 0.005 for t in turns)
+    tight = passages(g, g.course, *TIGHT)
+    assert len(tight) >= 2 and all(0.0002 - 1e-9 <= p.room <= 0.0004 + 1e-9 for p in tight)
+    w = segment_widths(g, g.course)
+    corridor = w[w > TIGHT[1] + 1e-9]
+    assert 1.3 * BALL_DIAMETER <= corridor.min() and corridor.max() <= 2.5 * BALL_DIAMETER
+    assert 1.8 <= course_length(g.course) <= 2.2 and 60 <= len(g.course) <= 80
+    # its own plan margins keep the course open, and the tightest passage with 0.1 mm a side
+    assert m.margin == pytest.approx(min(p.room for p in tight) - 1e-4, abs=1e-9)
 
 
 def test_pictures_show_the_boards_with_their_course(tmp_path):
     files = write_pictures(tmp_path)
-    assert [f.name for f in files] == ["wooden.png", "wooden_easy.png"]
+    assert [f.name for f in files] == ["wooden.png", "wooden_easy.png", "wooden_hard.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f.name for f in files)
     for f in files:
         img = cv2.imread(str(f))
         assert img is not None and img.shape[0] > 300 and img.shape[1] > 300
         # the course is drawn in purple (#6a3d9a) and the narrow passages in gold
         purple = (np.abs(img.astype(int) - (0x9a, 0x3d, 0x6a)).sum(axis=2) < 60).sum()
         assert purple > 200
-    img = cv2.imread(str(files[0]))  # wooden's narrow passages are marked
-    gold = (np.abs(img.astype(int) - (0, 215, 255)).sum(axis=2) < 60).sum()
-    assert gold > 30
-
-
-def test_figures_summarise_the_board(wooden):
-    f = board_figures(wooden)
-    g = wooden.geometry
-    assert f["holes"] == len(g.holes) and f["waypoints"] == len(g.course)
-    assert f["course_m"] == pytest.approx(course_length(g.course), abs=1e-4)
-    assert f["narrow_passages_mm"] == [round(p.width * 1000, 3) for p in passages(g, g.course)]
-    assert 4.0 <= f["wall_thickness_mm"][0] <= f["wall_thickness_mm"][1] <= 5.0
+    for f in (files[0], files[2]):  # wooden's and wooden_hard's passages are marked
+        img = cv2.imread(str(f))
+        gold = (np.abs(img.astype(int) - (0, 215, 255)).sum(axis=2) < 60).sum()
+        assert gold > 30
+    img = cv2.imread(str(files[2]))  # ... and wooden_hard's holes beyond the turns ringed red
+    red = (np.abs(img.astype(int) - (0, 0, 255)).sum(axis=2) < 60).sum()
+    assert red > 200
 
 
 def test_ball_never_leaves_the_free_space_on_the_wooden_board():

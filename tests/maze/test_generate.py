@@ -7,9 +7,17 @@ import pytest
 from scipy import ndimage
 
 from maze import LayoutError, generate
-from maze.generate import board, carve, lattice_maze, polyline_distance, rasterise
+from maze.generate import board, carve, hard_board, lattice_maze, polyline_distance, rasterise
 from maze.geometry import STEEL_BALL_RADIUS
-from maze.suite import board_problems, course_length
+from maze.measure import (
+    BALL_DIAMETER,
+    TIGHT,
+    board_problems,
+    course_length,
+    holes_near_turns,
+    passages,
+    segment_widths,
+)
 
 # sha256 (first 16 hex digits) of the wall grids, start and goal as generate() made them before
 # walls could be thicker than one cell: wall=1 must keep every layout cell for cell.
@@ -150,3 +158,67 @@ def test_generated_board_bad_input():
         board(seed=0, n_holes=(10, 5))
     with pytest.raises(LayoutError, match="only .* holes fit"):
         board(seed=0, size=(0.1, 0.1), n_holes=(200, 200))
+
+
+def _hard_properties(m) -> list[str]:
+    """What keeps a board from being as hard as the hard family asks (measured exactly)."""
+    g = m.geometry
+    out = board_problems(m)
+    w = segment_widths(g, g.course)
+    tight = passages(g, g.course, *TIGHT)
+    corridor = w[w > TIGHT[1] + 1e-9]
+    if not (1.3 * BALL_DIAMETER <= corridor.min() and corridor.max() <= 2.5 * BALL_DIAMETER):
+        out.append(f"corridors {corridor.min() / BALL_DIAMETER:.3f}-"
+                   f"{corridor.max() / BALL_DIAMETER:.3f} D")
+    narrow = w[w <= TIGHT[1] + 1e-9]  # every narrower segment runs through a passage
+    if not (narrow >= TIGHT[0] - 1e-9).all():
+        out.append(f"a segment of {narrow.min() * 1000:.3f} mm across is no passage")
+    if not 35 <= len(g.holes) <= 50:
+        out.append(f"{len(g.holes)} holes")
+    turns = holes_near_turns(g, g.course)
+    if len(turns) < 15 or not all(t.turn_deg >= 90 and 0 < t.gap <= 0.005 for t in turns):
+        out.append(f"{len(turns)} holes beyond turns")
+    if len(tight) < 2 or not all(0.0002 - 1e-9 <= p.room <= 0.0004 + 1e-9 for p in tight):
+        out.append(f"passages {[round(p.room * 1000, 3) for p in tight]} mm a side")
+    if not (1.8 <= course_length(g.course) <= 2.2 and 60 <= len(g.course) <= 80):
+        out.append(f"course {course_length(g.course):.3f} m, {len(g.course)} waypoints")
+    if not all(0.2 - 1e-9 <= s <= 0.3 + 1e-9 for s in g.size):
+        out.append(f"size {g.size}")
+    return out
+
+
+def test_hard_boards_are_as_hard_as_asked_and_sound():
+    from maze import suite
+
+    boards = suite.layouts("hard")
+    assert sum(m.meta["kind"] == "generated" for m in boards) >= 8
+    for m in boards:
+        assert _hard_properties(m) == [], m.name
+
+
+@pytest.mark.slow
+def test_hard_boards_of_other_seeds_and_sizes_too():
+    for seed, size in ((11, (0.276, 0.231)), (12, (0.2, 0.3)), (13, (0.3, 0.3))):
+        m = hard_board(seed, size)
+        assert _hard_properties(m) == [], (seed, size)
+        assert m.meta["generator"] == "hard" and m.meta["seed"] == seed
+
+
+def test_hard_boards_are_seeded_bitwise():
+    a, b = hard_board(3, (0.26, 0.25)), hard_board(3, (0.26, 0.25))
+    np.random.seed(1)  # the global generator plays no part
+    c = hard_board(rng=np.random.default_rng(3), size=(0.26, 0.25))
+    for x in (b, c):
+        for field in ("walls", "holes", "course"):
+            assert a.geometry[field].tobytes() == x.geometry[field].tobytes()
+        assert (a.margin, a.hole_margin) == (x.margin, x.hole_margin)
+    assert a.geometry.walls.tobytes() != hard_board(4, (0.26, 0.25)).geometry.walls.tobytes()
+
+
+def test_hard_board_bad_input():
+    with pytest.raises(LayoutError, match="0.1-1 m a side"):
+        hard_board(0, (0.05, 0.2))
+    with pytest.raises(LayoutError, match="0.15 x 0.15 m board cannot hold a hard course"):
+        hard_board(0, (0.15, 0.15))
+    with pytest.raises(LayoutError, match="no lattice of 1 held a hard course"):
+        hard_board(0, attempts=1)  # seed 0 needs more than one lattice

@@ -198,3 +198,67 @@ def test_generator_bad_input():
         generate("backtracker", 2, 9, seed=0)
     with pytest.raises(LayoutError, match="loops must be in"):
         generate("braid", 11, 11, seed=0, loops=2)
+
+
+# ---------------------------------------------------------------------------- courses on boards
+_GATE = 2 * 0.00635 + 2 * 0.00028  # a gap that leaves the steel ball 0.28 mm a side
+
+
+def _gate_board(**kw) -> Maze:
+    """A 0.2 x 0.1 m board: a cross wall with a gap of 0.28 mm a side, the course through it."""
+    walls = [(-0.0025, -0.05, 0.0025, -_GATE / 2), (-0.0025, _GATE / 2, 0.0025, 0.05)]
+    course = [(-0.08, 0.02), (-0.03, 0.0), (0.03, 0.0), (0.08, -0.02)]
+    return Maze.from_geometry((0.2, 0.1), walls, kw.pop("holes", ()), course=course, **kw)
+
+
+def test_start_and_goal_default_to_the_course_ends(tmp_path):
+    m = _gate_board()
+    np.testing.assert_array_equal(m.start_xy, m.course[0])
+    np.testing.assert_array_equal(m.goal_xy, m.course[-1])
+    path = tmp_path / "board.yaml"
+    path.write_text("size: [200, 100]\nunits: mm\ncourse:\n  - [-80, 20]\n  - [80, -20]\n")
+    f = Maze.from_file(path)
+    np.testing.assert_allclose(f.start_xy, (-0.08, 0.02))
+    np.testing.assert_allclose(f.goal_xy, (0.08, -0.02))
+    given = _gate_board(start=(-0.07, 0.0))  # a given start stays, the goal still defaults
+    np.testing.assert_array_equal(given.start_xy, (-0.07, 0.0))
+    np.testing.assert_array_equal(given.goal_xy, given.course[-1])
+    path.write_text("size: [200, 100]\nunits: mm\nwalls:\n  - [-90, 10, -70, 30]\n"
+                    "course:\n  - [-80, 20]\n  - [80, -20]\n")
+    with pytest.raises(LayoutError, match=r"start \(the course's first waypoint, .*course\[0\]"
+                       r".* lies on a wall"):
+        Maze.from_file(path)
+
+
+def test_a_board_without_margins_gets_the_largest_that_keeps_its_course_open(caplog):
+    with caplog.at_level("INFO", logger="maze.layout"):
+        m = _gate_board()
+    assert m.margin == pytest.approx(0.00018, abs=1e-12)  # 0.28 mm less 0.1 mm, at most 1 mm
+    assert m.hole_margin == pytest.approx(0.001)  # no holes: the default
+    g = m.geometry
+    c = g.course
+    assert g.segment_clear(c[:-1], c[1:], 0.00635 + m.margin, m.hole_margin).all()
+    assert not g.segment_clear(c[1], c[2], 0.00635 + 0.001)  # the default margin closes it
+    note = caplog.text
+    assert "segment 1 (1 -> 2)" in note and "0.280 mm" in note and "walls[" in note
+    assert "near (0.0, " in note or "near (-2.5, " in note or "near (2.5, " in note
+    # given margins are kept as given; a board whose course is open at 1 mm keeps 1 mm
+    assert _gate_board(margin=0.0001).margin == 0.0001
+    wide = Maze.from_geometry((0.2, 0.1), (), (), course=[(-0.05, 0.0), (0.05, 0.0)])
+    assert wide.margin == 0.001 and "margin" not in wide.meta
+    # a hole 0.6 mm off the course lowers the hole margin to 0.5 mm
+    near = _gate_board(holes=[(0.015, 0.0006 + 0.0072, 0.0072)])
+    assert near.hole_margin == pytest.approx(0.0005, abs=1e-12)
+    # the margins travel with the board (copies, YAML)
+    again = Maze.from_yaml(m.to_yaml())
+    assert (again.margin, again.hole_margin) == (m.margin, m.hole_margin)
+    assert m.with_points((-0.07, 0.0), None).margin == m.margin
+
+
+def test_a_course_through_a_wall_is_named(caplog):
+    walls = [(-0.01, -0.05, 0.01, 0.05)]
+    with caplog.at_level("WARNING", logger="maze.layout"):
+        m = Maze.from_geometry((0.2, 0.1), walls, (), course=[(-0.08, 0.0), (-0.05, 0.0),
+                                                              (0.05, 0.0), (0.08, 0.0)])
+    assert "course segment 1 (1 -> 2" in caplog.text and "runs through walls[0]" in caplog.text
+    assert m.margin == 0.001  # the open segments keep 1 mm

@@ -34,7 +34,7 @@ def _fingerprint(m) -> str:
 
 
 def test_families_and_their_descriptions():
-    assert suite.families() == ["boards", "cells", "mazes", "rooms"]
+    assert suite.families() == ["boards", "cells", "hard", "mazes", "rooms"]
     text = suite.describe()
     assert list(text) == suite.families()
     assert all(isinstance(t, str) and len(t) > 20 for t in text.values())
@@ -50,7 +50,7 @@ def test_every_family_is_non_empty_with_unique_names(everything):
         for m in mine:
             assert m.name.startswith(f"{family}/")
             assert m.meta["family"] == family and m.meta["suite"] == suite.VERSION
-            assert {"kind", "seed", "cell_size", "corridor_d"} <= set(m.meta)
+            assert {"kind", "seed", "cell_size", "corridor_d", "holdout"} <= set(m.meta)
             assert m.start_xy is not None and m.goal_xy is not None
     assert sum(len(suite.layouts(f)) for f in suite.families()) == len(everything)
 
@@ -73,7 +73,7 @@ def test_one_layout_by_name_and_bad_names(everything):
     assert m.meta["corridor_d"] == pytest.approx(25 / 12.7, abs=1e-3)
     with pytest.raises(LayoutError, match="no suite layout 'cells/nope'; known: cells/"):
         suite.layout("cells/nope")
-    with pytest.raises(LayoutError, match="known: boards, cells, mazes, rooms"):
+    with pytest.raises(LayoutError, match="known: boards, cells, hard, mazes, rooms"):
         suite.layout("nope/x")
     with pytest.raises(ValueError, match="unknown suite family 'grids'"):
         suite.layouts("grids")
@@ -207,3 +207,39 @@ def test_built_in_boards_keep_their_plan_margins():
         ref = Maze.named(name)
         assert (m.margin, m.hole_margin) == (ref.margin, ref.hole_margin)
         assert m.meta["family"] == "boards"
+
+
+def test_hard_family_and_its_holdout_split():
+    hard = suite.layouts("hard")
+    assert len([m for m in hard if m.meta["kind"] == "generated"]) >= 8
+    assert "hard/wooden_hard" in [m.name for m in hard]
+    held = suite.layouts("hard", holdout=True)
+    tune = suite.layouts("hard", holdout=False)
+    assert [m.meta["seed"] for m in held] == list(suite.HARD_HOLDOUT) and len(held) == 3
+    assert all(m.meta["holdout"] for m in held) and not any(m.meta["holdout"] for m in tune)
+    assert sorted(m.name for m in held + tune) == sorted(m.name for m in hard)
+    # only the hard family holds anything out
+    assert suite.names(None, holdout=True) == [m.name for m in held]
+    assert set(suite.names("hard", quick=True)) <= {m.name for m in tune}
+    for m in hard:
+        assert m.meta["holes"] == len(m.geometry.holes)
+        assert m.meta["course_m"] == pytest.approx(suite.course_length(m.course), abs=1e-4)
+
+
+def test_measure_table_and_pictures_of_the_boards(tmp_path, capsys):
+    names = ["wooden_hard", "hard/gen-s1-276x231mm"]
+    rows = suite.measure_rows(names)
+    assert [r[0] for r in rows] == names
+    for r in rows:
+        f = suite.board_figures(suite._board(r[0]))
+        assert r[3] == str(f["holes"]) and r[4] == str(f["holes_near_turns"])
+        assert r[6].startswith(f"{f['tight_passages']}: ")
+    table = suite.measure_table(names)
+    assert table.count("\n") == 3 and table.startswith("| board |")
+    files = suite.write_pictures(tmp_path / "pics", names[1:])
+    assert [f.name for f in files] == ["hard_gen-s1-276x231mm.png"]
+    assert sorted(p.name for p in (tmp_path / "pics").iterdir()) == sorted(f.name for f in files)
+    assert suite.main(["--figures", "hard/gen-s1-276x231mm"]) == 0
+    assert "holes_near_turns" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        suite.main(["--figures", "hard/nope"])
