@@ -24,7 +24,7 @@ This controller tracks it with a quadratic program solved every step:
   on the same loaded 2-core machine). The u and slack bounds are DAQP's simple bounds; the rate
   and obstacle rows are the general constraints, refilled each step.
 
-If a solve fails (numerical trouble, time limit with an unusable iterate) the controller falls
+If a solve fails (numerical trouble, or the iteration limit reached) the controller falls
 back to the LQR law of :class:`controllers.mpc.MpcController` towards the reference and counts
 the fallback (:attr:`fallbacks`); it never raises in the middle of an episode.
 
@@ -34,6 +34,7 @@ planner with its speed profile (:func:`planners.speed_profile`).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -43,6 +44,8 @@ import numpy as np
 from controllers.base import Controller, Physics, read_state
 from controllers.dynamics import SamplePlan, load_or_collect
 from controllers.mpc import AxisModel, identify, lqr_gain
+
+logger = logging.getLogger(__name__)
 
 try:  # the solver is an optional extra: pip install -e .[mpc]
     import daqp
@@ -152,7 +155,11 @@ class ConstrainedMpcController(Controller):
             (a plain target), m/s.
         max_accel: acceleration of that reference, m/s^2 (default 70 % of what the full tilt
             gives the ball).
-        time_limit: the solver's time limit per step, s.
+        iter_limit: the solver's iteration limit per step (an active-set iteration count, not a
+            time: the same seed gives the same result on an idle or a busy machine; the
+            episodes measured need at most a few hundred).
+        time_limit: ignored (kept so that older configs still load): a wall-clock limit would
+            make results depend on the machine's load.
         n_commands: random commands sampled for identification.
         seed: sampling seed.
         model: a ready axis model (then nothing is sampled).
@@ -184,7 +191,8 @@ class ConstrainedMpcController(Controller):
         slack_weight: float = 1e3,
         max_speed: float = 0.4,
         max_accel: float | None = None,
-        time_limit: float = 0.008,
+        iter_limit: int = 2000,
+        time_limit: float | None = None,
         n_commands: int = 1500,
         seed: int = 0,
         model: AxisModel | None = None,
@@ -200,10 +208,16 @@ class ConstrainedMpcController(Controller):
             raise ValueError(f"horizon must be an integer >= 2, got {horizon!r}")
         for key, value in (("q_pos", q_pos), ("q_vel", q_vel), ("r", r), ("r_rate", r_rate),
                            ("terminal", terminal), ("slack_weight", slack_weight),
-                           ("max_speed", max_speed), ("time_limit", time_limit),
+                           ("max_speed", max_speed),
                            ("reach", reach)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{key} must be a finite number >= 0, got {value!r}")
+        if isinstance(iter_limit, bool) or int(iter_limit) != iter_limit or iter_limit < 1:
+            raise ValueError(f"iter_limit must be a positive integer, got {iter_limit!r}")
+        if time_limit is not None:
+            logger.warning("cmpc: time_limit=%s is ignored; the solver stops after iter_limit=%d "
+                           "iterations (results do not depend on the machine's load)",
+                           time_limit, int(iter_limit))
         if q_pos <= 0 or max_speed <= 0:
             raise ValueError("q_pos and max_speed must be positive")
         self.h = int(horizon)
@@ -226,7 +240,7 @@ class ConstrainedMpcController(Controller):
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
         self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
-        self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, time_limit)
+        self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, int(iter_limit))
         self.reset(None)
 
     # ------------------------------------------------------------------ set-up
@@ -234,7 +248,7 @@ class ConstrainedMpcController(Controller):
         """The board whose walls and holes constrain the ball (a ``maze.geometry.Geometry``)."""
         self.geometry = geometry
 
-    def _build(self, q_pos, q_vel, r, r_rate, terminal, slack_weight, time_limit) -> None:
+    def _build(self, q_pos, q_vel, r, r_rate, terminal, slack_weight, iter_limit) -> None:
         """The QP's fixed parts: prediction matrices, Hessian, constraint pattern, solver."""
         A, B, h = self.model.A, self.model.B[:, 0], self.h
         # x_k = A^k x0 + sum_j A^(k-1-j) B u_j, k = 1..h: free response F and forced G.
@@ -281,7 +295,7 @@ class ConstrainedMpcController(Controller):
         self._up = np.full(self.n_con, _INF)
         self._lo = np.full(self.n_con, -_INF)
         self._sense = np.zeros(self.n_con, dtype=np.intc)
-        self._time_limit = float(time_limit)
+        self._iter_limit = int(iter_limit)
 
     # ------------------------------------------------------------------ control
     def reset(self, obs: dict | None) -> None:
@@ -369,7 +383,7 @@ class ConstrainedMpcController(Controller):
         lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
         up[obs_rows] = _INF
         x, _, exitflag, _ = daqp.solve(self._H, q, A, up, lo, self._sense,
-                                       time_limit=self._time_limit)
+                                       iter_limit=self._iter_limit)
         x = np.asarray(x)
         if exitflag < 1 or not np.isfinite(x[:n_u]).all():
             self._pred = None

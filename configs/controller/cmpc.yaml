@@ -11,6 +11,6 @@ wall_margin: 0.0002  # m beyond the ball radius from walls
 hole_margin: 0.001   # m outside holes
 n_obstacles: 3       # nearest walls/holes constrained per predicted step
 max_speed: 0.4       # m/s: cruise speed towards a plain target (no reference)
-time_limit: 0.008    # s: solver time limit per step
+iter_limit: 2000     # solver iterations per step (a count, not a time: same seed, same result)
 n_commands: 1500
 seed: 0

@@ -111,7 +111,7 @@ def test_keeps_off_a_hole_the_reference_crosses():
 
 def test_a_failed_solve_falls_back_and_is_counted(open_env):
     c = ConstrainedMpcController(Physics.of_env(open_env), max_speed=0.3,
-                                 geometry=open_env.unwrapped.maze.geometry, time_limit=1e-7)
+                                 geometry=open_env.unwrapped.maze.geometry, iter_limit=1)
     open_env.unwrapped._opts = {"start": (-0.05, 0.0)}
     xs, actions, info = _run(open_env, c, (0.05, 0.0), steps=60)
     assert c.fallbacks > 0
