@@ -53,7 +53,7 @@ class PlanFollower:
         env: the env the follower runs in; where ``ball_radius`` or ``dt`` is None and ``low``
             does not know it, it is read from the env's board.
         clearance: metres the planned path keeps from walls and the frame; None for the ball
-            radius plus the layout's margin (``maze.geometry.default_clearance``).
+            radius plus the layout's margin (:meth:`maze.Maze.clearances`).
         hole_clearance: metres the planned path keeps outside the holes' edges; None for
             the layout's hole margin (``maze.Maze.hole_margin``, 1 mm by default).
         planner_params: extra keyword arguments of ``planners.build``.
@@ -136,14 +136,11 @@ class PlanFollower:
         self.maze, self.low = maze, low
         ball_r = _known("ball_radius", ball_radius, low, env)
         self.dt = _known("dt", dt, low, env)
-        from maze.geometry import default_clearance
-
         if hasattr(planner, "cspace") and clearance is None and hole_clearance is None:
             clearance, hole_clearance = planner.cspace.clearance, planner.cspace.hole_clearance
-        self.clearance = (default_clearance(ball_r, maze.margin) if clearance is None
-                          else float(clearance))
-        self.hole_clearance = maze.hole_margin if hole_clearance is None else float(
-            hole_clearance)
+        wall, hole = maze.clearances(ball_r)
+        self.clearance = wall if clearance is None else float(clearance)
+        self.hole_clearance = hole if hole_clearance is None else float(hole_clearance)
         self.sight_clearance = 0.5 * ball_r if sight_clearance is None else float(sight_clearance)
         self.graph = self._graph(planner, planner_params or {}, seed)
         self.shortcut = bool(shortcut)

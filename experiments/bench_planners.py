@@ -42,10 +42,9 @@ BOARD_MS = 100.0  # target: convex and attraction build on a real board in this 
 BIG_S, BIG_MB = 3.0, 1000.0  # target on the 300 x 300-cell maze
 
 
-def board_clearance(m: Maze) -> float | None:
-    """A metric board is planned with the wall clearance equal to the ball's radius (its
-    passages are barely wider than the ball); grids with the default."""
-    return STEEL_BALL_RADIUS if m.is_board else None
+def board_clearance(m: Maze) -> float:
+    """The wall clearance a run plans with on ``m`` (:meth:`maze.Maze.clearances`)."""
+    return m.clearances(STEEL_BALL_RADIUS)[0]
 
 
 def load() -> str:

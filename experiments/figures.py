@@ -88,13 +88,11 @@ PICTURE_PIXELS = 150_000
 
 
 def clearance_for(maze) -> float:
-    """The wall clearance a layout is pictured with: a metric board's passages are barely
-    wider than the ball, so its radius; a grid's the default (radius + 1 mm)."""
+    """The wall clearance a layout is pictured with: the one a run plans with
+    (:meth:`maze.Maze.clearances` for the steel ball)."""
     from controllers.base import Physics
-    from maze.geometry import default_clearance
 
-    radius = Physics.default("steel").radius
-    return radius if maze.is_board else default_clearance(radius)
+    return maze.clearances(Physics.default("steel").radius)[0]
 
 
 def _build(name: str, maze, seed: int = 0):

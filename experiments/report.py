@@ -171,13 +171,11 @@ def _layout(name: str, path: str | None):
 def _reference(name: str, path: str | None, ball: str):
     """Shortest-path reference of a layout for a ball (the planners' default clearance)."""
     from maze.board import BALLS
-    from maze.geometry import default_clearance
     from planners.cspace import CSpace
     from planners.evaluate import Reference
 
     maze = _layout(name, path)
-    clearance = default_clearance(BALLS[ball].radius)
-    return Reference(CSpace(maze, clearance))
+    return Reference(CSpace(maze, *maze.clearances(BALLS[ball].radius)))
 
 
 def _failed_row(d: Path, name: str) -> dict:
@@ -439,7 +437,7 @@ def to_markdown(runs: pd.DataFrame, episodes: pd.DataFrame, sources: Sequence[st
 
 
 # ---------------------------------------------------------------------------- plots
-# The drawing lives in maze.charts; these gather what each chart shows.
+# The drawing lives in experiments.charts; these gather what each chart shows.
 def _labels(table: pd.DataFrame, keys: list[str]) -> list[str]:
     return [" + ".join(str(r[k]) for k in keys) for _, r in table.iterrows()]
 
@@ -452,7 +450,7 @@ def plot_bars(runs: pd.DataFrame, episodes: pd.DataFrame, path: str | Path | Non
     Returns:
         The matplotlib figure (also saved to ``path`` when given).
     """
-    from maze import charts
+    from experiments import charts
 
     keys = group_keys(runs)
     table = summary_table(runs, episodes)
@@ -472,7 +470,7 @@ def plot_success_vs_size(runs: pd.DataFrame, episodes: pd.DataFrame,
     Layouts are placed in order of their free cells, evenly spaced (sizes of the built-in
     layouts cluster near 100 cells), and labelled with their cell counts.
     """
-    from maze import charts
+    from experiments import charts
 
     keys = group_keys(runs)
     lines, layouts = [], []
@@ -508,7 +506,7 @@ def plot_trajectory_grid(runs: pd.DataFrame, roots: Sequence[str | Path],
     """
     import matplotlib.image as mpimg
 
-    from maze import charts
+    from experiments import charts
 
     keys = group_keys(runs)
     for col, value in (where or {}).items():

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from maze.charts import TRAINING_PLOTS, training_curves
+from experiments.charts import TRAINING_PLOTS, training_curves
 
 PLOTS = TRAINING_PLOTS
 
@@ -67,7 +67,7 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
 def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
          title: str = "") -> list[Path]:
     """Writes the PNGs of :data:`PLOTS` whose tags are present; returns their paths
-    (:func:`maze.charts.training_curves`)."""
+    (:func:`experiments.charts.training_curves`)."""
     import matplotlib
 
     matplotlib.use("Agg")

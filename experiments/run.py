@@ -28,7 +28,6 @@ import logging
 import math
 import time
 from pathlib import Path
-from typing import Any
 
 import hydra
 import numpy as np
@@ -175,147 +174,29 @@ def build_env(cfg: DictConfig, maze):
 
 
 def build_graph(cfg: DictConfig, maze, ball_radius: float):
-    """The planner's waypoint graph, or None without ``+planner``."""
+    """The planner's waypoint graph, or None without ``+planner`` (clearances: the layout's
+    rule for the ball, :meth:`maze.Maze.clearances`, unless the planner config sets them)."""
     if cfg.get("planner") is None:
         return None
     import planners
+    from experiments.evaluation import build_graph as graph_of
 
     params = OmegaConf.to_container(cfg.planner, resolve=True)
     name = params.pop("name")
     known = planners.available()
     if name not in known:
         raise ValueError(f"unknown planner {name!r}; known: {', '.join(known)}")
-    from maze.geometry import default_clearance
-
-    clearance = params.pop("clearance", None)
-    clearance = (default_clearance(ball_radius, maze.margin) if clearance is None
-                 else float(clearance))
-    hole_clearance = params.pop("hole_clearance", None)
-    return planners.build(name, maze, clearance=clearance, hole_clearance=hole_clearance,
-                          seed=int(cfg.seed), **params)
+    return graph_of(name, maze, ball_radius, seed=int(cfg.seed), params=params)
 
 
-def _episode_options(env, maze, rng: np.random.Generator, random_start_goal: bool,
-                     start_jitter: float = 0.0) -> dict | None:
-    """Start and goal of one episode (world metres), or None for the env's own choice.
+def draw_trajectories(path: Path, maze, graph, records: list[dict], episodes: list) -> Path:
+    """``trajectory.png``: per episode, graph, plan, waypoints and executed path coloured by
+    speed, wall hits and falls marked (:func:`experiments.charts.run_trajectories`)."""
+    from experiments.charts import run_trajectories
 
-    On a layout with a fixed start and goal the ball is placed at the start (the nearest point
-    where it fits) moved by up to ``start_jitter`` metres on each axis, as a hand places it, so
-    that episodes differ. Otherwise both are drawn with ``rng`` where the ball fits, the goal in
-    the start's region.
-    """
-    base = env.unwrapped
-    if not random_start_goal and maze.start_xy is not None and maze.goal_xy is not None:
-        start = base.fit_point(maze.start_xy)
-        if start_jitter > 0:
-            moved = start + rng.uniform(-start_jitter, start_jitter, size=2)
-            if maze.fits(moved, base.place_clearance, base.place_hole_clearance):
-                start = moved
-        return {"start": start, "goal": base.fit_point(maze.goal_xy)}
-    start = base.free_point(rng)
-    goal = start
-    for _ in range(100):
-        goal = base.free_point(rng, near=start)
-        if np.linalg.norm(goal - start) > 2 * base.goal_tolerance:
-            break
-    return {"start": start, "goal": goal}
-
-
-COURSE_GATE = 0.02  # m: a course waypoint is passed when the ball comes this close to it
-
-
-def course_progress(course: np.ndarray, executed: np.ndarray, gate: float = COURSE_GATE) -> int:
-    """How many of a course's waypoints the ball passed in order: the next waypoint counts once
-    the ball comes within ``gate`` metres of it (the start counts as passed)."""
-    passed = 0
-    for p in executed:
-        while passed < len(course) and np.hypot(*(p - course[passed])) <= gate:
-            passed += 1
-    return passed
-
-
-def run_episode(env, follower, options: dict | None, seed: int,
-                video: bool = False, speeds: list | None = None
-                ) -> tuple[dict[str, Any], list[np.ndarray]]:
-    """One episode of the follower; returns its metrics and video frames.
-
-    On a layout with a course, the record also counts the course waypoints passed in order
-    (``course_passed`` of ``course_waypoints``) and the holes fallen into. ``speeds``, a list,
-    receives the ball's speed after each step.
-    """
-    import planners
-
-    obs, info = env.reset(seed=seed, options=options)
-    base = env.unwrapped
-    rec: dict[str, Any] = {
-        "start": [float(v) for v in base.start], "goal": [float(v) for v in base.goal],
-        "success": False, "time_to_goal_s": None, "steps": 0, "path_length_m": 0.0,
-        "wall_hits": 0, "replans": 0, "falls": 0, "arrival_speed_mps": None, "reason": None,
-    }
-    try:
-        follower.reset(obs)
-    except (planners.NoPath, ValueError) as exc:
-        rec["reason"] = f"no plan: {exc}"
-        return rec, []
-    frames = [env.render()] if video else []
-    info: dict | None = None
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action = follower.act(obs, info)
-        obs, _, terminated, truncated, info = env.step(action)
-        if speeds is not None:
-            speeds.append(float(info["speed"]))
-        if video and info["steps"] % VIDEO_EVERY == 0:
-            frames.append(env.render())
-    ex = np.vstack([follower.executed, np.asarray(obs["achieved_goal"], float)[None]])
-    rec.update(
-        success=bool(info["is_success"]), steps=int(info["steps"]),
-        path_length_m=float(np.linalg.norm(np.diff(ex, axis=0), axis=1).sum()),
-        wall_hits=int(info["collisions"]), replans=int(follower.replans),
-        falls=int(info["fell"] or info["hole"]),
-        planned_length_m=float(np.linalg.norm(np.diff(follower.paths[0], axis=0), axis=1).sum()),
-        waypoints=int(len(follower.paths[0])), replan_reasons=list(follower.replan_reasons),
-        holes=int(info["hole"]),
-    )
-    course = base.maze.course
-    if course is not None:
-        rec["course_waypoints"] = int(len(course))
-        rec["course_passed"] = course_progress(course, ex)
-    if rec["success"]:
-        rec["time_to_goal_s"] = info["steps"] * base.dt
-        rec["arrival_speed_mps"] = float(info["speed"])
-    else:
-        rec["reason"] = "fell" if info["fell"] else "hole" if info["hole"] else "time limit"
-    return rec, frames
-
-
-def summarize(episodes: list[dict]) -> dict[str, Any]:
-    """Success rate, medians over successful episodes, totals."""
-    ok = [e for e in episodes if e["success"]]
-
-    def median(key: str) -> float | None:
-        vals = [e[key] for e in ok if e[key] is not None]
-        return float(np.median(vals)) if vals else None
-
-    return {
-        "episodes": len(episodes),
-        "success_rate": float(np.mean([e["success"] for e in episodes])) if episodes else 0.0,
-        "median_time_to_goal_s": median("time_to_goal_s"),
-        "median_path_length_m": median("path_length_m"),
-        "median_arrival_speed_mps": median("arrival_speed_mps"),
-        "wall_hits": int(sum(e["wall_hits"] for e in episodes)),
-        "replans": int(sum(e["replans"] for e in episodes)),
-        "falls": int(sum(e["falls"] for e in episodes)),
-        "failures": [e["reason"] for e in episodes if not e["success"]],
-    }
-
-
-def draw_trajectories(path: Path, maze, graph, episodes: list[dict], tracks: list[dict]) -> Path:
-    """``trajectory.png``: per episode, graph, plan, waypoints and executed path
-    (:func:`maze.charts.run_trajectories`)."""
-    from maze.charts import run_trajectories
-
-    return run_trajectories(path, maze, graph, episodes, tracks)
+    tracks = [{"paths": e.paths, "executed": e.executed, "speeds": e.speeds,
+               "events": e.events} for e in episodes]
+    return run_trajectories(path, maze, graph, records, tracks)
 
 
 def _print_table(rows: list[dict], summary: dict) -> None:
@@ -337,11 +218,15 @@ def _print_table(rows: list[dict], summary: dict) -> None:
               f"{e['reason'] or ''}")
     print(f"success {summary['success_rate']:.0%}, median time to goal "
           f"{f(summary['median_time_to_goal_s'], '.2f')} s, wall hits {summary['wall_hits']}, "
-          f"replans {summary['replans']}, falls {summary['falls']}")
+          f"replans {summary['replans']}, falls {summary['falls']}"
+          + (f", solver fallbacks {summary['fallbacks']}" if summary.get("fallbacks") else ""))
 
 
 def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True) -> dict:
     """Run the episodes of ``cfg``; write metrics, pictures and scalars into ``out_dir``.
+
+    The episodes go through the evaluation library (:func:`experiments.evaluation.run_episode`,
+    :func:`~experiments.evaluation.summarize`), the same loop and summary every benchmark uses.
 
     Args:
         cfg: a composed ``run`` config.
@@ -355,6 +240,7 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     from tqdm.auto import tqdm
 
     from controllers import PlanFollower
+    from experiments.evaluation import episode_options, run_episode, summarize
 
     check_config(cfg)
     if out_dir is None:
@@ -386,30 +272,29 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
         rng = np.random.default_rng(seed)
         writer = SummaryWriter(str(out / "tb"))
         writer.add_text("run/config", "```\n" + OmegaConf.to_yaml(cfg) + "\n```")
-        episodes, tracks, frames = [], [], []
+        records, episodes, frames = [], [], []
         bar = tqdm(range(int(cfg.episodes)), desc=f"{maze.name}/{ctl_name}",
                    disable=not cfg.get("progress", True), leave=False)
         for i in bar:
-            options = _episode_options(env, maze, rng, bool(cfg.random_start_goal),
-                                       float(cfg.get("start_jitter", 0.0)))
+            options = episode_options(env, maze, rng, bool(cfg.random_start_goal),
+                                      float(cfg.get("start_jitter", 0.0)))
             want_video = bool(cfg.get("video")) and i == 0
-            speeds: list[float] = []
-            rec, ep_frames = run_episode(env, follower, options, seed + i, video=want_video,
-                                         speeds=speeds)
+            epi = run_episode(env, follower, options, seed + i, video=want_video,
+                              video_every=VIDEO_EVERY)
+            rec = epi.record
             rec["episode"] = i
-            episodes.append(rec)
-            tracks.append({"paths": list(follower.paths), "executed": follower.executed,
-                           "speeds": np.asarray(speeds)})
-            frames += ep_frames
+            records.append(rec)
+            episodes.append(epi)
+            frames += epi.frames
             for key in ("success", "wall_hits", "replans", "falls", "path_length_m"):
                 writer.add_scalar(f"run/{key}", float(rec[key]), i)
             for key in ("time_to_goal_s", "arrival_speed_mps"):
                 if rec[key] is not None:
                     writer.add_scalar(f"run/{key}", rec[key], i)
             bar.set_postfix(success=rec["success"])
-        summary = summarize(episodes)
+        summary = summarize(records)
         for key, value in summary.items():
-            if isinstance(value, int | float) and value is not None:
+            if isinstance(value, int | float) and not isinstance(value, bool):
                 writer.add_scalar(f"eval/{key}", float(value), 0)
         writer.close()
     finally:
@@ -417,10 +302,10 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     result = {
         "config": OmegaConf.to_container(cfg, resolve=True),
         "layout": maze.name, "controller": ctl_name, "controller_setup_s": ctl_time,
-        "planner": planner_info, "episodes": episodes, "summary": summary,
+        "planner": planner_info, "episodes": records, "summary": summary,
     }
     (out / "metrics.json").write_text(json.dumps(result, indent=2, default=_json_default))
-    picture = draw_trajectories(out / "trajectory.png", maze, graph, episodes, tracks)
+    picture = draw_trajectories(out / "trajectory.png", maze, graph, records, episodes)
     video_path = None
     if frames:
         from maze.render import write_video
@@ -429,7 +314,7 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     if verbose:
         print(f"{maze.name} | controller {ctl_name} | planner "
               f"{planner_info['name'] if planner_info else 'none (flat)'} | sim {cfg.sim.ball}")
-        _print_table(episodes, summary)
+        _print_table(records, summary)
         print(f"metrics:    {out / 'metrics.json'}")
         print(f"trajectory: {picture}")
         if video_path is not None:

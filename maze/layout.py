@@ -28,6 +28,7 @@ from maze.geometry import (
     Raster,
     _as_point,
     _fmt,
+    default_clearance,
 )
 
 logger = logging.getLogger(__name__)
@@ -198,6 +199,23 @@ class Maze:
         """What a plan keeps outside the holes' edges on this layout, metres: the board file's
         ``hole_margin``, else 1 mm."""
         return float(self.meta.get("hole_margin", DEFAULT_HOLE_CLEARANCE))
+
+    def clearances(self, ball_radius: float = STEEL_BALL_RADIUS) -> tuple[float, float]:
+        """``(clearance, hole_clearance)`` a plan keeps on this layout for a ball of
+        ``ball_radius`` metres: the radius plus :attr:`margin` from walls and the frame, and
+        :attr:`hole_margin` outside every hole's edge. The one rule every part (planners, the
+        follower, runs, reports, pictures) uses.
+
+        Raises:
+            ValueError: ``ball_radius`` is not a positive finite number.
+        """
+        from maze.numbers import plain
+
+        if isinstance(ball_radius, bool) or not isinstance(ball_radius, int | float | np.number) \
+                or not math.isfinite(ball_radius) or ball_radius <= 0:
+            raise ValueError(f"ball_radius must be a positive number of metres, got "
+                             f"{plain(ball_radius)}")
+        return default_clearance(float(ball_radius), self.margin), self.hole_margin
 
     @property
     def course(self) -> np.ndarray | None:

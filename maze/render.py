@@ -284,7 +284,7 @@ def _region_outlines(graph) -> list[np.ndarray]:
 
 def draw_graph(ax: Axes, graph, maze: Maze | None = None, path=None, show_regions: bool = True,
                show_edges: bool = True, title: str | None = None, path_color: str = "#ff7f0e",
-               legend: bool = False) -> Axes:
+               legend: bool = False, muted: bool = False) -> Axes:
     """Draw a waypoint graph (and optionally the layout and a planned path) on ``ax``.
 
     Args:
@@ -297,7 +297,16 @@ def draw_graph(ax: Axes, graph, maze: Maze | None = None, path=None, show_region
         title: axes title.
         path_color: colour of the path.
         legend: add a legend of node kinds.
+        muted: draw the graph as light context under other data (grey edges and small grey
+            nodes below a trajectory, one legend entry), without its regions.
     """
+    if muted:
+        if len(graph.edges):
+            draw_edges(ax, graph.nodes, graph.edges, color="0.7", lw=0.3, zorder=1.6, alpha=0.6)
+        if len(graph.nodes):
+            draw_points(ax, graph.nodes, color="0.55", size=3, zorder=1.7,
+                        label=f"graph ({len(graph.nodes)} nodes)")
+        return ax
     if maze is not None:
         start = path[0] if path is not None and len(path) else None
         goal = path[-1] if path is not None and len(path) else None

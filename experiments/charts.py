@@ -1,4 +1,4 @@
-"""Charts of results: the drawing half of the reports, beside :mod:`maze.render` (boards).
+"""Charts of results: the drawing half of the reports (boards are drawn by :mod:`maze.render`).
 
 - :func:`run_trajectories`: a run's episodes, each panel the board with plan, waypoints and the
   ball's path (``trajectory.png`` of ``experiments.run``);
@@ -55,8 +55,9 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
         episodes: per episode ``episode``, ``success``, ``reason``, ``start``, ``goal``,
             ``steps``, ``time_to_goal_s``, ``wall_hits``.
         tracks: per episode ``paths`` (the plans, first one first, each ``(K, 2)`` m),
-            ``executed`` (``(T, 2)`` ball positions, m) and optionally ``speeds`` (``(T,)``
-            m/s: the path is then coloured by the ball's speed, with a colour bar).
+            ``executed`` (``(T, 2)`` ball positions, m), optionally ``speeds`` (``(T,)``
+            m/s: the path is then coloured by the ball's speed, with a colour bar) and
+            ``events`` (``(step, kind, (x, y))``: wall hits and the fall, marked in red).
         dpi: resolution.
     """
     from maze import render
@@ -74,14 +75,14 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
                  f"{when}, {ep.get('wall_hits', 0)} wall hits")
         render.draw_layout(ax, maze, start_xy=ep["start"], goal_xy=ep["goal"], title=title)
         ax.title.set_fontsize(9)
-        if graph is not None:
-            render.draw_graph(ax, graph)
+        if graph is not None:  # muted and under the ball's path: context, not the subject
+            render.draw_graph(ax, graph, muted=True)
         for k, plan in enumerate(tr["paths"]):
             first = k == 0
-            render.draw_polyline(ax, plan, color="tab:orange", lw=1.5 if first else 0.8,
-                                 ls="--", alpha=1.0 if first else 0.6,
+            render.draw_polyline(ax, plan, color="tab:orange", lw=1.2 if first else 0.8,
+                                 ls="--", alpha=1.0 if first else 0.6, zorder=2.7,
                                  label="plan" if first else ("replans" if k == 1 else None))
-            render.draw_points(ax, plan[1:-1], color="tab:orange", size=18,
+            render.draw_points(ax, plan[1:-1], color="tab:orange", size=8, zorder=2.8,
                                label="waypoints" if first else None)
         speeds = tr.get("speeds")
         if len(tr["executed"]) > 1 and speeds is not None and len(speeds) >= len(
@@ -92,6 +93,7 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
             coloured.append(line)
         elif len(tr["executed"]):
             render.draw_polyline(ax, tr["executed"], color="tab:blue", lw=1.2, label="ball")
+        _draw_events(ax, tr.get("events") or ())
     handles: dict[str, object] = {}
     for ax in axes:
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -120,6 +122,20 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def _draw_events(ax, events) -> None:
+    """Wall contacts (small red crosses) and the fall (a large red X) of one episode:
+    ``(step, kind, (x, y))`` with kind ``hit``, ``hole`` or ``fell``."""
+    hits = np.array([p for _, kind, p in events if kind == "hit"], dtype=float).reshape(-1, 2)
+    if len(hits):
+        ax.scatter(hits[:, 0], hits[:, 1], marker="x", s=16, c="#d62728", linewidths=1.0,
+                   zorder=6, label="wall hit")
+    for _, kind, p in events:
+        if kind in ("hole", "fell"):
+            ax.scatter([p[0]], [p[1]], marker="X", s=130, c="#d62728", edgecolors="k",
+                       linewidths=0.8, zorder=7,
+                       label="fell into a hole" if kind == "hole" else "fell off the board")
 
 
 def _speed_line(points: np.ndarray, speeds: np.ndarray, vmax: float):

@@ -1,4 +1,4 @@
-"""maze/charts.py: legends outside the data, honest error bars, readable thumbnails."""
+"""experiments/charts.py: legends outside the data, honest error bars, readable thumbnails."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.container import ErrorbarContainer  # noqa: E402
 
-from maze import Maze, charts  # noqa: E402
+from experiments import charts  # noqa: E402
+from maze import Maze  # noqa: E402
 
 
 def _table(seeds: int) -> pd.DataFrame:
