@@ -299,133 +299,59 @@ def _print_curves(rows: dict[str, list[tuple[float, int, float]]]) -> None:
 
 
 # --------------------------------------------------------------------------- the suite
-def _failed_episode(m, exc: Exception) -> dict:
-    """The record of an episode that could not run (a planner that cannot build, a controller
-    that cannot load): a failure with the exception as its reason."""
-    return {"success": False, "falls": 0, "wall_hits": 0, "time_to_goal_s": None,
-            "arrival_speed_mps": None, "reason": f"{type(exc).__name__}: {exc}", "wall_s": 0.0,
-            "layout": m.name}
-
-
-def suite_episode(m, name: str, checkpoint: str | None, graph, seed: int = 0) -> dict:
-    """One episode of controller ``name`` behind ``graph`` (the layout's ``convex`` graph, built
-    once for every controller) on layout ``m``, from its start to its goal."""
-    import maze as _maze  # noqa: F401  (registers the env ids)
-    from controllers import PlanFollower, make_controller
-    from experiments.run import run_episode
-
-    env = gym.make("Labyrinth-v0", maze=m)
-    try:
-        params = {"checkpoint": checkpoint} if name == "ddpg" and checkpoint else {}
-        low = make_controller(name, env=env, **params)
-        follower = PlanFollower(maze=m, planner=graph, low=low, env=env, seed=seed)
-        t0 = time.perf_counter()
-        rec, _ = run_episode(env, follower, None, seed=seed)
-        rec["wall_s"] = time.perf_counter() - t0
-    except Exception as exc:  # any failure counts as a failed episode
-        rec = _failed_episode(m, exc)
-    finally:
-        env.close()
-    rec["layout"] = m.name
-    return rec
-
-
-def suite_rows(episodes: list[dict]) -> dict:
-    """Success, falls, median arrival speed and time (successful episodes), hits per episode."""
-    ok = [e for e in episodes if e["success"]]
-
-    def med(key):
-        vals = [e[key] for e in ok if e[key] is not None]
-        return float(np.median(vals)) if vals else None
-
-    planned = [e for e in episodes if not str(e.get("reason") or "").startswith(("no plan",
-                                                                              "ValueError"))]
-    return {"n": len(episodes), "success": float(np.mean([e["success"] for e in episodes])),
-            "planned": len(planned),
-            "success_planned": float(np.mean([e["success"] for e in planned])) if planned
-            else None,
-            "falls": int(sum(e["falls"] for e in episodes)), "arrival": med("arrival_speed_mps"),
-            "hits": float(np.mean([e["wall_hits"] for e in episodes])),
-            "time": med("time_to_goal_s"), "wall": float(sum(e["wall_s"] for e in episodes))}
-
-
 def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
-              save: str | None = None, combine: list[str] | None = None) -> int:
-    """Runs (or, with ``combine``, reads the saved episodes of earlier runs) and prints the
-    suite table and the targets; ``save`` writes the episodes as JSON."""
+              save: str | None = None, combine: list[str] | None = None,
+              seeds: int = 1) -> int:
+    """The learned low level and mpc behind convex on the suite (or, with ``combine``, the saved
+    records of earlier runs): tables and targets. ``save`` writes the records as JSON."""
     import json
 
+    from experiments.evaluation import Evaluation, Setup, Target, compare, fmt, report, table
     from maze import suite
 
-    controllers = ("ddpg", "mpc")
+    ddpg = Setup(controller="ddpg", planner="convex", label="ddpg + convex",
+                 controller_params={"checkpoint": checkpoint} if checkpoint else {})
+    mpc = Setup(controller="mpc", planner="convex", label="mpc + convex")
     if combine:
-        episodes = [e for path in combine for e in json.loads(Path(path).read_text())]
+        records = [r for path in combine for r in json.loads(Path(path).read_text())]
+        results = {s.name: Evaluation(s.name, [r for r in records if r.get("setup") == s.name])
+                   for s in (ddpg, mpc)}
     else:
-        episodes = []
-        import planners
-
-        for fam in families or suite.families():
-            for m in suite.layouts(fam, quick=quick):
-                try:  # one plan for both controllers, as the control benchmark does
-                    graph, error = planners.build("convex", m, seed=0), None
-                except Exception as exc:  # a planner that cannot build
-                    graph, error = None, exc
-                for c in controllers:
-                    rec = (_failed_episode(m, error) if error is not None
-                           else suite_episode(m, c, checkpoint, graph))
-                    episodes.append({**rec, "family": fam, "controller": c})
+        results = compare([ddpg, mpc], layouts=families or suite.families(), quick=quick,
+                          seeds=range(seeds))
     if save:
-        Path(save).write_text(json.dumps(episodes, indent=1, default=str) + "\n")
-    fams = list(dict.fromkeys(e["family"] for e in episodes))
-    table: dict[tuple[str, str], dict] = {}
-    every: dict[str, list[dict]] = {c: [] for c in controllers}
-    failures = []
-    for fam in fams:
-        for c in controllers:
-            eps = [e for e in episodes if e["family"] == fam and e["controller"] == c]
-            table[(fam, c)] = suite_rows(eps)
-            every[c] += eps
-            failures += [f"{c} {e['layout']} ({e['reason']})" for e in eps if not e["success"]]
-
-    def f(v, fmt):
-        return "-" if v is None else format(v, fmt)
-
-    source = (f"episodes saved by {len(combine)} runs" if combine
+        every = [r for res in results.values() for r in res.records]
+        Path(save).write_text(json.dumps(every, indent=1, default=str) + "\n")
+    source = (f"records saved by {len(combine)} runs" if combine
               else checkpoint or "the default checkpoint")
     print(f"suite benchmark (suite {suite.VERSION}{', quick' if quick else ''}): ddpg "
-          f"({source}) and mpc behind convex, one episode per layout from its start to its "
-          f"goal")
-    head = (f"{'family':<8} {'ctrl':<5} {'n':>3} {'success':>8} {'planned':>7} {'succ|plan':>9} "
-            f"{'falls':>5} {'arrival_mps':>11} {'hits/ep':>7} {'median_t_s':>10} {'wall_s':>7}")
-    print(head)
-    print("-" * len(head))
-    def line(fam, c, r):
-        print(f"{fam:<8} {c:<5} {r['n']:3d} {r['success']:8.0%} {r['planned']:7d} "
-              f"{f(r['success_planned'], '9.0%')} {r['falls']:5d} "
-              f"{f(r['arrival'], '11.3f')} {r['hits']:7.1f} {f(r['time'], '10.2f')} "
-              f"{r['wall']:7.1f}")
-
-    for (fam, c), r in table.items():
-        line(fam, c, r)
-    d, m = suite_rows(every["ddpg"]), suite_rows(every["mpc"])
-    for c, r in (("ddpg", d), ("mpc", m)):
-        line("all", c, r)
-    print("planned: episodes the planner could plan (the others fail before any control: "
-          "'no plan' or a planner error); succ|plan: success among them")
-    if failures:
-        print("failures: " + "; ".join(failures))
-    checks = [("success >= 95 %", d["success"] >= 0.95,
-               f"{d['success']:.1%} ({f(d['success_planned'], '.1%')} of the planned episodes)"),
-              ("no falls into holes", d["falls"] == 0, f"{d['falls']} falls"),
-              ("median arrival speed <= 2 cm/s", d["arrival"] is not None and d["arrival"] <= 0.02,
-               f(d["arrival"], ".3f") + " m/s"),
-              ("wall hits per episode <= 2 x mpc's", d["hits"] <= 2 * m["hits"],
-               f"{d['hits']:.1f} vs {m['hits']:.1f}"),
-              ("median time to goal <= mpc's", d["time"] is not None and m["time"] is not None
-               and d["time"] <= m["time"], f"{f(d['time'], '.2f')} s vs {f(m['time'], '.2f')} s")]
+          f"({source}) and mpc behind convex, from each layout's start to its goal")
+    fams = list(dict.fromkeys(r["family"] for res in results.values() for r in res.records))
+    for fam in fams:
+        print(table({n: r.where(family=fam).summary for n, r in results.items()},
+                    title=f"family {fam}"))
+    print(table({n: r.summary for n, r in results.items()}, title="all"))
+    for name, res in results.items():
+        if res.summary["failures"]:
+            print(f"{name} failures: " + "; ".join(res.summary["failures"]))
+    d, m = results[ddpg.name].summary, results[mpc.name].summary
     print()
-    for label, ok, detail in checks:
-        print(f"{'PASS' if ok else 'MISS'}  ddpg + convex: {label}: {detail}")
+    report([
+        Target("ddpg + convex: success >= 95 %", d["success_rate"] >= 0.95,
+               f"{d['success_rate']:.1%}"),
+        Target("ddpg + convex: no falls into holes", d["falls"] == 0, f"{d['falls']} falls"),
+        Target("ddpg + convex: median arrival speed <= 2 cm/s",
+               d["median_arrival_speed_mps"] is not None
+               and d["median_arrival_speed_mps"] <= 0.02,
+               fmt(d["median_arrival_speed_mps"], ".3f") + " m/s"),
+        Target("ddpg + convex: wall hits per metre <= 2 x mpc's",
+               d["hits_per_m"] <= 2 * m["hits_per_m"],
+               f"{d['hits_per_m']:.2f} vs {m['hits_per_m']:.2f}"),
+        Target("ddpg + convex: median time to goal <= mpc's",
+               d["median_time_to_goal_s"] is not None and m["median_time_to_goal_s"] is not None
+               and d["median_time_to_goal_s"] <= m["median_time_to_goal_s"],
+               f"{fmt(d['median_time_to_goal_s'])} s vs {fmt(m['median_time_to_goal_s'])} s"),
+    ])
     return 0
 
 
@@ -450,11 +376,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--save", default=None, help="--suite: write the episodes to this JSON")
     parser.add_argument("--combine", nargs="+", default=None,
                         help="--suite: print the table of episodes saved by earlier runs")
+    parser.add_argument("--seeds", type=int, default=1, help="--suite: run seeds")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
     if args.suite:
         fams = [x.strip() for x in args.families.split(",")] if args.families else None
-        return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine)
+        return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine, args.seeds)
     overrides = list(args.overrides)
     if not any(o.startswith("task=") for o in overrides):
         overrides.insert(0, "task=local_vel")
