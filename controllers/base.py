@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from maze.numbers import plain
+from maze.observation import HISTORY, ObsLayout
 
-HISTORY = 4  # positions / tilts in the observation vector (maze.env)
+__all__ = ["HISTORY", "Controller", "Physics", "State", "read_state"]
 
 
 @dataclass(frozen=True)
@@ -161,19 +162,25 @@ class State:
     tilt_rate: np.ndarray
 
 
-def read_state(observation: np.ndarray, dt: float) -> State:
+def read_state(observation: np.ndarray, dt: float, layout: ObsLayout | None = None) -> State:
     """Estimate the state from an env observation vector (``obs["observation"]``).
 
     Args:
-        observation: ``(16 + map,)`` float vector, positions ``[0:8]`` and tilts ``[8:16]``,
-            oldest first.
+        observation: the env's observation vector: positions and tilts, oldest first, then
+            any extra blocks (``layout``).
         dt: time between observations, s.
+        layout: the env's observation layout (``env.unwrapped.obs_layout``); None: the default
+            history of 4.
     """
+    lay = layout if layout is not None else ObsLayout(HISTORY, dt)
+    if lay.history < 3:
+        raise ValueError(f"a state estimate needs a history of at least 3 positions, the "
+                         f"observation keeps {lay.history}")
     v = np.asarray(observation, dtype=np.float64).reshape(-1)
-    if v.shape[0] < 4 * HISTORY:
-        raise ValueError(f"observation has {v.shape[0]} entries, expected at least {4 * HISTORY}")
-    p = v[: 2 * HISTORY].reshape(HISTORY, 2)
-    t = v[2 * HISTORY : 4 * HISTORY].reshape(HISTORY, 2)
+    if v.shape[0] < lay.core:
+        raise ValueError(f"observation has {v.shape[0]} entries, expected at least {lay.core}")
+    p = lay.positions(v)
+    t = lay.tilts(v)
     # (3 p_t - 4 p_{t-1} + p_{t-2}) / 2dt is exact for constant acceleration: no half-step lag.
     vel = (3.0 * p[-1] - 4.0 * p[-2] + p[-3]) / (2.0 * dt)
     acc = (p[-1] - 2.0 * p[-2] + p[-3]) / dt**2

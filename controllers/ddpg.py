@@ -162,7 +162,7 @@ class DdpgController(Controller):
                 point at least :attr:`lead` metres from the ball (else its last) with its
                 velocity.
         """
-        ball = np.asarray(obs["observation"], dtype=np.float64)[2 * HISTORY - 2:2 * HISTORY]
+        ball = np.asarray(obs["observation"], dtype=np.float64)[self.agent.layout.slice("ball")]
         if reference is None:
             pos, vel = self.target(target_xy), np.zeros(2)
             dist = float(np.hypot(*(pos - ball)))

@@ -18,7 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-GRAVITY = 9.81  # m/s^2
+from maze.constants import GRAVITY
+
 KINDS = ("pid", "direct")
 
 # kp = 50 /s halves the error every 10 ms step without overshoot: 5 degrees settle to 2 % in

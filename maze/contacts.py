@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maze.constants import GRAVITY
 from maze.geometry import Geometry
 from maze.kinematics import rotation
 
-GRAVITY = 9.81
 _CONTACT_TOL = 1e-4  # m: a manifold point closer than this counts as touching
 _CONTACT_NEAR = 1e-3  # m: a point this close counts if the ball's momentum shows a push
 _TREE_ABOVE = 64  # boxes: beyond this a lookup tree beats a numpy pass over all of them

@@ -6,7 +6,8 @@ ball, the kind of hop a plan follower asks for between waypoints.
 
 Observation (a float32 dict, HER-ready like panda-gym's goal envs):
 
-``observation``, a vector in the order of the reference's section 4.2.4 (oldest first)::
+``observation``, a vector in the order of the reference's section 4.2.4 (oldest first; the
+env's :class:`maze.observation.ObsLayout`, ``env.unwrapped.obs_layout``, owns the slices)::
 
     [0:8]    ball (x, y) at t-3, t-2, t-1, t       metres, board frame
     [8:16]   board tilt (tx, ty) at t-3 .. t        radians (tx > 0 rolls the ball to +x)
@@ -51,10 +52,10 @@ from gymnasium import spaces
 from maze.board import Board
 from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
+from maze.observation import HISTORY, ObsLayout
 
 logger = logging.getLogger(__name__)
 
-HISTORY = 4  # positions and tilts kept in the observation (reference, section 4.2.4)
 PLACE_MARGIN = 2e-4  # m beyond the ball's radius from walls where a ball is put down
 BASE_TIME = 10.0  # s: default episode limit = BASE_TIME + PACE * longest route
 # s per metre of the longest route: 0.1 m/s on average, the pace of a ball that slows for every
@@ -225,6 +226,8 @@ class LabyrinthEnv(gym.Env):
         self._obs_buf = np.zeros_like(self._obs_low)
         if self.include_map:
             self._obs_buf[4 * HISTORY :] = self._map
+        self.obs_layout = ObsLayout(HISTORY, self.dt, (("map", len(self._map)),)
+                                    if self.include_map else ())
         if self.goal_velocity:
             vmax = np.full(2, GOAL_SPEED_BOUND, dtype=np.float32)
             goal_box = spaces.Box(np.concatenate([-half, -vmax]), np.concatenate([half, vmax]),

@@ -35,10 +35,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-STEEL_BALL_RADIUS = 0.00635  # m: the classic labyrinth ball, 1/2 inch
-DEFAULT_MARGIN = 0.001  # m: what a plan keeps beyond the ball's radius from walls
-DEFAULT_HOLE_CLEARANCE = 0.001  # m: what a plan keeps outside a hole's edge
-FRAME_THICKNESS = 0.01  # m: the board's frame around the playing area (physics and pictures)
+from maze.constants import (  # noqa: F401  (re-exported: older imports name them here)
+    DEFAULT_HOLE_CLEARANCE,
+    DEFAULT_MARGIN,
+    FRAME_THICKNESS,
+    STEEL_BALL_RADIUS,
+)
+
 EPS = 1e-9  # m: geometric tolerance of the exact tests (far below any physical size)
 
 

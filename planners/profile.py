@@ -35,7 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GRAVITY = 9.81  # m/s^2
+from maze.constants import GRAVITY
+
 DEFAULT_CORNER_ROOM = 0.002  # m the ball may swing out on the outer side of a corner
 
 

@@ -130,9 +130,32 @@ def check_env_dims(path: str | Path, config: Mapping, env, *, map_free_obs: int 
         velocity_goal_ok: accept a velocity-goal policy (goal size 4) on an env with position
             goals (size 2): a controller that makes the velocity part itself (``controllers.ddpg``).
 
+    A checkpoint that records its observation layout (``config["obs_layout"]``: history,
+    control period, extra blocks) must match the env's (``env.unwrapped.obs_layout``).
+
     Raises:
-        CheckpointError: naming the file, the size and both shapes.
+        CheckpointError: naming the file, the size and both shapes, or the layout's
+            differences.
     """
+    recorded = config.get("obs_layout")
+    layout = getattr(getattr(env, "unwrapped", env), "obs_layout", None)
+    if recorded is not None and layout is not None:
+        from maze.observation import ObsLayout
+
+        try:
+            theirs = ObsLayout.from_dict(recorded)
+        except ValueError as err:
+            raise CheckpointError(f"checkpoint {path}: its observation layout is damaged "
+                                  f"({err})") from err
+        mine = layout
+        if map_free_obs is not None and theirs.extras == () and any(
+                n == "map" for n, _ in mine.extras):  # a map-free policy acts on the map-free part
+            mine = type(mine)(mine.history, mine.dt, tuple(e for e in mine.extras
+                                                           if e[0] != "map"))
+        diff = theirs.differences(mine)
+        if diff:
+            raise CheckpointError(f"checkpoint {path}: the policy was trained on another "
+                                  f"observation than the env's: {'; '.join(diff)}")
     space = env.observation_space
     env_sizes = {
         "obs_dim": ("observation", tuple(space["observation"].shape)),

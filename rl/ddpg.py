@@ -12,11 +12,13 @@ All tensors live on the CPU. Observations and goals are normalised with running 
 
 Input features (``features``): ``"raw"`` feeds the env's observation and goal as they are (the
 reference's setting). ``"relative"`` first turns them into what a ball controller reads: the
-ball's position, its last three velocities (position differences over ``FEATURE_DT``; positions
+ball's position, its velocities (position differences over the observation's ``dt``; positions
 10 ms apart differ by tenths of a millimetre, which normalised absolute positions cannot
 resolve), the tilts and any further entries as they are; and the goal relative to the ball
 (``goal_xy - ball_xy``, then any velocity part as it is). The features are computed from the raw
-observation and goal at every network input, so hindsight relabelling stays exact.
+observation and goal at every network input, so hindsight relabelling stays exact. Where the
+entries sit is the env's :class:`maze.observation.ObsLayout`; the agent keeps it (``obs_layout``)
+and its checkpoints record it, so a policy is never fed another observation.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from maze.observation import HISTORY, ObsLayout
 from rl.networks import Actor, Critic, init_linear_layers
 from rl.normalizer import Normalizer
 from rl.replay import Batch, CheckpointError
@@ -44,8 +47,7 @@ REQUIRED_KEYS = ("config", "agent", "extra")
 # Config keys that fix the shapes of the networks: a checkpoint that differs in one is refused.
 SHAPE_KEYS = ("obs_dim", "goal_dim", "action_dim", "hidden_sizes")
 FEATURES = ("raw", "relative")
-HISTORY = 4  # ball positions and board tilts in the env's observation (maze.env)
-FEATURE_DT = 0.01  # s between the observation's positions (one env step)
+FEATURE_DT = 0.01  # s between the observation's positions of a checkpoint that records no layout
 
 __all__ = ["DDPG", "CheckpointError", "polyak_update"]
 
@@ -83,6 +85,9 @@ class DDPG:
         norm_clip: bound of normalised observations and goals.
         features: ``"raw"`` or ``"relative"`` network inputs (module docstring); ``"relative"``
             needs the env's observation layout (at least ``4 * HISTORY`` entries).
+        obs_layout: the env's observation layout (an :class:`maze.observation.ObsLayout` or its
+            ``as_dict``); None: a history of 4 entries 10 ms apart (older checkpoints). It is
+            recorded in checkpoints.
         rng: generator for exploration noise; it also seeds the torch generator that initialises
             the networks. Fresh entropy when None.
     """
@@ -105,13 +110,19 @@ class DDPG:
         norm_eps: float = 1e-2,
         norm_clip: float = 5.0,
         features: str = "raw",
+        obs_layout: ObsLayout | dict | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         if features not in FEATURES:
             raise ValueError(f"features must be one of {FEATURES}, got {features!r}")
-        if features == "relative" and int(obs_dim) < 4 * HISTORY:
+        if isinstance(obs_layout, dict):
+            obs_layout = ObsLayout.from_dict(obs_layout)
+        self.obs_layout = obs_layout
+        layout = obs_layout if obs_layout is not None else ObsLayout(HISTORY, FEATURE_DT)
+        self._layout = layout
+        if features == "relative" and int(obs_dim) < layout.core:
             raise ValueError(f"features='relative' needs observations of at least "
-                             f"{4 * HISTORY} entries (ball positions and tilts), got {obs_dim}")
+                             f"{layout.core} entries (ball positions and tilts), got {obs_dim}")
         self.features = features
         if not 0.0 <= gamma < 1.0:
             raise ValueError(f"gamma must lie in [0, 1), got {gamma}")
@@ -164,7 +175,14 @@ class DDPG:
             "norm_eps": self.obs_norm.eps,
             "norm_clip": self.obs_norm.clip,
             **({"features": self.features} if self.features != "raw" else {}),
+            **({"obs_layout": self.obs_layout.as_dict()} if self.obs_layout is not None
+               else {}),
         }
+
+    @property
+    def layout(self) -> ObsLayout:
+        """The observation layout the agent reads (its recorded one, else the default)."""
+        return self._layout
 
     def input_features(self, obs: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The network's features ``(B, obs_dim)``, ``(B, goal_dim)`` of raw observations and
@@ -173,10 +191,11 @@ class DDPG:
             return obs, goal
         obs = np.asarray(obs, dtype=np.float64)
         goal = np.asarray(goal, dtype=np.float64)
-        n = 2 * HISTORY
+        lay = self._layout
+        n = 2 * lay.history
         pos = obs[..., :n]
         ball = pos[..., n - 2:n]
-        vel = (pos[..., 2:] - pos[..., :-2]) / FEATURE_DT  # 3 velocities (x, y), oldest first
+        vel = (pos[..., 2:] - pos[..., :-2]) / lay.dt  # history - 1 velocities, oldest first
         obs_f = np.concatenate([ball, vel, obs[..., n:]], axis=-1)
         goal_f = goal.copy()
         goal_f[..., :2] = goal[..., :2] - ball

@@ -136,6 +136,17 @@ def env_dims(env: gym.Env) -> tuple[int, int, int]:
     )
 
 
+def obs_layout_of(env: gym.Env | gym.vector.VectorEnv):
+    """The observation layout (:class:`maze.observation.ObsLayout`) of a goal env, a wrapped one
+    or a vector env of them, or None for an env that does not declare one."""
+    if isinstance(env, gym.vector.VectorEnv):
+        try:
+            return env.get_attr("obs_layout")[0]
+        except AttributeError:
+            return None
+    return getattr(env.unwrapped, "obs_layout", None)
+
+
 def make_agent_and_buffer(
     env: gym.Env,
     seed: int | None,
@@ -171,8 +182,11 @@ def make_agent_and_buffer(
     if getattr(base, "arrival_ends", False) and "compute_done" not in (buffer_kwargs or {}):
         buffer_kwargs = {**(buffer_kwargs or {}), "compute_done": base.goal_arrived}
     agent_seq, buffer_seq = np.random.SeedSequence(seed).spawn(2)
+    agent_kwargs = dict(agent_kwargs or {})
+    if "obs_layout" not in agent_kwargs:  # the policy records what it was trained on
+        agent_kwargs["obs_layout"] = obs_layout_of(env)
     agent = DDPG(obs_dim, goal_dim, action_dim, rng=np.random.default_rng(agent_seq),
-                 **(agent_kwargs or {}))
+                 **agent_kwargs)
     buffer = HerReplayBuffer(capacity, int(max_episode_steps), obs_dim, goal_dim, action_dim,
                              reward_fn, rng=np.random.default_rng(buffer_seq),
                              **(buffer_kwargs or {}))

@@ -27,9 +27,8 @@ import gymnasium as gym
 import numpy as np
 
 from maze.camera import CameraConfig, PerspectiveCamera
+from maze.observation import HISTORY
 from maze.vision.tracking import BallTracker
-
-HISTORY = 4  # ball positions in the observation (maze.env)
 
 
 class CameraObservation(gym.Wrapper):
