@@ -37,13 +37,19 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from controllers.base import Controller, Physics, read_state
 from controllers.dynamics import SamplePlan, load_or_collect
 from controllers.mpc import AxisModel, identify, lqr_gain
+from controllers.reference import (  # noqa: F401  (re-exported: older imports name them here)
+    CREEP_DISTANCE,
+    CREEP_SPEED,
+    Reference,
+    arrival_cap,
+    straight_reference,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -53,82 +59,7 @@ except ImportError:  # pragma: no cover - exercised by a test that hides the mod
     daqp = None
 
 
-@dataclass(frozen=True)
-class Reference:
-    """Where the ball should be, and how fast, at the next ``H`` control steps.
-
-    Attributes:
-        pos: ``(H, 2)`` positions at ``t + dt, ..., t + H dt``, metres.
-        vel: ``(H, 2)`` velocities there, m/s.
-    """
-
-    pos: np.ndarray
-    vel: np.ndarray
-
-    def __post_init__(self) -> None:
-        pos = np.asarray(self.pos, dtype=np.float64).reshape(-1, 2)
-        vel = np.asarray(self.vel, dtype=np.float64).reshape(-1, 2)
-        if pos.shape != vel.shape or len(pos) == 0:
-            raise ValueError(f"reference pos and vel must both be (H, 2), got {pos.shape} and "
-                             f"{vel.shape}")
-        if not (np.isfinite(pos).all() and np.isfinite(vel).all()):
-            raise ValueError("reference holds NaN or inf")
-        object.__setattr__(self, "pos", pos)
-        object.__setattr__(self, "vel", vel)
-
-    def padded(self, h: int) -> Reference:
-        """The first ``h`` steps; a shorter one is extended by holding its last point."""
-        if len(self.pos) >= h:
-            return Reference(self.pos[:h], self.vel[:h])
-        extra = h - len(self.pos)
-        pos = np.vstack([self.pos, np.repeat(self.pos[-1:], extra, axis=0)])
-        vel = np.vstack([self.vel, np.zeros((extra, 2))])
-        return Reference(pos, vel)
-
-
 _INF = 1e30  # DAQP's infinite bound
-CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
-CREEP_DISTANCE = 0.015  # m before the goal where the cap applies (beyond a 1 cm tolerance)
-
-
-def arrival_cap(to_go, max_accel: float, creep_speed: float = CREEP_SPEED,
-                creep_distance: float = CREEP_DISTANCE):
-    """The fastest speed (m/s) that still arrives slowly, ``to_go`` metres before the goal:
-    ``min(sqrt(2 a to_go), sqrt(v_c^2 + 2 a max(to_go - d_c, 0)))`` -- braking at ``a`` to the
-    creep speed ``v_c`` by ``d_c`` before the goal, and to rest at the goal."""
-    to_go = np.maximum(np.asarray(to_go, dtype=np.float64), 0.0)
-    brake = np.sqrt(2.0 * max_accel * to_go)
-    creep = np.sqrt(creep_speed**2 + 2.0 * max_accel * np.maximum(to_go - creep_distance, 0.0))
-    return np.minimum(brake, creep)
-
-
-def straight_reference(start, goal, speed0: float, max_speed: float, max_accel: float,
-                       dt: float, h: int, creep_speed: float = CREEP_SPEED,
-                       creep_distance: float = CREEP_DISTANCE) -> Reference:
-    """A reference along the straight line ``start -> goal`` that brakes to rest at the goal,
-    ``h`` steps of ``dt``: from ``speed0`` it accelerates at ``a`` up to ``max_speed``, and is never
-    faster than :func:`arrival_cap` allows (braking to ``creep_speed`` by ``creep_distance``
-    before the goal, then to rest at it).
-    """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
-    d = goal - start
-    length = float(np.hypot(*d))
-    if length < 1e-9:
-        return Reference(np.repeat(goal[None], h, axis=0), np.zeros((h, 2)))
-    u = d / length
-
-    def cap(s: float) -> float:
-        return min(max_speed, float(arrival_cap(length - s, max_accel, creep_speed,
-                                                creep_distance)))
-
-    s, v = 0.0, float(speed0)
-    pos, vel = np.zeros((h, 2)), np.zeros((h, 2))
-    for k in range(h):
-        v = min(v + max_accel * dt, cap(s))
-        s = min(s + v * dt, length)
-        v = min(v, cap(s))  # the speed at the new point, never above what still stops in time
-        pos[k], vel[k] = start + s * u, v * u
-    return Reference(pos, vel)
 
 
 class ConstrainedMpcController(Controller):

@@ -1,25 +1,28 @@
-"""Plan following: the high level's waypoints fed one by one to a low-level controller.
+"""Plan following: the high level's plan fed to a low-level controller, step by step.
 
 The hierarchy of the reference (section 1.1): a plan is made at the start and remade only on
-certain triggers, while the low-level controller acts every step. Here the triggers are: no
-progress towards the current waypoint for a while, the waypoint out of sight for a while, or
-repeated wall hits. A replan starts from where the ball is. The waypoint advances when the ball is
-within ``radius`` of it, or earlier when the next one is already in line of sight and the ball is
-slow (the reference's "changing the waypoint prematurely", section 4.2.1). The last waypoint is the
-goal, reached within ``goal_tolerance``. With no planner the path is the straight line to the goal
-(the flat baseline, which the reference found fails on whole mazes).
+certain triggers, while the low-level controller acts every step. :class:`PlanFollower` holds the
+plan and hands each of its jobs to a small part of its own:
 
-A low level that tracks a *moving reference* (its ``act`` takes a ``reference`` keyword, as
-``cmpc`` does) is not handed waypoints to stop at. The follower gives the plan a speed profile
-(:func:`planners.speed_profile`: the ball's acceleration on the tilted board, the turn at each
-corner, rest at the goal), projects the ball onto the plan every step and hands the low level the
-next ``horizon`` steps of position and velocity along it (:class:`controllers.reference.
-PathReference`): intermediate waypoints are passed at their planned speed and the goal is reached
-slowly, and slowly through passages that leave the ball less than ``narrow_room`` to spare. It
-replans from the ball when the ball leaves the plan's corridor, loses sight of it or stops
-progressing along it (wall contacts alone do not replan: in a passage barely wider than the ball
-the walls guide it). Other low levels get waypoints as before (a zero speed profile: they stop at
-each).
+- the plan itself comes from a waypoint graph (``planners.build``; built beforehand and passed in,
+  or built here from a planner name), from the ball to the goal; with no planner the path is the
+  straight line to the goal (the flat baseline, which the reference found fails on mazes);
+- **reference tracking** (:class:`controllers.reference.PlanTracker`), for a low level whose
+  ``act`` takes a ``reference`` (as ``cmpc`` does): the plan gets a speed profile
+  (:func:`planners.speed_profile`: the ball's acceleration on the tilted board, the turn at each
+  corner, rest at the goal, slowly through passages that leave less than ``narrow_room``), the
+  ball is projected onto it every step and the low level is handed the next ``horizon`` steps of
+  position and velocity along it: intermediate waypoints are passed at speed, the goal is
+  reached slowly;
+- **waypoint switching** (:class:`controllers.waypoints.WaypointSwitcher`), for the other low
+  levels: they are handed the waypoints one by one (the next one when the current one is
+  reached, or earlier when it is in sight and the ball is slow);
+- **replanning** (:class:`controllers.replan.ReplanWatch`): from where the ball is, when it
+  stops progressing, loses sight of its target, leaves the plan's corridor (tracking) or hits
+  walls repeatedly (waypoints; a tracked ball in a passage barely wider than itself is guided by
+  the walls).
+
+The follower keeps the episode's plans, replan reasons and the ball's positions for the record.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ import math
 import numpy as np
 
 from controllers.base import read_state
+from controllers.replan import ReplanWatch
+from controllers.waypoints import WaypointSwitcher
 from maze.layout import Maze
 from maze.numbers import plain
 
@@ -182,7 +187,11 @@ class PlanFollower:
         self.replan_reasons: list[str] = []
         self._executed: list[np.ndarray] = []
         self._index = 0
-        self._ref = None
+        self._tracker = None
+        self._switcher = None
+        self._watch = ReplanWatch(maze, self.sight_clearance, self.hole_clearance,
+                                  self.lost_steps, self.stall_steps, self.max_hits,
+                                  self.hit_window)
         self.goal = np.zeros(2)
 
     def _graph(self, planner, params: dict, seed: int):
@@ -228,17 +237,22 @@ class PlanFollower:
         """``(T, 2)`` ball positions seen by :meth:`act` this episode, m."""
         return np.asarray(self._executed).reshape(-1, 2)
 
-    # ------------------------------------------------------------------ control
+    @property
+    def reference_path(self):
+        """The :class:`controllers.reference.PathReference` being followed, or None."""
+        return self._tracker.ref if self._tracker is not None else None
+
+    # ------------------------------------------------------------------ planning
     def reset(self, obs: dict) -> None:
         """Plan from the ball (``achieved_goal``) to ``desired_goal``.
 
         Raises:
             planners.NoPath: the planner cannot reach the goal.
         """
-        self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
+        self.goal = np.asarray(obs["desired_goal"], dtype=np.float64)[:2].copy()
         self.paths, self.profiles, self.replan_reasons, self._executed = [], [], [], []
         self.low.reset(obs)
-        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64), self._speed(obs))
+        self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], self._speed(obs))
 
     def _speed(self, obs: dict) -> float:
         return float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
@@ -251,43 +265,20 @@ class PlanFollower:
         self.path = path
         self.paths.append(path)
         self._index = 1 if len(path) > 1 else 0
-        self._best = np.inf
-        self._since_progress = 0
-        self._unseen = 0
-        self._off = 0
-        self._best_s = -np.inf
-        self._hits: list[int] = []
-        self._steps = 0
+        self._watch.restart()
         if self.tracking:
-            import planners
-            from controllers.reference import PathReference
+            from controllers.reference import PlanTracker
 
-            profile = planners.speed_profile(
-                path, self.max_accel, self.max_speed, end_speed=0.0,
-                start_speed=min(speed, self.max_speed),
+            self._tracker = PlanTracker(
+                path, self.maze, self.dt, self.max_accel, self.max_speed, speed,
+                self.ball_radius, self.narrow_room, self.narrow_speed, self.progress,
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path))
-            self.profiles.append(profile)
-            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path))
-
-    def _narrow_cap(self, path: np.ndarray):
-        """``(s, v)`` a speed cap every 2 mm of the plan: ``narrow_speed`` where the ball has
-        less than ``narrow_room`` to spare (exact distances), braked into."""
-        from controllers.reference import braked_cap
-
-        seg = np.hypot(*np.diff(path, axis=0).T)
-        total = float(seg.sum())
-        if total <= 0:
-            return None
-        s = np.linspace(0.0, total, max(int(total / 0.002), 2))
-        cum = np.r_[0.0, np.cumsum(seg)]
-        pts = np.stack([np.interp(s, cum, path[:, 0]), np.interp(s, cum, path[:, 1])], axis=1)
-        g = self.maze.geometry
-        room = np.minimum(g.wall_distance(pts) - self.ball_radius, g.hole_distance(pts))
-        cap = np.where(room < self.narrow_room, self.narrow_speed, np.inf)
-        if not np.isfinite(cap).any():
-            return None
-        return s, braked_cap(s, np.minimum(cap, 1e3), self.max_accel)
+            self.profiles.append(self._tracker.profile)
+        else:
+            self._switcher = WaypointSwitcher(path, self.maze, self.radius, self.early_speed,
+                                              self.clearance, self.hole_clearance,
+                                              self.progress)
 
     def _lag(self, path: np.ndarray):
         if self.lag is not None:
@@ -304,21 +295,17 @@ class PlanFollower:
             self._plan(ball, speed)
         except (planners.NoPath, ValueError) as exc:
             logger.warning("replan (%s) from %s failed: %s", reason, plain(ball), exc)
-            self._since_progress, self._unseen, self._hits, self._off = 0, 0, [], 0
+            self._watch.restart()
             return
         self.replan_reasons.append(reason)
         logger.debug("replanned (%s) from %s", reason, plain(ball))
 
-    @property
-    def reference_path(self):
-        """The :class:`controllers.reference.PathReference` being followed, or None."""
-        return self._ref
-
+    # ------------------------------------------------------------------ control
     def act(self, obs: dict, info: dict | None = None) -> np.ndarray:
         """The action for this step; ``info`` (the env's last step info) lets wall hits count."""
-        ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
+        ball = np.asarray(obs["achieved_goal"], dtype=np.float64)[:2]
         self._executed.append(ball.copy())
-        self._steps += 1
+        self._watch.tick()
         if self.tracking:
             return self._act_tracking(obs, ball, info)
         self._advance(ball, obs)
@@ -332,85 +319,31 @@ class PlanFollower:
         """Project the ball onto the plan, check the triggers, hand over the moving reference."""
         speed = self._speed(obs)
         self._project(ball, speed)
-        reason = self._trigger_tracking(ball, info)
+        watch, tracker = self._watch, self._tracker
+        watch.on_plan(tracker.distance(ball) <= self.corridor)
+        watch.watch(ball, tracker.nearest(), info)
+        # Wall contacts alone do not replan a tracked plan: the ball is still on it, and in a
+        # passage barely wider than the ball the walls guide it (they are counted all the same).
+        reason = watch.reason_tracking(tracker.done)
         if reason is not None:
             self._replan(ball, reason, speed)
             self._project(ball, speed)
-        ref = self._ref.reference(self.horizon, speed_now=speed)
+        ref = self._tracker.reference(self.horizon, speed_now=speed)
         return self.low.act(obs, self.waypoint, reference=ref)
 
     def _project(self, ball: np.ndarray, speed: float) -> None:
-        """Progress along the plan (at most a few steps of travel ahead) and the waypoint index
-        (the first vertex ahead of it)."""
-        ref = self._ref
-        ref.project(ball, max_advance=4 * speed * self.dt + 0.002)
-        self._index = min(int(np.searchsorted(ref.s, ref.progress, side="right")),
-                          len(self.path) - 1)
-        if ref.progress > self._best_s + self.progress or ref.done:
-            self._best_s, self._since_progress = ref.progress, 0
-        else:
-            self._since_progress += 1
-
-    def _trigger_tracking(self, ball: np.ndarray, info: dict | None) -> str | None:
-        ref = self._ref
-        near, _ = ref.point(ref.progress)
-        if ref.distance(ball) > self.corridor:
-            self._off += 1
-        else:
-            self._off = 0
-        self._watch(ball, near, info)
-        if self._off >= self.lost_steps:
-            return "left the corridor"
-        # Wall contacts alone do not replan a tracked plan: the ball is still on it, and in a
-        # passage barely wider than the ball the walls guide it (they are counted all the same).
-        if self._unseen >= self.lost_steps:
-            return "lost sight"
-        if self._since_progress >= self.stall_steps and not ref.done:
-            return "no progress"
-        return None
-
-    def _watch(self, ball: np.ndarray, target: np.ndarray, info: dict | None) -> None:
-        """Count the steps the ball has been out of sight of ``target`` and its recent hits."""
-        if self.maze.segment_clear(ball, target, self.sight_clearance,
-                                   min(self.sight_clearance, self.hole_clearance)):
-            self._unseen = 0
-        else:
-            self._unseen += 1
-        if info is not None and info.get("collisions_step", 0):
-            self._hits.append(self._steps)
-        self._hits = [s for s in self._hits if s > self._steps - self.hit_window]
+        self._index, made = self._tracker.project(ball, speed)
+        self._watch.progressed(made)
 
     def _advance(self, ball: np.ndarray, obs: dict) -> None:
-        last = len(self.path) - 1
-        speed = None
-        while self._index < last:
-            wp = self.path[self._index]
-            reached = np.linalg.norm(ball - wp) <= self.radius
-            if not reached and self.early_speed > 0:
-                if speed is None:
-                    speed = float(np.linalg.norm(read_state(obs["observation"], self.dt).vel))
-                reached = speed < self.early_speed and self.maze.segment_clear(
-                    ball, self.path[self._index + 1], self.clearance, self.hole_clearance)
-            if not reached:
-                break
-            self._index += 1
-            self._best, self._since_progress, self._unseen = np.inf, 0, 0
+        if self._switcher.advance(ball, lambda: self._speed(obs)):
+            self._watch.since_progress, self._watch.unseen = 0, 0
+        self._index = self._switcher.index
 
     def _trigger(self, ball: np.ndarray, info: dict | None) -> str | None:
-        wp = self.waypoint
-        d = float(np.linalg.norm(ball - wp))
-        if d < self._best - self.progress:
-            self._best, self._since_progress = d, 0
-        else:
-            self._since_progress += 1
-        self._watch(ball, wp, info)
-        if self._unseen >= self.lost_steps:
-            return "lost sight"
-        if len(self._hits) >= self.max_hits:
-            return "wall hits"
-        if self._since_progress >= self.stall_steps:
-            return "no progress"
-        return None
+        self._watch.progressed(self._switcher.closer(ball))
+        self._watch.watch(ball, self.waypoint, info)
+        return self._watch.reason_waypoints()
 
 
 def _takes_reference(low) -> bool:

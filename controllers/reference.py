@@ -1,4 +1,8 @@
-"""The moving reference along a plan: where the ball should be, and how fast, over a horizon.
+"""The moving reference: where the ball should be, and how fast, over the next control steps.
+
+:class:`Reference` is what a tracking low level (``cmpc``, ``ddpg``) is handed each step;
+:func:`straight_reference` makes one towards a plain target; :class:`PathReference` samples one
+along a plan and its speed profile.
 
 A plan is a polyline from the ball to the goal; its speed profile (:func:`planners.speed_profile`)
 gives the fastest speed the ball may have at each arc length. Each control step the ball is
@@ -12,10 +16,88 @@ the ball enters the goal's tolerance disc slowly instead of braking through it.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
-from controllers.cmpc import CREEP_DISTANCE, CREEP_SPEED, Reference
+
+@dataclass(frozen=True)
+class Reference:
+    """Where the ball should be, and how fast, at the next ``H`` control steps.
+
+    Attributes:
+        pos: ``(H, 2)`` positions at ``t + dt, ..., t + H dt``, metres.
+        vel: ``(H, 2)`` velocities there, m/s.
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+
+    def __post_init__(self) -> None:
+        pos = np.asarray(self.pos, dtype=np.float64).reshape(-1, 2)
+        vel = np.asarray(self.vel, dtype=np.float64).reshape(-1, 2)
+        if pos.shape != vel.shape or len(pos) == 0:
+            raise ValueError(f"reference pos and vel must both be (H, 2), got {pos.shape} and "
+                             f"{vel.shape}")
+        if not (np.isfinite(pos).all() and np.isfinite(vel).all()):
+            raise ValueError("reference holds NaN or inf")
+        object.__setattr__(self, "pos", pos)
+        object.__setattr__(self, "vel", vel)
+
+    def padded(self, h: int) -> Reference:
+        """The first ``h`` steps; a shorter one is extended by holding its last point."""
+        if len(self.pos) >= h:
+            return Reference(self.pos[:h], self.vel[:h])
+        extra = h - len(self.pos)
+        pos = np.vstack([self.pos, np.repeat(self.pos[-1:], extra, axis=0)])
+        vel = np.vstack([self.vel, np.zeros((extra, 2))])
+        return Reference(pos, vel)
+
+
+CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
+CREEP_DISTANCE = 0.015  # m before the goal where the cap applies (beyond a 1 cm tolerance)
+
+
+def arrival_cap(to_go, max_accel: float, creep_speed: float = CREEP_SPEED,
+                creep_distance: float = CREEP_DISTANCE):
+    """The fastest speed (m/s) that still arrives slowly, ``to_go`` metres before the goal:
+    ``min(sqrt(2 a to_go), sqrt(v_c^2 + 2 a max(to_go - d_c, 0)))`` -- braking at ``a`` to the
+    creep speed ``v_c`` by ``d_c`` before the goal, and to rest at the goal."""
+    to_go = np.maximum(np.asarray(to_go, dtype=np.float64), 0.0)
+    brake = np.sqrt(2.0 * max_accel * to_go)
+    creep = np.sqrt(creep_speed**2 + 2.0 * max_accel * np.maximum(to_go - creep_distance, 0.0))
+    return np.minimum(brake, creep)
+
+
+def straight_reference(start, goal, speed0: float, max_speed: float, max_accel: float,
+                       dt: float, h: int, creep_speed: float = CREEP_SPEED,
+                       creep_distance: float = CREEP_DISTANCE) -> Reference:
+    """A reference along the straight line ``start -> goal`` that brakes to rest at the goal,
+    ``h`` steps of ``dt``: from ``speed0`` it accelerates at ``a`` up to ``max_speed``, and is never
+    faster than :func:`arrival_cap` allows (braking to ``creep_speed`` by ``creep_distance``
+    before the goal, then to rest at it).
+    """
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    d = goal - start
+    length = float(np.hypot(*d))
+    if length < 1e-9:
+        return Reference(np.repeat(goal[None], h, axis=0), np.zeros((h, 2)))
+    u = d / length
+
+    def cap(s: float) -> float:
+        return min(max_speed, float(arrival_cap(length - s, max_accel, creep_speed,
+                                                creep_distance)))
+
+    s, v = 0.0, float(speed0)
+    pos, vel = np.zeros((h, 2)), np.zeros((h, 2))
+    for k in range(h):
+        v = min(v + max_accel * dt, cap(s))
+        s = min(s + v * dt, length)
+        v = min(v, cap(s))  # the speed at the new point, never above what still stops in time
+        pos[k], vel[k] = start + s * u, v * u
+    return Reference(pos, vel)
+
+
 
 
 class PathReference:
@@ -136,3 +218,95 @@ def braked_cap(s: np.ndarray, cap: np.ndarray, max_accel: float) -> np.ndarray:
     for i in range(len(v) - 2, -1, -1):
         v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2.0 * max_accel * ds[i]))
     return v
+
+
+def narrow_cap(path: np.ndarray, maze, ball_radius: float, narrow_room: float,
+               narrow_speed: float, max_accel: float, step: float = 0.002
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(s, v)``: a speed cap every ``step`` metres of a plan, ``narrow_speed`` where the ball
+    has less than ``narrow_room`` to spare (beyond its radius from walls, outside holes; exact
+    distances), braked into at ``max_accel``; None where the plan never gets that narrow."""
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    total = float(seg.sum())
+    if total <= 0:
+        return None
+    s = np.linspace(0.0, total, max(int(total / step), 2))
+    cum = np.r_[0.0, np.cumsum(seg)]
+    pts = np.stack([np.interp(s, cum, path[:, 0]), np.interp(s, cum, path[:, 1])], axis=1)
+    g = maze.geometry
+    room = np.minimum(g.wall_distance(pts) - ball_radius, g.hole_distance(pts))
+    cap = np.where(room < narrow_room, narrow_speed, np.inf)
+    if not np.isfinite(cap).any():
+        return None
+    return s, braked_cap(s, np.minimum(cap, 1e3), max_accel)
+
+
+class PlanTracker:
+    """A plan followed with a speed profile: where the ball is along it, and the moving
+    reference a tracking low level is handed.
+
+    The profile (:func:`planners.speed_profile`) gives the ball's acceleration on the tilted
+    board, the turn at each corner given the low level's ``lag`` and rest at the goal; through
+    passages that leave less than ``narrow_room`` the speed is capped at ``narrow_speed``.
+
+    Args:
+        path: ``(K, 2)`` the plan, metres.
+        maze: the layout.
+        dt: control period, s.
+        max_accel: the profile's acceleration, m/s^2.
+        max_speed: its top speed, m/s.
+        start_speed: the ball's speed now, m/s.
+        ball_radius: m.
+        narrow_room: m, see above.
+        narrow_speed: m/s, see above.
+        progress: arc length gained that counts as progress, m.
+        cspace: the planner's C-space (corner room of the profile), or None.
+        lag: seconds (or per point) the low level needs to swing its tilt.
+    """
+
+    def __init__(self, path: np.ndarray, maze, dt: float, max_accel: float, max_speed: float,
+                 start_speed: float, ball_radius: float, narrow_room: float,
+                 narrow_speed: float, progress: float, cspace=None, lag=0.1) -> None:
+        import planners
+
+        self.path = np.asarray(path, dtype=np.float64)
+        self.dt = float(dt)
+        self.progress_step = float(progress)
+        self.profile = planners.speed_profile(
+            self.path, max_accel, max_speed, end_speed=0.0,
+            start_speed=min(start_speed, max_speed), cspace=cspace, lag=lag)
+        self.ref = PathReference(self.path, self.profile.speed_at, self.dt,
+                                 cap=narrow_cap(self.path, maze, ball_radius, narrow_room,
+                                                narrow_speed, max_accel))
+        self.best_s = -np.inf
+
+    def project(self, ball: np.ndarray, speed: float) -> tuple[int, bool]:
+        """Moves the progress along the plan (at most a few steps of travel ahead).
+
+        Returns:
+            The index of the first plan vertex ahead of the progress, and whether the progress
+            gained at least ``progress`` metres on its best (or reached the goal).
+        """
+        ref = self.ref
+        ref.project(ball, max_advance=4 * speed * self.dt + 0.002)
+        index = min(int(np.searchsorted(ref.s, ref.progress, side="right")), len(self.path) - 1)
+        if ref.progress > self.best_s + self.progress_step or ref.done:
+            self.best_s = ref.progress
+            return index, True
+        return index, False
+
+    def nearest(self) -> np.ndarray:
+        """``(2,)`` the plan point at the current progress, m."""
+        return self.ref.point(self.ref.progress)[0]
+
+    def distance(self, ball: np.ndarray) -> float:
+        """Distance from the ball to the plan point at the current progress, m."""
+        return self.ref.distance(ball)
+
+    def reference(self, h: int, speed_now: float) -> Reference:
+        """The next ``h`` steps of position and velocity along the plan."""
+        return self.ref.reference(h, speed_now=speed_now)
+
+    @property
+    def done(self) -> bool:
+        return self.ref.done
