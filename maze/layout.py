@@ -752,7 +752,7 @@ class Maze:
 
 
 
-MARGIN_ROOM = 1e-4  # m: what the margin rule leaves a side where the course is tightest
+MARGIN_ROOM = 1.5e-4  # m: what the margin rule leaves a side where the course is tightest
 MARGIN_STEP = 1e-5  # m: the rule's margins are whole hundredths of a millimetre (rounded down)
 
 
@@ -779,8 +779,9 @@ def course_margins(g: Geometry, ball_radius: float = STEEL_BALL_RADIUS) -> Cours
     The rule for a board given without ``margin`` (or ``hole_margin``): measure exactly what
     every course segment keeps from the walls and the frame beyond the ball's radius, and
     from the holes' edges (:func:`maze.measure.course_room`); the margin is the least of these
-    less :data:`MARGIN_ROOM` (so that the plan's free band in the tightest passage stays 0.2 mm
-    wide, enough for the planners' raster), rounded down to 0.01 mm, and at most 1 mm
+    less :data:`MARGIN_ROOM` (so that the plan's free band in the tightest passage stays 0.3 mm
+    wide: the planners refine their raster for necks of 0.2 mm and more,
+    ``planners.cspace.MIN_NECK``), rounded down to 0.01 mm, and at most 1 mm
     (:data:`maze.geometry.DEFAULT_MARGIN`). A segment the ball cannot follow at all (through a
     wall, over a hole) does not count; it is named in ``blocked``.
 
@@ -814,8 +815,8 @@ def course_margins(g: Geometry, ball_radius: float = STEEL_BALL_RADIUS) -> Cours
                        f"follow it")
 
     def rounded(v: float, cap: float) -> float:
-        return max(0.0, min(cap, math.floor((v - MARGIN_ROOM) / MARGIN_STEP + 1e-6)
-                            * MARGIN_STEP))
+        return max(0.0, min(cap, round(math.floor((v - MARGIN_ROOM) / MARGIN_STEP + 1e-6)
+                                       * MARGIN_STEP, 9)))
 
     i = room.tightest()
     if i is None:

@@ -377,6 +377,11 @@ class WaypointGraph:
             else:
                 maze = Maze.from_ascii(c["maze"], name=name, source=source)
             cspace = CSpace(maze, c["clearance"], c.get("hole_clearance"), c.get("res"))
+            if d.get("course_nodes") is not None:  # a course graph keeps its own queries
+                from planners.course import JOIN, CourseGraph
+
+                return CourseGraph(cspace, d["nodes"], d["edges"], d["kinds"], d["name"],
+                                   d["stats"], d["course_nodes"], d.get("join", JOIN))
             return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
                        d["regions"], d["fovea"], d["search"])
         except KeyError as exc:

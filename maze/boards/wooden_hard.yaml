@@ -17,9 +17,9 @@
 name: wooden_hard
 units: mm
 size: [276, 231]
-# What a plan keeps on this board: the ball's radius + 0.15 mm from walls (N1 leaves 0.25 mm a
-# side) and 1 mm outside the holes.
-margin: 0.15
+# What a plan keeps on this board: the ball's radius + 0.1 mm from walls (N1 leaves 0.25 mm a
+# side: the plan keeps 0.3 mm of room there) and 1 mm outside the holes.
+margin: 0.1
 hole_margin: 1.0
 
 walls:                                  # [x_min, y_min, x_max, y_max]

@@ -118,8 +118,8 @@ def test_wooden_hard_is_as_hard_as_a_competition_board():
     corridor = w[w > TIGHT[1] + 1e-9]
     assert 1.3 * BALL_DIAMETER <= corridor.min() and corridor.max() <= 2.5 * BALL_DIAMETER
     assert 1.8 <= course_length(g.course) <= 2.2 and 60 <= len(g.course) <= 80
-    # its own plan margins keep the course open, and the tightest passage with 0.1 mm a side
-    assert m.margin == pytest.approx(min(p.room for p in tight) - 1e-4, abs=1e-9)
+    # its own plan margins keep the course open, the tightest passage with 0.15 mm a side
+    assert m.margin == pytest.approx(min(p.room for p in tight) - 1.5e-4, abs=1e-9)
 
 
 def test_pictures_show_the_boards_with_their_course(tmp_path):

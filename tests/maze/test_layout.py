@@ -233,7 +233,7 @@ def test_start_and_goal_default_to_the_course_ends(tmp_path):
 def test_a_board_without_margins_gets_the_largest_that_keeps_its_course_open(caplog):
     with caplog.at_level("INFO", logger="maze.layout"):
         m = _gate_board()
-    assert m.margin == pytest.approx(0.00018, abs=1e-12)  # 0.28 mm less 0.1 mm, at most 1 mm
+    assert m.margin == pytest.approx(0.00013, abs=1e-12)  # 0.28 mm less 0.15 mm, at most 1 mm
     assert m.hole_margin == pytest.approx(0.001)  # no holes: the default
     g = m.geometry
     c = g.course
@@ -246,9 +246,9 @@ def test_a_board_without_margins_gets_the_largest_that_keeps_its_course_open(cap
     assert _gate_board(margin=0.0001).margin == 0.0001
     wide = Maze.from_geometry((0.2, 0.1), (), (), course=[(-0.05, 0.0), (0.05, 0.0)])
     assert wide.margin == 0.001 and "margin" not in wide.meta
-    # a hole 0.6 mm off the course lowers the hole margin to 0.5 mm
+    # a hole 0.6 mm off the course lowers the hole margin to 0.45 mm
     near = _gate_board(holes=[(0.015, 0.0006 + 0.0072, 0.0072)])
-    assert near.hole_margin == pytest.approx(0.0005, abs=1e-12)
+    assert near.hole_margin == pytest.approx(0.00045, abs=1e-12)
     # the margins travel with the board (copies, YAML)
     again = Maze.from_yaml(m.to_yaml())
     assert (again.margin, again.hole_margin) == (m.margin, m.hole_margin)
