@@ -1,5 +1,5 @@
 """Planner benchmark: ``python -m experiments.bench planners [--pairs N] [--quick]
-[--families F,...] [--no-scaling] [--planners P,...]``.
+[--families F,...] [--no-scaling] [--planners P,...] [--no-replan | --replan-only]``.
 
 1. Scaling: ``convex``, ``attraction`` and ``astar`` on ``generate("backtracker", n, n, seed=0)``
    for n = 25, 50, 100, 150, 300 cells (2 cm): build time (C-space included) as the best of
@@ -14,6 +14,13 @@
    with the reason printed. ``--families`` runs some families only and ``--no-scaling`` skips
    part 1, so that families can run in parallel processes; ``--planners`` leaves the others out
    of the tables.
+3. Re-planning (``--replan-only`` runs only this, ``--no-replan`` skips it): CPU time of
+   ``graph.plan(a, b, shortcut=True)`` on the ``convex`` graph of real boards (``wooden`` and
+   every board of the ``hard`` family) over :data:`REPLAN_PAIRS` random free pairs, median and
+   p99 against :data:`REPLAN_MS`; the first query (which builds the certified raster of
+   :mod:`planners.sight`) apart; against the same query pulled tight by the exact engine (the
+   shortcut as it was before, :data:`REPLAN_BASELINE` pairs of the same run); every returned
+   path checked with the exact engine, and its length against the exact shortcut's.
 """
 
 from __future__ import annotations
@@ -40,6 +47,9 @@ SKIP_ABOVE = {"floodfill": 400_000, "los": 400_000, "curiosity": 150_000, "astar
 PRM_CAP = 12_800  # largest prm tried when finding the samples that join every pair
 BOARD_MS = 100.0  # target: convex and attraction build on a real board in this many ms
 BIG_S, BIG_MB = 3.0, 1000.0  # target on the 300 x 300-cell maze
+REPLAN_MS = 10.0  # target: plan(a, b, shortcut=True) on a real board, CPU ms a query
+REPLAN_PAIRS = 200  # random free pairs per board
+REPLAN_BASELINE = 12  # of them, also pulled tight by the exact engine (the old shortcut)
 
 
 def board_clearance(m: Maze) -> float:
@@ -122,6 +132,68 @@ def scaling(sides=SIDES) -> list[tuple[str, bool, str]]:
     return lines
 
 
+def replan_boards() -> list[str]:
+    """The real boards the re-planning target is measured on: ``wooden`` and the ``hard``
+    family (built-in and generated; names as :func:`maze.suite.layout` takes them)."""
+    from maze import suite
+
+    return ["wooden", *suite.names("hard")]
+
+
+def replanning(boards: list[str], pairs: int = REPLAN_PAIRS, baseline: int = REPLAN_BASELINE
+               ) -> list[tuple[str, bool, str]]:
+    """CPU time of ``plan(a, b, shortcut=True)`` per board; returns the PASS/MISS lines."""
+    from maze import suite
+
+    print(f"\nre-planning: convex graph, plan(a, b, shortcut=True) over {pairs} random free "
+          f"pairs a board, CPU ms a query ({load()}); 'exact': the same paths pulled tight by "
+          f"the exact engine, {baseline} pairs")
+    head = (f"{'board':<26}{'nodes':>6}{'first':>8}{'median':>8}{'p99':>8}{'max':>8}"
+            f"{'exact':>9}{'speed-up':>9}{'length':>8}{'invalid':>8}")
+    print(head + "\n" + "-" * len(head))
+    medians, p99s, bad, worst_len = {}, {}, 0, 0.0
+    for name in boards:
+        m = suite.layout(name) if "/" in name else Maze.named(name)
+        g = planners.build("convex", m, seed=0)
+        starts, goals = sample_pairs(g.cspace, pairs, np.random.default_rng(1))
+        c0 = time.process_time()
+        g.plan(starts[0], goals[0], shortcut=True)  # builds the certified raster
+        first = time.process_time() - c0
+        cpu, lengths, invalid = [], [], 0
+        for s, q in zip(starts, goals, strict=True):
+            c0 = time.process_time()
+            path = g.plan(s, q, shortcut=True)
+            cpu.append(time.process_time() - c0)
+            invalid += int(not g.cspace.line_of_sight(path[:-1], path[1:]).all())
+            lengths.append(float(np.hypot(*np.diff(path, axis=0).T).sum()))
+        exact, ratio = [], []
+        for k in range(min(baseline, pairs)):
+            c0 = time.process_time()
+            raw = g.plan(starts[k], goals[k])
+            tight = g.shortcut(raw, exact=True)
+            exact.append(time.process_time() - c0)
+            ratio.append(lengths[k] / float(np.hypot(*np.diff(tight, axis=0).T).sum()))
+        ms = np.array(cpu) * 1e3
+        medians[name], p99s[name] = float(np.median(ms)), float(np.percentile(ms, 99))
+        bad += invalid
+        worst_len = max(worst_len, float(np.max(ratio)))
+        ex = float(np.median(exact)) * 1e3
+        print(f"{name:<26}{len(g.nodes):>6}{first * 1e3:>8.1f}{medians[name]:>8.2f}"
+              f"{p99s[name]:>8.2f}{ms.max():>8.2f}{ex:>9.1f}{ex / medians[name]:>8.0f}x"
+              f"{np.median(ratio):>8.4f}{invalid:>8d}", flush=True)
+    worst_m = max(medians, key=medians.get)
+    worst_p = max(p99s, key=p99s.get)
+    return [
+        (f"plan(shortcut=True) median <= {REPLAN_MS:g} ms a query on every real board",
+         medians[worst_m] <= REPLAN_MS, f"worst {medians[worst_m]:.2f} ms CPU ({worst_m})"),
+        (f"plan(shortcut=True) p99 <= {REPLAN_MS:g} ms a query on every real board",
+         p99s[worst_p] <= REPLAN_MS, f"worst {p99s[worst_p]:.2f} ms CPU ({worst_p})"),
+        ("re-planned paths exactly clear (exact engine)", bad == 0,
+         f"{bad} of {pairs * len(boards)} paths break a clearance; length at most "
+         f"{worst_len:.4f} x the exact shortcut's"),
+    ]
+
+
 def prm_needed(m: Maze, cs, n_pairs: int, cap: int = PRM_CAP) -> int | None:
     """Smallest prm sample count (doubling from 100) joining every evaluation pair; None if
     more than ``cap``."""
@@ -153,10 +225,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling runs")
     ap.add_argument("--planners", default=None, help="comma-separated planners for the suite "
                     "tables (default: all; convex and attraction are always run)")
+    ap.add_argument("--no-replan", action="store_true", help="skip the re-planning timing")
+    ap.add_argument("--replan-only", action="store_true", help="only the re-planning timing")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     print(f"planner benchmark ({load()})")
     targets: list[tuple[str, bool, str]] = []
+    if args.replan_only:
+        targets += replanning(replan_boards(), min(args.pairs, REPLAN_PAIRS) if args.quick
+                              else REPLAN_PAIRS)
+        return _report(targets, t_start)
     if not args.no_scaling:
         targets += scaling(SIDES[:3] + (300,) if args.quick else SIDES)
     names = planners.available()
@@ -250,6 +328,12 @@ def main(argv: list[str] | None = None) -> int:
                 wall = max(r["build_wall_s"] for r in rs) * 1e3
                 targets.append((f"boards: {n} builds in <= {BOARD_MS:g} ms", ms <= BOARD_MS,
                                 f"worst {ms:.0f} ms CPU, best of 5 ({wall:.0f} ms wall)"))
+    if not args.no_replan:
+        targets += replanning(replan_boards(), REPLAN_PAIRS)
+    return _report(targets, t_start)
+
+
+def _report(targets: list[tuple[str, bool, str]], t_start: float) -> int:
     print(f"\ntargets ({load()})")
     for text, ok, detail in targets:
         print(f"  {'PASS' if ok else 'MISS'}  {text}: {detail}")

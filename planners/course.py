@@ -33,7 +33,7 @@ import numpy as np
 from maze.measure import segment_clearances
 from maze.numbers import plain
 from planners.cspace import CSpace
-from planners.graph import NoPath, WaypointGraph
+from planners.graph import SAVED_KINDS, NoPath, WaypointGraph
 
 logger = logging.getLogger(__name__)
 
@@ -239,6 +239,14 @@ class CourseGraph(WaypointGraph):
     def to_dict(self) -> dict:
         return {**super().to_dict(), "course_nodes": self.course_nodes.tolist(),
                 "join": self.join}
+
+    @classmethod
+    def restore(cls, cspace: CSpace, d: dict) -> CourseGraph:
+        return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
+                   d["course_nodes"], d.get("join", JOIN))
+
+
+SAVED_KINDS["course_nodes"] = CourseGraph
 
 
 def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,

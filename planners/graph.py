@@ -27,6 +27,7 @@ logger = logging.getLogger(__name__)
 KINDS = ("centre", "gateway", "attraction", "sample", "cell", "fixation", "course")
 _ATTACH_K = 16  # nearest nodes tried first when joining a query point to the graph
 _REPAIRS = 4  # queries re-run after removing an edge the exact engine refuses
+SAVED_KINDS: dict[str, type] = {}  # a key of a saved graph -> the subclass that restores it
 
 
 class NoPath(RuntimeError):
@@ -85,6 +86,7 @@ class WaypointGraph:
         self._tree = cKDTree(self.nodes) if len(self.nodes) else None
         self._adj = None
         self._coo = None
+        self._sight = None
 
     # ------------------------------------------------------------------ basics
     @property
@@ -133,7 +135,9 @@ class WaypointGraph:
         return p
 
     def visible_nodes(self, p) -> tuple[np.ndarray, np.ndarray]:
-        """Nodes a free point ``(2,)`` can see (within the fovea, if any), nearest first.
+        """Nodes a free point ``(2,)`` can see (within the fovea, if any), nearest first: the
+        visible ones among its 16 nearest nodes, or, when none of them is, among the 64, 256,
+        ... nearest (a wall may hide the nearest ones), up to every node.
 
         Returns:
             ``(ids, distances)``: int and float arrays (possibly empty).
@@ -141,22 +145,18 @@ class WaypointGraph:
         n = len(self.nodes)
         if n == 0:
             return np.zeros(0, dtype=int), np.zeros(0)
-        k = min(_ATTACH_K, n)
-        d, ids = self._tree.query(p, k=k)
-        ids, d = np.atleast_1d(ids), np.atleast_1d(d)
-        for attempt in range(2):
+        done, k = 0, min(_ATTACH_K, n)
+        while True:
+            d, ids = self._tree.query(p, k=k)
+            ids, d = np.atleast_1d(ids)[done:], np.atleast_1d(d)[done:]
             if self.fovea is not None:
                 near = np.all(np.abs(self.nodes[ids] - p) <= self.fovea / 2 + 1e-9, axis=1)
                 ids, d = ids[near], d[near]
-            ok = self.cspace.line_of_sight(np.broadcast_to(p, (len(ids), 2)), self.nodes[ids])
-            if ok.any() or attempt == 1 or k == n:
+            ok = self.cspace.line_of_sight(np.broadcast_to(p, (len(ids), 2)), self.nodes[ids]) \
+                if len(ids) else np.zeros(0, dtype=bool)
+            if ok.any() or k == n:
                 return ids[ok], d[ok]
-            # None of the nearest is visible: a wall may hide them; try every node.
-            ids = np.arange(n)
-            d = np.linalg.norm(self.nodes - p, axis=1)
-            order = np.argsort(d, kind="stable")
-            ids, d = ids[order], d[order]
-        return ids[:0], d[:0]
+            done, k = k, min(4 * k, n)
 
     def _snap(self, p: np.ndarray, what: str) -> np.ndarray:
         """A point that keeps the clearances for ``p``: itself, or, when ``p`` lies in the
@@ -211,10 +211,15 @@ class WaypointGraph:
         if ls == 0 or lg == 0 or ls != lg:
             raise NoPath(f"goal {plain(g0)} lies in another free region than start {plain(s0)}")
         for _ in range(_REPAIRS):
-            core = np.stack([s, g]) if self.cspace.line_of_sight(s, g) else self._graph_path(s, g)
-            if shortcut:
-                core = self.shortcut(core)
+            raw = np.stack([s, g]) if self.cspace.line_of_sight(s, g) else self._graph_path(s, g)
+            core = self.shortcut(raw) if shortcut else raw
             bad = ~self.cspace.line_of_sight(core[:-1], core[1:])
+            if bad.any() and shortcut:  # not expected: the certified search is conservative
+                logger.warning("%s graph: a certified shortcut failed the exact check; pulling "
+                               "the path tight with the exact engine", self.name)
+                self.stats["exact_shortcuts"] = self.stats.get("exact_shortcuts", 0) + 1
+                core = self.shortcut(raw, exact=True)
+                bad = ~self.cspace.line_of_sight(core[:-1], core[1:])
             if not bad.any():
                 break
             # An edge that the exact engine refuses (not expected: edges are checked when built
@@ -272,10 +277,18 @@ class WaypointGraph:
             ids.append(int(pred[ids[-1]]))
         return ids[::-1]
 
-    def shortcut(self, path, passes: int = 8) -> np.ndarray:
+    def sight(self):
+        """The certified line-of-sight test of this graph's C-space
+        (:class:`planners.sight.Sight`), built on first use."""
+        if getattr(self, "_sight", None) is None or self._sight.cspace is not self.cspace:
+            from planners.sight import Sight
+
+            self._sight = Sight(self.cspace)
+        return self._sight
+
+    def shortcut(self, path, passes: int = 8, exact: bool = False) -> np.ndarray:
         """Line-of-sight shortcutting, corner cutting, then string pulling. ``(K, 2)`` ->
-        ``(K', 2)``, same ends; every segment stays in line of sight (exact engine), and the
-        length never grows.
+        ``(K', 2)``, same ends; every new segment is exactly clear, and the length never grows.
 
         First, greedily, from each kept point jump to the farthest later point in view. Then,
         ``passes`` times, cut every corner: a vertex is replaced by two points on its two
@@ -283,47 +296,22 @@ class WaypointGraph:
         the greedy jumps run again; a path led round a post through a room's hub thus slides
         onto the post. Last, ``passes`` times, pull every inner point towards the middle of
         its two neighbours as far as both of its segments stay in line of sight.
+
+        "In view" is asked of the certified raster test (:meth:`sight`: compiled, on the
+        C-space's pixel lattice, a few milliseconds a query on a real board), which says
+        "clear" only where the exact engine does; the pulled path then stays within about a
+        pixel of the obstacles' clearance zones instead of touching them (0.5-1 % longer).
+        ``exact=True`` asks the exact engine instead (about 100 times slower).
         """
         path = np.asarray(path, dtype=float)
         if len(path) <= 2:
             return path
-        pts = self._skip(path)
-        shares = np.array([0.5, 0.25, 0.125, 0.0625])  # of each segment, largest first
-        for _ in range(passes if len(pts) > 2 else 0):
-            inner = pts[1:-1]
-            before, after = pts[:-2] - inner, pts[2:] - inner
-            p = inner[:, None, :] + shares[None, :, None] * before[:, None, :]
-            q = inner[:, None, :] + shares[None, :, None] * after[:, None, :]
-            ok = self.cspace.line_of_sight(p.reshape(-1, 2), q.reshape(-1, 2)).reshape(
-                len(inner), len(shares))
-            cut = ok.any(axis=1)
-            if not cut.any():
-                break
-            pick = ok.argmax(axis=1)
-            rows = [pts[:1]]
-            for k in range(len(inner)):
-                rows.append(np.stack([p[k, pick[k]], q[k, pick[k]]]) if cut[k] else inner[k:k + 1])
-            rows.append(pts[-1:])
-            pts = self._skip(np.vstack(rows))
-            if len(pts) <= 2:
-                return pts
-        t = np.linspace(1.0, 0.0, 9)[:-1]  # candidate shares of the move, largest first
-        for _ in range(passes if len(pts) > 2 else 0):
-            # Odd then even inner points: each half moves with its neighbours held still, so
-            # all of its candidates are checked in one vectorised call per side.
-            for first in (1, 2):
-                ks = np.arange(first, len(pts) - 1, 2)
-                if not len(ks):
-                    continue
-                target = (pts[ks - 1] + pts[ks + 1]) / 2.0
-                cand = pts[ks, None, :] + t[None, :, None] * (target - pts[ks])[:, None, :]
-                prev = np.broadcast_to(pts[ks - 1, None, :], cand.shape).reshape(-1, 2)
-                nxt = np.broadcast_to(pts[ks + 1, None, :], cand.shape).reshape(-1, 2)
-                flat = cand.reshape(-1, 2)
-                ok = (self.cspace.line_of_sight(prev, flat)
-                      & self.cspace.line_of_sight(flat, nxt)).reshape(len(ks), len(t))
-                moved = ok.any(axis=1)
-                pts[ks[moved]] = cand[moved, ok[moved].argmax(axis=1)]
+        if exact:
+            return _pull(path, self.cspace.line_of_sight, self._skip, passes)
+        sight = self.sight()
+        pts = sight.world(_pull(sight.cell_coords(path), sight.certify_cells, sight.skip_cells,
+                                passes))
+        pts[0], pts[-1] = path[0], path[-1]
         return pts
 
     def _skip(self, path: np.ndarray, window: int = 32) -> np.ndarray:
@@ -377,15 +365,17 @@ class WaypointGraph:
             else:
                 maze = Maze.from_ascii(c["maze"], name=name, source=source)
             cspace = CSpace(maze, c["clearance"], c.get("hole_clearance"), c.get("res"))
-            if d.get("course_nodes") is not None:  # a course graph keeps its own queries
-                from planners.course import JOIN, CourseGraph
-
-                return CourseGraph(cspace, d["nodes"], d["edges"], d["kinds"], d["name"],
-                                   d["stats"], d["course_nodes"], d.get("join", JOIN))
-            return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
-                       d["regions"], d["fovea"], d["search"])
+            # a subclass with queries of its own (the course's chain) reads its own keys
+            kind = next((k for key, k in SAVED_KINDS.items() if d.get(key) is not None), cls)
+            return kind.restore(cspace, d)
         except KeyError as exc:
             raise ValueError(f"{source}: not a waypoint graph (missing key {exc})") from None
+
+    @classmethod
+    def restore(cls, cspace: CSpace, d: dict) -> WaypointGraph:
+        """The graph of a :meth:`to_dict` dict on its rebuilt C-space."""
+        return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
+                   d["regions"], d["fovea"], d["search"])
 
     @classmethod
     def load(cls, path: str | Path) -> WaypointGraph:
@@ -396,3 +386,54 @@ class WaypointGraph:
         except (OSError, json.JSONDecodeError) as exc:
             raise ValueError(f"{path}: unreadable graph file ({exc})") from None
         return cls.from_dict(d, source=str(path))
+
+
+def _pull(path: np.ndarray, see, skip, passes: int) -> np.ndarray:
+    """The steps of :meth:`WaypointGraph.shortcut` with a line-of-sight test ``see(a, b)`` of
+    ``(N, 2)`` point pairs and a greedy skip ``skip(path)``, in any affine frame (world metres
+    or raster cells)."""
+    pts = skip(path)
+    shares = np.array([0.5, 0.25, 0.125, 0.0625])  # of each segment, largest first
+    for _ in range(passes if len(pts) > 2 else 0):
+        inner = pts[1:-1]
+        before, after = pts[:-2] - inner, pts[2:] - inner
+        p = inner[:, None, :] + shares[None, :, None] * before[:, None, :]
+        q = inner[:, None, :] + shares[None, :, None] * after[:, None, :]
+        ok = see(p.reshape(-1, 2), q.reshape(-1, 2)).reshape(len(inner), len(shares))
+        cut = ok.any(axis=1)
+        if not cut.any():
+            break
+        pick = ok.argmax(axis=1)
+        width = np.where(cut, 2, 1)  # a cut vertex becomes two points
+        at = 1 + np.cumsum(width) - width
+        rows = np.empty((len(inner) + int(cut.sum()) + 2, 2))
+        rows[0], rows[-1] = pts[0], pts[-1]
+        k = np.flatnonzero(cut)
+        rows[at[~cut]] = inner[~cut]
+        rows[at[k]] = p[k, pick[k]]
+        rows[at[k] + 1] = q[k, pick[k]]
+        pts = skip(rows)
+        if len(pts) <= 2:
+            return pts
+    t = np.linspace(1.0, 0.0, 9)[:-1]  # candidate shares of the move, largest first
+    for _ in range(passes if len(pts) > 2 else 0):
+        # Odd then even inner points: each half moves with its neighbours held still, so all
+        # of its candidates are checked in one vectorised call.
+        moved_any = False
+        for first in (1, 2):
+            ks = np.arange(first, len(pts) - 1, 2)
+            if not len(ks):
+                continue
+            target = (pts[ks - 1] + pts[ks + 1]) / 2.0
+            cand = pts[ks, None, :] + t[None, :, None] * (target - pts[ks])[:, None, :]
+            flat = cand.reshape(-1, 2)
+            prev = np.broadcast_to(pts[ks - 1, None, :], cand.shape).reshape(-1, 2)
+            nxt = np.broadcast_to(pts[ks + 1, None, :], cand.shape).reshape(-1, 2)
+            both = see(np.vstack([prev, flat]), np.vstack([flat, nxt]))
+            ok = (both[:len(flat)] & both[len(flat):]).reshape(len(ks), len(t))
+            moved = ok.any(axis=1)
+            pts[ks[moved]] = cand[moved, ok[moved].argmax(axis=1)]
+            moved_any |= bool(moved.any())
+        if not moved_any:  # a pass that moves nothing: the later ones would not either
+            break
+    return skip(pts) if len(pts) > 2 else pts

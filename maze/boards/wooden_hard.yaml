@@ -55,7 +55,7 @@ walls:                                  # [x_min, y_min, x_max, y_max]
   - [67.43, -71.07, 71.93, -51.9]       # N3, the other
 
 holes:                                  # [x, y, radius]
-  - [-110.48, 104.07, 7.1]
+  - [-104.5, 105.07, 7.1]                # kept 15 mm off the start
   - [-78.52, 106.29, 7.2]
   - [-34.1, 99.37, 7.4]                 # beyond turn 3, 3.4 mm from the corner
   - [-56.07, 105.55, 7.2]
