@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench tensorboard notebook clean
+.PHONY: run test lint bench docs figures tensorboard notebook clean
 
 $(STAMP): setup.cfg pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,14 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m experiments.bench sim
 
+# The handbook (docs/*.md) as a site in site/
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
+
+# Every picture in docs/ made anew from the current code
+figures: $(STAMP)
+	$(PY) -m experiments.docs_figures --out docs
+
 tensorboard: $(STAMP)
 	mkdir -p outputs multirun
 	$(VENV)/bin/tensorboard --logdir_spec runs:outputs,sweeps:multirun
@@ -35,4 +43,4 @@ notebook: $(STAMP)
 	$(VENV)/bin/jupyter lab notebooks/ $(NOTEBOOK_ARGS)
 
 clean:
-	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache site

@@ -1,7 +1,8 @@
 """The speed profile along a board's course: ``python -m experiments.profile_figure [--out F]``.
 
 Draws the board with its course coloured by the fastest speed of the profile
-(:func:`planners.speed_profile`, 10 degree tilt, 0.5 m/s top speed, stop at the goal) and the
+(:func:`planners.speed_profile`, at the settings a run uses: the env's 5-degree tilt limit, the
+plan follower's 0.5 m/s top speed and 60 % of the tilt's acceleration, stop at the goal) and the
 speed against arc length beneath it. Uses the built-in ``wooden`` board when present, else the
 practice board of the tests.
 """
@@ -31,20 +32,25 @@ def main(argv: list[str] | None = None) -> int:
     from maze.render import draw_layout
 
     ap = argparse.ArgumentParser(prog="python -m experiments.profile_figure")
-    ap.add_argument("--out", default="docs/speed_profile.png")
-    ap.add_argument("--tilt-deg", type=float, default=10.0)
-    ap.add_argument("--max-speed", type=float, default=0.5)
+    ap.add_argument("--out", default="outputs/figures/speed_profile.png")
+    ap.add_argument("--tilt-deg", type=float, default=5.0,
+                    help="tilt limit, degrees (default: the env's, %(default)s)")
+    ap.add_argument("--max-speed", type=float, default=0.5,
+                    help="top speed, m/s (default: the plan follower's, %(default)s)")
+    ap.add_argument("--share", type=float, default=0.6,
+                    help="share of the tilt's acceleration the profile uses (default: the plan "
+                         "follower's, %(default)s)")
     args = ap.parse_args(argv)
     m = Maze.named("wooden") if "wooden" in Maze.names() else Maze.from_file(PRACTICE)
-    g = planners.build("course", m, clearance=STEEL_BALL_RADIUS)
+    g = planners.build("course", m, *m.clearances(STEEL_BALL_RADIUS))
     path = g.plan(m.course[0], m.course[-1], shortcut=True)
-    a = planners.max_accel_for_tilt(math.radians(args.tilt_deg))
+    a = args.share * planners.max_accel_for_tilt(math.radians(args.tilt_deg))
     prof = planners.speed_profile(path, a, args.max_speed, cspace=g.cspace)
     s, v = prof.sample(0.001)
     xy = prof.point_at(s)
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.4, 8.2), gridspec_kw={"height_ratios": [3, 1.3]})
     draw_layout(ax, m, title=f"{m.name}: course at the profile's speed "
-                f"({args.tilt_deg:g} deg tilt, a = {a:.2f} m/s^2)")
+                f"({args.tilt_deg:g} deg tilt limit, a = {a:.2f} m/s^2)")
     seg = np.stack([xy[:-1], xy[1:]], axis=1)
     lc = LineCollection(seg, cmap="viridis", linewidths=2.2, zorder=5)
     lc.set_array((v[:-1] + v[1:]) / 2)

@@ -1,0 +1,269 @@
+"""Every picture of the handbook, made anew from the current code: ``make figures``, or
+``python -m experiments.docs_figures --out docs [--only gif,planners,...] [--list]``.
+
+Each picture has one producer here (a function ``out_dir -> written files``), so a picture in
+``docs/`` is never a leftover of older code: the README's animation of the ball on the wooden
+board, every planner on the classic layout, the speed profile along the wooden course, a course
+run coloured by speed, the built-in boards, the vision pictures, the training curves of the
+shipped policies and the sweep report. Nothing is written into ``docs/`` unless ``--out`` says
+so (the default is ``outputs/figures``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+ROOT = Path(__file__).resolve().parents[1]
+GIF_EVERY = 10  # env steps per animation frame (10 frames per simulated second)
+GIF_WIDTH = 300  # pixels
+
+
+def _agg():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _course_run(board: str = "wooden", controller: str = "cmpc", seed: int = 0):
+    """One course run (``+planner=course``) through the evaluation library, with its track."""
+    from experiments.evaluation import Setup, compare
+
+    setup = Setup(controller=controller, planner="course")
+    res = compare([setup], layouts=[board], seeds=[seed], course=True, keep_episodes=True)
+    return res[setup.name]
+
+
+def wooden_gif(out: Path) -> list[Path]:
+    """``wooden.gif``: the ball on the wooden board along its course (cmpc), drawn from the
+    board's geometry every 0.1 s of simulated time, the path behind it coloured by speed."""
+    import imageio.v2 as imageio
+
+    from maze import Maze, render
+    from maze.constants import STEEL_BALL_RADIUS
+
+    plt = _agg()
+    res = _course_run()
+    epi, rec = res.episodes[0], res.records[0]
+    m = Maze.named("wooden")
+    ex, speeds = epi.executed, epi.speeds
+    w, h = m.size_m
+    fig, (ax,) = render.new_figure(1, size=4.0)
+    fig.set_size_inches(4.0, 4.0 * h / w + 0.45)
+    frames = []
+    vmax = max(float(np.percentile(speeds, 99)), 0.05) if len(speeds) else 0.3
+    render.draw_layout(ax, m, title=None)
+    ball = plt.Circle(tuple(ex[0]), STEEL_BALL_RADIUS, color="#c0c0c0", ec="k", lw=0.8,
+                      zorder=8)
+    ax.add_patch(ball)
+    text = ax.text(0.01, 1.01, "", transform=ax.transAxes, fontsize=8, va="bottom")
+    fig.tight_layout()
+    trail = None
+    steps = list(range(0, len(ex), GIF_EVERY)) + [len(ex) - 1]
+    for k in steps:
+        if trail is not None:
+            trail.remove()
+        if k > 1:
+            from experiments.charts import _speed_line
+
+            trail = _speed_line(ex[:k + 1], speeds[:k], vmax)
+            ax.add_collection(trail)
+        else:
+            trail = None
+        ball.center = tuple(ex[k])
+        text.set_text(f"cmpc on the wooden course  t = {k * 0.01:5.1f} s")
+        frames.append(render.figure_to_rgb(fig))
+    plt.close(fig)
+    path = out / "wooden.gif"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scale = GIF_WIDTH / frames[0].shape[1]
+    if scale < 1:
+        import cv2
+
+        frames = [cv2.resize(f, (GIF_WIDTH, round(f.shape[0] * scale)),
+                             interpolation=cv2.INTER_AREA) for f in frames]
+    durations = [0.1] * (len(frames) - 1) + [2.0]  # hold the finish
+    imageio.mimsave(path, frames, duration=durations, loop=0)
+    log.info("wrote %s (%s, %.2f s)", path, "finished" if rec["success"] else rec["reason"],
+             rec["time_s"])
+    return [path]
+
+
+def planners_png(out: Path) -> list[Path]:
+    """``planners.png``: every registered planner's graph on ``classic`` at the run's clearance,
+    with the plan from start to goal, each panel titled with its node count."""
+    import planners
+    from maze import Maze, render
+    from maze.geometry import STEEL_BALL_RADIUS
+
+    plt = _agg()
+    m = Maze.named("classic")
+    names = [n for n in planners.available() if n != "course"]
+    fig, axes = render.new_figure(len(names), size=3.2, ncols=5)
+    wall, hole = m.clearances(STEEL_BALL_RADIUS)
+    for ax, name in zip(axes, names, strict=False):
+        g = planners.build(name, m, clearance=wall, hole_clearance=hole, seed=0)
+        try:
+            path, note = g.plan(m.start_xy, m.goal_xy), ""
+        except planners.NoPath:  # a sampling planner at its default budget may not join them
+            path, note = None, ", no path"
+        render.draw_graph(ax, g, m, path=path, title=f"{name}: {len(g.nodes)} nodes{note}")
+    handles: dict = {}
+    for ax in axes:
+        for hd, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label.split(" (")[0], hd)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=len(handles),
+               fontsize=8, frameon=False)
+    path = render.save_figure(fig, out / "planners.png", dpi=90)
+    plt.close(fig)
+    return [path]
+
+
+def speed_profile_png(out: Path) -> list[Path]:
+    """``speed_profile.png``: the profile along the wooden course at the env's 5-degree tilt."""
+    from experiments import profile_figure
+
+    path = out / "speed_profile.png"
+    profile_figure.main(["--out", str(path)])
+    return [path]
+
+
+def wooden_course_png(out: Path) -> list[Path]:
+    """``wooden_course.png``: a cmpc course run on the wooden board coloured by speed, wall
+    hits and the fall (if any) marked."""
+    from experiments.charts import run_trajectories
+    from maze import Maze
+
+    res = _course_run()
+    epi = res.episodes[0]
+    rec = dict(res.records[0], episode=0)
+    track = {"paths": epi.paths, "executed": epi.executed, "speeds": epi.speeds,
+             "events": epi.events}
+    return [run_trajectories(out / "wooden_course.png", Maze.named("wooden"), None, [rec],
+                             [track])]
+
+
+def boards_png(out: Path) -> list[Path]:
+    """``boards/<name>.png``: the built-in boards with their course and narrow passages."""
+    from maze import suite
+
+    return suite.write_pictures(out / "boards")
+
+
+def vision_png(out: Path) -> list[Path]:
+    """``vision/*.png``: a camera frame, the map read off it, an episode from pixels."""
+    from experiments import bench_vision
+
+    bench_vision.main(["--figures", str(out / "vision")])
+    return sorted((out / "vision").glob("*.png"))
+
+
+def learning_png(out: Path) -> list[Path]:
+    """``learning/<policy>_success.png``: the shipped policies' success during training, from
+    the curves their export recorded (``checkpoints/<policy>.json``)."""
+    plt = _agg()
+    written = []
+    for name in ("ddpg_local", "ddpg_local_vel"):
+        info = json.loads((ROOT / "checkpoints" / f"{name}.json").read_text())
+        curve = info.get("success_per_epoch") or []
+        if not curve:
+            log.warning("%s.json has no success curve; skipped", name)
+            continue
+        x = [c["episodes"] for c in curve]
+        y = [c["success_rate"] for c in curve]
+        fig, ax = plt.subplots(figsize=(5.0, 3.0))
+        ax.plot(x, y, marker="o", ms=3)
+        ax.set_xlabel("training episodes")
+        ax.set_ylabel("success rate (evaluation)")
+        ax.set_ylim(min(0.0, min(y)) - 0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{name}: success during training", fontsize=9)
+        fig.tight_layout()
+        path = out / "learning" / f"{name}_success.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+# What each producer writes, relative to the output folder (a test checks that every picture
+# the handbook and the README show is one of these).
+OUTPUTS: dict[str, tuple[str, ...]] = {
+    "gif": ("wooden.gif",),
+    "planners": ("planners.png",),
+    "profile": ("speed_profile.png",),
+    "course": ("wooden_course.png",),
+    "boards": ("boards/*.png",),
+    "learning": ("learning/*_success.png",),
+    "vision": ("vision/*.png",),
+    "results": ("results/*.png",),
+}
+
+
+def results_png(out: Path) -> list[Path]:
+    """``results/*.png``: the planner and controller sweeps on the built-in layouts and their
+    report (about 15 min on 2 cores): bars, success against size, trajectory thumbnails."""
+    import subprocess
+
+    py = sys.executable
+    for exp in ("planners", "controllers"):
+        subprocess.run([py, "-m", "experiments.run", "-m", f"experiment={exp}",
+                        f"hydra.sweep.dir=multirun/{exp}/figures"], cwd=ROOT, check=True)
+    subprocess.run([py, "-m", "experiments.report", "multirun/planners/figures",
+                    "multirun/controllers/figures", "--out", str(out / "results"), "--dpi",
+                    "70", "--grid-where", "planner=convex"], cwd=ROOT, check=True)
+    return sorted((out / "results").glob("*.png"))
+
+
+FIGURES: dict[str, Callable[[Path], list[Path]]] = {
+    "gif": wooden_gif,
+    "planners": planners_png,
+    "profile": speed_profile_png,
+    "course": wooden_course_png,
+    "boards": boards_png,
+    "learning": learning_png,
+    "vision": vision_png,
+    "results": results_png,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m experiments.docs_figures")
+    parser.add_argument("--out", default="outputs/figures",
+                        help="folder to write into (`make figures`: docs)")
+    parser.add_argument("--only", default=None,
+                        help=f"comma-separated figures (default all: {', '.join(FIGURES)})")
+    parser.add_argument("--list", action="store_true", help="list the figures and stop")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name, fn in FIGURES.items():
+            print(f"{name:<10} {(fn.__doc__ or '').strip().splitlines()[0]}")
+        return 0
+    chosen = list(FIGURES) if args.only is None else [x.strip() for x in args.only.split(",")
+                                                      if x.strip()]
+    unknown = [c for c in chosen if c not in FIGURES]
+    if unknown:
+        parser.error(f"unknown figure(s) {unknown}; known: {', '.join(FIGURES)}")
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    out = Path(args.out)
+    for name in chosen:
+        for path in FIGURES[name](out):
+            print(f"{name}: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
