@@ -190,7 +190,7 @@ def camera_config(pose: dict, base: dict, **extra):
 def measure_map(maze, k: int, pose: dict, rng: np.random.Generator):
     """One map of ``maze`` from pose ``k``: its figures and the seen maze (or None)."""
     from maze.board import Board
-    from maze.vision import see_board
+    from vision import see_board
 
     res = MapResult(maze.name, k)
     cfg = camera_config(pose, MAP_CAMERA)
@@ -276,7 +276,7 @@ def run_from_pixels(maze, seen_maze, camera, options: dict, seed: int = 0,
 
     import maze as _maze  # noqa: F401  (registers the env ids)
     from controllers import PlanFollower, make_controller
-    from maze.vision import CameraObservation
+    from vision import CameraObservation
 
     env = CameraObservation(gym.make("Labyrinth-v0", maze=maze, max_episode_steps=max_steps),
                             camera=camera)
@@ -340,7 +340,7 @@ def perception_speed(maze, pose: dict, frames: int = 300) -> tuple[float, float]
     rendering those frames in the simulator."""
     from maze.board import Board
     from maze.camera import PerspectiveCamera
-    from maze.vision import BallTracker
+    from vision import BallTracker
 
     cfg = camera_config(pose, track_camera(maze))
     with Board(maze, camera=cfg) as board:
@@ -392,7 +392,7 @@ def figures(out, layout: str = "wooden", loop_layout: str = "wooden_easy", pose:
 
     from maze import Maze, render
     from maze.board import Board
-    from maze.vision import see_board
+    from vision import see_board
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -512,7 +512,7 @@ def main(argv: list[str] | None = None) -> int:
         for path in figures(args.figures):
             print(path)
         return 0
-    logging.getLogger("maze.vision").setLevel(logging.ERROR)
+    logging.getLogger("vision").setLevel(logging.ERROR)
     names = (args.layouts.split(",") if args.layouts else
              ["classic", "holes", "wooden_easy"] if args.quick else Maze.names())
     n_poses = 2 if args.quick and args.poses == len(POSES) else max(1, min(args.poses, len(POSES)))

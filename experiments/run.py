@@ -53,7 +53,7 @@ def load_layout(cfg_maze: DictConfig):
 
     path = layout_path(cfg_maze)
     if cfg_maze.get("name") == "image":  # a camera's picture of a board (configs/maze/image.yaml)
-        from maze.vision import map_from_file
+        from vision import map_from_file
 
         return map_from_file(path, size=tuple(cfg_maze.size),
                              wall_height=float(cfg_maze.get("wall_height", 0.012)))

@@ -1,4 +1,4 @@
-# A board seen by a camera (maze.vision.map_from_image): the walls, holes, start (the ball) and
+# A board seen by a camera (vision.map_from_image): the walls, holes, start (the ball) and
 # goal (the green pad) read off one overhead image of a board with its fiducial markers.
 #   python -m experiments.run maze=image maze.path=board.png +planner=convex
 name: image

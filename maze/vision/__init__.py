@@ -1,33 +1,28 @@
-"""Seeing the board: an overhead camera frame -> a metric maze, and the ball tracked in frames.
+"""Old name of the perception layer, now the top-level package :mod:`vision`.
 
-    from maze.vision import map_from_image, CameraObservation
-    m_seen = map_from_image(frame, size=(0.276, 0.231))     # frame: (H, W, 3) uint8 RGB
-    env = CameraObservation(gym.make("Labyrinth-v0", maze=m), camera=CameraConfig())
-
-- :mod:`maze.vision.reference`: the board's fiducial markers and the camera's projection;
-- :mod:`maze.vision.mapping`: :func:`map_from_image` (walls, holes, start and goal);
-- :mod:`maze.vision.rectangles`: masks -> few rectangles with sub-pixel edges;
-- :mod:`maze.vision.tracking`: ball detection, the Kalman filter, :class:`BallTracker`;
-- :mod:`maze.vision.wrapper`: :class:`CameraObservation`, the tracked ball in the observation.
+``maze.vision`` keeps working: ``from maze.vision import map_from_image``,
+``maze.vision.map_from_file(...)`` and ``from maze.vision.reference import find_markers`` give
+the very objects of :mod:`vision` (not copies). The world (``maze``) does not depend on
+perception: nothing here is imported until a name is asked for.
 """
 
-from maze.vision.mapping import SeenBoard, map_from_file, map_from_image, see_board
-from maze.vision.reference import BoardNotFound, BoardView, locate_board
-from maze.vision.tracking import BallDetection, BallTracker, KalmanFilter, TrackState, detect_ball
-from maze.vision.wrapper import CameraObservation
+from __future__ import annotations
 
-__all__ = [
-    "BallDetection",
-    "BallTracker",
-    "BoardNotFound",
-    "BoardView",
-    "CameraObservation",
-    "KalmanFilter",
-    "SeenBoard",
-    "TrackState",
-    "detect_ball",
-    "locate_board",
-    "map_from_file",
-    "map_from_image",
-    "see_board",
-]
+import importlib
+
+SUBMODULES = ("mapping", "rectangles", "reference", "tracking", "wrapper")
+
+
+def __getattr__(name: str):
+    if name in SUBMODULES:
+        return importlib.import_module(f"vision.{name}")
+    vision = importlib.import_module("vision")
+    try:
+        return getattr(vision, name)
+    except AttributeError:
+        raise AttributeError(f"module 'maze.vision' (now 'vision') has no attribute "
+                             f"{name!r}") from None
+
+
+def __dir__() -> list[str]:
+    return sorted({*importlib.import_module("vision").__all__, *SUBMODULES})
