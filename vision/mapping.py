@@ -194,7 +194,10 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
                                     flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
 
     px = resolution
-    wall_rects, (xs, ys) = rectangles(fb, footprint, ~(unknown_top | unknown_plate),
+    # Where the frame's inner sides are seen on the frame's plane, a wall touching the frame
+    # has no edge to see there (its top runs into the frame's side): unknown for the walls.
+    blind = _frame_sides(view, raster, size, wall_height)
+    wall_rects, (xs, ys) = rectangles(fb, footprint, ~(unknown_top | unknown_plate | blind),
                                       min_run=max(4, int(round(1.5e-3 / px))),
                                       min_size=max(2.0, 1e-3 / px))
     discs, pit_mask = _holes(dark, fb | silhouette, hidden, px)
@@ -213,6 +216,24 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     notes.update(walls=len(walls), holes=len(holes), pits=len(pits))
     return SeenBoard(maze, view, raster, footprint, dark, unknown_top | unknown_plate | hidden,
                      rectified, colours, ball, goal, notes)
+
+
+def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float) -> np.ndarray:
+    """``raster.shape`` bool: the frame's four inner sides as the image shows them on the
+    plane of the frame's top (a band along each edge of the playing area on the sides the
+    camera sees, as wide as the side's parallax)."""
+    hw, hh = size[0] / 2, size[1] / 2
+    out = np.zeros(raster.shape, np.uint8)
+    faces = (((hw, -hh), (hw, hh)), ((-hw, -hh), (-hw, hh)), ((-hw, hh), (hw, hh)),
+             ((-hw, -hh), (hw, -hh)))
+    res = raster.res
+    for (xa, ya), (xb, yb) in faces:
+        quad = np.array([[xa, ya, 0.0], [xb, yb, 0.0], [xb, yb, wall_height],
+                         [xa, ya, wall_height]])
+        xy = view.to_board(view.project(quad), wall_height)
+        pts = np.column_stack([(xy[:, 0] - raster.x0) / res, (raster.y0 - xy[:, 1]) / res])
+        cv2.fillConvexPoly(out, np.rint(pts * 16).astype(np.int32), 1, cv2.LINE_8, 4)
+    return out.astype(bool)
 
 
 # ---------------------------------------------------------------------------- checks
