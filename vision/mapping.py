@@ -196,10 +196,13 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     px = resolution
     # Where the frame's inner sides are seen on the frame's plane, a wall touching the frame
     # has no edge to see there (its top runs into the frame's side): unknown for the walls.
-    blind = _frame_sides(view, raster, size, wall_height)
-    wall_rects, (xs, ys) = rectangles(fb, footprint, ~(unknown_top | unknown_plate | blind),
-                                      min_run=max(4, int(round(1.5e-3 / px))),
-                                      min_size=max(2.0, 1e-3 / px))
+    # The same holds where a wall meets another: the walls are read twice, the second time
+    # without the sides the first reading puts there.
+    blind = _frame_sides(view, raster, size, wall_height) | unknown_top | unknown_plate
+    runs = {"min_run": max(4, int(round(1.5e-3 / px))), "min_size": max(2.0, 1e-3 / px)}
+    wall_rects, _ = rectangles(fb, footprint, ~blind, **runs)
+    blind |= _wall_sides(view, raster, wall_rects, wall_height)
+    wall_rects, (xs, ys) = rectangles(fb, footprint, ~blind, **runs)
     discs, pit_mask = _holes(dark, fb | silhouette, hidden, px)
     pit_rects = np.zeros((0, 4))
     if pit_mask.any():
@@ -218,14 +221,15 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
                      rectified, colours, ball, goal, notes)
 
 
-def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float) -> np.ndarray:
-    """``raster.shape`` bool: the frame's four inner sides as the image shows them on the
-    plane of the frame's top (a band along each edge of the playing area on the sides the
-    camera sees, as wide as the side's parallax)."""
-    hw, hh = size[0] / 2, size[1] / 2
+SIDE_MARGIN = 3  # px: next to its own wall a side's band keeps that wall's edge
+
+
+def _sides_seen(view: BoardView, raster: Raster, faces, wall_height: float) -> np.ndarray:
+    """``raster.shape`` bool: vertical faces (each given by its foot, ``((xa, ya), (xb, yb))``
+    metres, from the plate to ``wall_height``) as the image shows them on the plane of the
+    walls' tops: a band beside the face's top edge, as wide as its parallax, on the side the
+    camera sees (a face the camera does not see lands under its own wall's top)."""
     out = np.zeros(raster.shape, np.uint8)
-    faces = (((hw, -hh), (hw, hh)), ((-hw, -hh), (-hw, hh)), ((-hw, hh), (hw, hh)),
-             ((-hw, -hh), (hw, -hh)))
     res = raster.res
     for (xa, ya), (xb, yb) in faces:
         quad = np.array([[xa, ya, 0.0], [xb, yb, 0.0], [xb, yb, wall_height],
@@ -234,6 +238,35 @@ def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float) -> n
         pts = np.column_stack([(xy[:, 0] - raster.x0) / res, (raster.y0 - xy[:, 1]) / res])
         cv2.fillConvexPoly(out, np.rint(pts * 16).astype(np.int32), 1, cv2.LINE_8, 4)
     return out.astype(bool)
+
+
+def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float) -> np.ndarray:
+    """The frame's four inner sides on the tops' plane (:func:`_sides_seen`)."""
+    hw, hh = size[0] / 2, size[1] / 2
+    return _sides_seen(view, raster, (((hw, -hh), (hw, hh)), ((-hw, -hh), (-hw, hh)),
+                                      ((-hw, hh), (hw, hh)), ((-hw, -hh), (hw, -hh))),
+                       wall_height)
+
+
+def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height: float
+                ) -> np.ndarray:
+    """The sides of walls ``rects`` (raster units ``(c0, r0, c1, r1)``) on the tops' plane,
+    each without the :data:`SIDE_MARGIN` next to its own wall: where a wall meets another (a
+    T-junction), the other's top edge runs into this one's side and cannot be seen there."""
+    out = np.zeros(raster.shape, bool)
+    res = raster.res
+    m = SIDE_MARGIN
+    for c0, r0, c1, r1 in np.asarray(rects, float).reshape(-1, 4):
+        x0, x1 = raster.x0 + c0 * res, raster.x0 + c1 * res
+        y0, y1 = raster.y0 - r1 * res, raster.y0 - r0 * res
+        band = _sides_seen(view, raster, (((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)),
+                                          ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))),
+                           wall_height)
+        i0, i1 = max(int(np.floor(r0)) - m, 0), int(np.ceil(r1)) + m
+        j0, j1 = max(int(np.floor(c0)) - m, 0), int(np.ceil(c1)) + m
+        band[i0:i1, j0:j1] = False
+        out |= band
+    return out
 
 
 # ---------------------------------------------------------------------------- checks
