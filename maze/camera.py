@@ -3,7 +3,7 @@
 Two cameras render the PyBullet scene with the TinyRenderer (no display needed):
 
 - :class:`OverheadCamera`, the picture of the board: straight down at the pivot from 1 m, the
-  board framed with a 10 % margin, no noise. It is ``board.camera_image`` by default and what
+  board with its frame and all its markers framed with a 5 % margin, no noise. It is ``board.camera_image`` by default and what
   ``env.render()`` returns.
 - :class:`PerspectiveCamera`, configured by a :class:`CameraConfig`: a pinhole camera above the
   board with a small tilt and offset (not straight down), its own lighting, optional lens
@@ -114,34 +114,54 @@ def fiducials(size: tuple[float, float], wall_height: float = WALL_HEIGHT,
                      frame_level=np.arange(8) < 4)
 
 
-# ---------------------------------------------------------------------------- the old camera
+# ---------------------------------------------------------------------------- straight down
 class OverheadCamera:
-    """Straight-down view of a board of ``size`` metres.
+    """Straight-down view of a board of ``size`` metres, with its frame and its markers.
+
+    The field of view is fitted so that the whole board, its frame's top (closer to the camera
+    than the plate) and all eight fiducial markers (:func:`fiducials`) lie inside the picture
+    with ``margin`` to spare on the binding axis, whatever the picture's aspect: so a map can be
+    read off ``env.render()`` (:func:`vision.map_from_image`).
 
     Args:
         size: ``(width, height)`` of the playing area, m.
         distance: camera height above the pivot, m.
-        margin: share of the board's larger side added around it in the picture.
+        margin: share of the half extent of the board with its markers added around it.
+        wall_height: height of the frame's top above the plate, m.
     """
 
     def __init__(self, size: tuple[float, float], distance: float = 1.0,
-                 margin: float = 0.1) -> None:
+                 margin: float = 0.05, wall_height: float = WALL_HEIGHT) -> None:
         self.size = (float(size[0]), float(size[1]))
         self.distance = float(distance)
         self.margin = float(margin)
-        self._view = self._projection = None
+        self.wall_height = float(wall_height)
+        self._view = None
+
+    def half_tangents(self) -> tuple[float, float]:
+        """``(tan_x, tan_y)``: half-angle tangents that hold the board, frame and markers."""
+        markers = fiducials(self.size, self.wall_height)
+        reach = np.abs(markers.points[:, :2]) + markers.edges[:, None] / 2
+        depth = self.distance - markers.points[:, 2]
+        hw, hh = self.size[0] / 2 + FRAME_THICKNESS, self.size[1] / 2 + FRAME_THICKNESS
+        top = self.distance - self.wall_height
+        tx = max(float((reach[:, 0] / depth).max()), hw / top)
+        ty = max(float((reach[:, 1] / depth).max()), hh / top)
+        return tx * (1 + self.margin), ty * (1 + self.margin)
+
+    def fov_deg(self, width: int, height: int) -> float:
+        """Vertical field of view of a ``width`` x ``height`` picture, degrees."""
+        tx, ty = self.half_tangents()
+        return 2 * math.degrees(math.atan(max(ty, tx * height / width)))
 
     def image(self, client, width: int | None = 128, height: int | None = 128) -> np.ndarray:
         """``(height, width, 3)`` uint8 RGB picture rendered by ``client``."""
         width, height = check_size(128 if width is None else width,
                                    128 if height is None else height)
         if self._view is None:
-            w, h = self.size
-            fov = 2 * math.degrees(math.atan((0.5 + self.margin / 2) * max(w, h) / self.distance))
-            self._fov = fov
             self._view = client.computeViewMatrix([0, 0, self.distance], [0, 0, 0], [0, 1, 0])
-        projection = client.computeProjectionMatrixFOV(self._fov, width / height, 0.1,
-                                                       2 * self.distance)
+        projection = client.computeProjectionMatrixFOV(self.fov_deg(width, height),
+                                                       width / height, 0.1, 2 * self.distance)
         img = client.getCameraImage(width, height, self._view, projection,
                                     renderer=p.ER_TINY_RENDERER,
                                     flags=p.ER_NO_SEGMENTATION_MASK)[2]
