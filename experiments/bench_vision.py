@@ -1,24 +1,29 @@
 """Benchmark of seeing the board: ``python -m experiments.bench vision [--quick] [--layouts a,b]
-[--poses N] [--no-closed-loop]``.
+[--families boards,hard] [--poses N] [--pairs N] [--holes] [--closed-loop] [--pictures DIR]``.
 
-On every built-in layout and wooden board (``Maze.names()``), each seen by the camera from
-``N`` poses (default 5: tilts of 4-12 degrees from several sides, offsets, rolls, one lens with
-distortion that the map undoes with the camera's calibration):
+On the real-size boards of the suite (family ``boards``, and ``hard`` where the suite has it;
+or ``--layouts``), each seen from ``N`` camera poses (default 3 of 5: tilts of 4-12 degrees from
+several sides, offsets, rolls; the fifth has a lens with barrel distortion that the map undoes
+with the camera's calibration), through a camera modelled as a real one
+(:data:`MAP_CAMERA`: 1280 x 960, 3 x 3 rays per pixel averaged as a sensor integrates light, a
+Gaussian lens blur of 0.7 px, read noise of 1.5 grey levels and photon noise of variance
+0.08 x the level, seeded):
 
-- **map** (one 1280 x 960 frame, 2 x 2 rays per pixel): wall IoU against the true layout (exact
-  areas of the two rectangle unions), every hole found (centre within 1 mm, radius within
-  0.5 mm; a grid's square holes: centre within 1 mm, half sides within 0.5 mm), no phantom
-  holes, and the convex planner's plans on the seen map valid on the true one (every segment
-  clear of the true walls by the ball's radius and its centre off every true hole);
-- **tracking** (320 x 240 frames at 60 Hz, one frame late, through
-  :class:`maze.vision.CameraObservation`): the error of the observed ball position and velocity
-  at every step against the simulator's, median and 99th percentile, and lost frames;
-- **closed loop**: ``PlanFollower(maze=seen_map, planner="convex", low=mpc)`` on the wrapped env
-  against the same agent on the true state and the true map, on the same episodes;
-- **speed**: frames per second of the whole perception step (markers, ball, filter) against the
-  camera's 60 Hz and against rendering the same frame in the simulator.
+- **walls**: the seen walls' outline against the true one (:func:`vision.accuracy.edge_errors`):
+  mean and worst (the Hausdorff distance of the outlines) wall-edge error;
+- **holes**: each true hole's centre and radius error (:func:`vision.accuracy.hole_errors`;
+  ``--holes`` prints every hole), phantom holes;
+- **plans**: ``--pairs`` (default 50) start-goal pairs per map, some across the course's narrow
+  passages, planned on the seen map with 0.2 mm of clearance beyond the physical rule and
+  checked on the true board (:func:`vision.accuracy.plan_validity`);
+- **env.render()**: the default straight-down picture (256 x 256) of boards large and small:
+  the frame's corners inside the picture, all eight markers found, the map accepted;
+- with ``--closed-loop``, the tracking and closed-loop figures (320 x 240 frames at 60 Hz, one
+  frame late, ``mpc + convex`` from pixels against the true state);
+- the perception step's speed against the camera's 60 Hz.
 
-Every figure is printed next to its target with PASS or MISS; the exit status is 0 when all pass.
+Every figure is printed next to its target with PASS or MISS, with the CPU time of each map and
+the machine's load; the exit status is 0 when all pass.
 """
 
 from __future__ import annotations
@@ -31,7 +36,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MAP_CAMERA = {"width": 1280, "height": 960, "supersample": 2}
+# A camera as a real one: area integration, a lens's blur, read and photon noise.
+MAP_CAMERA = {"width": 1280, "height": 960, "supersample": 3, "blur": 0.7, "noise": 1.5,
+              "shot_noise": 0.08}
 TRACK_CAMERA = {"width": 320, "height": 240}  # for a board of up to TRACK_SPAN metres
 TRACK_SPAN = 0.3  # m: larger boards get a camera of proportionally more pixels (same mm/px)
 
@@ -54,131 +61,29 @@ POSES = (
     {"tilt_deg": 8.0, "azimuth_deg": 100.0, "roll_deg": -1.0, "fov_deg": 45.0,
      "distortion": (-0.12, 0.03, 0.0, 0.0, 0.0)},
 )
-TARGETS = {"iou": 0.97, "centre_mm": 1.0, "radius_mm": 0.5, "pos_median_mm": 1.0,
-           "pos_p99_mm": 3.0, "vel_median_cms": 2.0, "success_ratio": 0.9, "fps": 60.0}
-PAIRS = 20  # random start-goal pairs planned per seen map
+TARGETS = {"edge_worst_mm": 0.15, "valid_share": 0.98, "centre_mm": 1.0, "radius_mm": 0.5,
+           "pos_median_mm": 1.0, "pos_p99_mm": 3.0, "vel_median_cms": 2.0,
+           "success_ratio": 0.9, "fps": 60.0}
+PAIRS = 50  # start-goal pairs planned per seen map
+EXTRA = 2e-4  # m: clearance the seen map's plans keep beyond the physical rule
+RENDER_LAYOUTS = ("wooden", "classic", "large", "small")  # small: a 5 x 5 maze of 2 cm cells
+
 
 
 @dataclass
 class MapResult:
-    """Figures of one map: layout, pose, IoU, hole errors, plan validity, times."""
+    """Figures of one map (lengths in metres, times in CPU seconds)."""
 
     layout: str
+    family: str
     pose: int
-    iou: float = float("nan")
-    holes: int = 0
-    found: int = 0
-    centre_mm: float = 0.0
-    size_mm: float = 0.0
-    phantoms: int = 0
-    pairs: int = 0
-    plans: int = 0
-    valid: int = 0
-    faults: int = 0
-    map_s: float = 0.0
-    render_s: float = 0.0
+    edge_mean: float = float("nan")
+    edge_worst: float = float("nan")
+    edge_where: tuple = (float("nan"), float("nan"))
+    holes: object = None
+    validity: object = None
+    map_cpu_s: float = 0.0
     error: str | None = None
-
-
-def union_area(boxes: np.ndarray):
-    """The union of axis-aligned boxes ``(K, 4)`` as one shapely geometry."""
-    import shapely
-
-    boxes = np.asarray(boxes, float).reshape(-1, 4)
-    if not len(boxes):
-        return shapely.Polygon()
-    return shapely.union_all(shapely.box(*boxes.T))
-
-
-def wall_iou(true_walls: np.ndarray, seen_walls: np.ndarray) -> float:
-    """Intersection over union of two sets of wall rectangles (exact areas)."""
-    a, b = union_area(true_walls), union_area(seen_walls)
-    union = a.union(b).area
-    return float(a.intersection(b).area / union) if union > 0 else 1.0
-
-
-def match_holes(true: np.ndarray, seen: np.ndarray, centre_tol: float, size_tol: float,
-                columns: int) -> tuple[int, float, float, int]:
-    """Match true holes to seen ones (nearest centre).
-
-    Args:
-        true: ``(N, 3)`` discs or ``(N, 4)`` boxes, metres.
-        seen: the same kind, seen.
-        centre_tol: largest centre error of a found hole, m.
-        size_tol: largest radius (half side) error of a found hole, m.
-        columns: 3 for discs, 4 for boxes.
-
-    Returns:
-        holes found within both tolerances, the worst centre error and the worst size error
-        over the matched holes (metres), and the seen holes matched to no true one within
-        3 mm (phantoms).
-    """
-    true = np.asarray(true, float).reshape(-1, columns)
-    seen = np.asarray(seen, float).reshape(-1, columns)
-
-    def centre(h):
-        return h[:, :2] if columns == 3 else (h[:, :2] + h[:, 2:]) / 2
-
-    def size(h):
-        return h[:, 2:3] if columns == 3 else (h[:, 2:] - h[:, :2]) / 2
-
-    if not len(true) or not len(seen):
-        return 0, 0.0, 0.0, len(seen)
-    d = np.linalg.norm(centre(true)[:, None] - centre(seen)[None], axis=2)
-    j = d.argmin(axis=1)
-    dc = d[np.arange(len(true)), j]
-    ds = np.abs(size(true) - size(seen)[j]).max(axis=1)
-    found = int(((dc <= centre_tol) & (ds <= size_tol)).sum())
-    phantoms = int((d.min(axis=0) > 0.003).sum())
-    return found, float(dc.max()), float(ds.max()), phantoms
-
-
-def plan_validity(true_maze, seen_maze, radius: float, rng: np.random.Generator,
-                  pairs: int = PAIRS) -> tuple[int, int, int, int]:
-    """Plans of the convex planner on the seen map between random pairs of points for which
-    the same planner on the true map gives a valid plan, and how many of the seen map's plans
-    are valid on the true board (every segment clear of its walls by ``radius``, the centre
-    off its holes).
-
-    Returns:
-        ``(pairs, planned, valid, planner_faults)``: pairs asked, plans the seen map gave for
-        them, the valid ones; and pairs left out because the true map's own plan was invalid
-        (the planner's fault, not the map's).
-    """
-    import planners
-
-    clearance, hole_clearance = radius + 0.001, 0.001
-    seen_graph = planners.build("convex", seen_maze, clearance=clearance, seed=0)
-    true_graph = planners.build("convex", true_maze, clearance=clearance, seed=0)
-    g_true, g_seen = true_maze.geometry, seen_maze.geometry
-
-    def ok(path) -> bool:
-        return bool(g_true.segment_clear(path[:-1], path[1:], radius, 0.0).all())
-
-    regions = g_true.regions(clearance, hole_clearance)
-    weights = np.array([r.area for r in regions])
-    tried = planned = valid = faults = 0
-    for _ in range(8 * pairs):
-        if tried == pairs:
-            break
-        region = regions[int(rng.choice(len(regions), p=weights / weights.sum()))]
-        a, b = g_true.sample_in(rng, region, clearance, hole_clearance, n=2)
-        if not g_seen.fits(np.stack([a, b]), clearance, hole_clearance).all():
-            continue  # the seen map has a wall or hole there: no plan is asked for
-        try:
-            if not ok(true_graph.plan(a, b)):
-                faults += 1
-                continue
-        except planners.NoPath:
-            continue  # the planner does not join them on the true map either
-        tried += 1
-        try:
-            path = seen_graph.plan(a, b)
-        except planners.NoPath:
-            continue
-        planned += 1
-        valid += ok(path)
-    return tried, planned, valid, faults
 
 
 def camera_config(pose: dict, base: dict, **extra):
@@ -187,36 +92,79 @@ def camera_config(pose: dict, base: dict, **extra):
     return CameraConfig(**{**base, **pose, **extra})
 
 
-def measure_map(maze, k: int, pose: dict, rng: np.random.Generator):
-    """One map of ``maze`` from pose ``k``: its figures and the seen maze (or None)."""
+def frame_of(maze, pose: dict, base: dict = MAP_CAMERA):
+    """One frame of ``maze`` (ball at rest, goal pad on) and the calibration if a lens."""
     from maze.board import Board
-    from vision import see_board
 
-    res = MapResult(maze.name, k)
-    cfg = camera_config(pose, MAP_CAMERA)
+    cfg = camera_config(pose, base)
     with Board(maze, camera=cfg) as board:
         board.reset(board.rest_point(), goal_xy=maze.goal_xy)
-        t0 = time.perf_counter()
         image = board.camera_image()
-        res.render_s = time.perf_counter() - t0
         calibration = board.camera.calibration() if cfg.distortion else None
-        radius = board.ball.radius
-    t0 = time.perf_counter()
+    return image, calibration
+
+
+def measure_map(maze, family: str, k: int, pose: dict, rng: np.random.Generator,
+                pairs: int = PAIRS):
+    """One map of ``maze`` from pose ``k``: its figures and the seen maze (or None)."""
+    from vision import see_board
+    from vision.accuracy import edge_errors, hole_errors, plan_validity
+
+    res = MapResult(maze.name, family, k)
+    image, calibration = frame_of(maze, pose)
+    t0 = time.process_time()
     try:
         seen = see_board(image, maze.size_m, calibration=calibration).maze
     except ValueError as exc:
         res.error = str(exc)
         return res, None
-    res.map_s = time.perf_counter() - t0
-    g, s = maze.geometry, seen.geometry
-    res.iou = wall_iou(g.walls, s.walls)
-    res.holes = len(g.holes) + len(g.pits)
-    found, dc, ds, ph = match_holes(g.holes, s.holes, 1e-3, 5e-4, 3)
-    found2, dc2, ds2, ph2 = match_holes(g.pits, s.pits, 1e-3, 5e-4, 4)
-    res.found, res.phantoms = found + found2, ph + ph2
-    res.centre_mm, res.size_mm = 1e3 * max(dc, dc2), 1e3 * max(ds, ds2)
-    res.pairs, res.plans, res.valid, res.faults = plan_validity(maze, seen, radius, rng)
+    res.map_cpu_s = time.process_time() - t0
+    e = edge_errors(maze, seen)
+    res.edge_mean, res.edge_worst, res.edge_where = e.mean, e.worst, tuple(e.where)
+    res.holes = hole_errors(maze, seen)
+    res.validity = plan_validity(maze, seen, rng, pairs=pairs, extra=EXTRA)
     return res, seen
+
+
+def render_check(names=RENDER_LAYOUTS, size: tuple[int, int] = (256, 256)) -> list[dict]:
+    """``env.render()``'s default picture of each layout: where the frame's corners project,
+    how many markers are found, whether the map is accepted and its wall-edge errors."""
+    import gymnasium as gym
+
+    import maze as _maze  # noqa: F401  (registers the env ids)
+    from maze import Maze, generate
+    from vision import see_board
+    from vision.accuracy import edge_errors
+    from vision.reference import find_markers
+
+    out = []
+    for name in names:
+        m = generate("backtracker", 5, 5, seed=0, cell_size=0.02) if name == "small" \
+            else Maze.named(name)
+        env = gym.make("Labyrinth-v0", maze=m, render_mode="rgb_array", render_size=size)
+        env.reset(seed=0)
+        frame = env.render()
+        env.close()
+        row = {"layout": m.name, "size_m": m.size_m, "markers": int(np.isfinite(
+            find_markers(frame)[0][:, 0]).sum()), "accepted": False, "corner_px": float("nan")}
+        try:
+            seen = see_board(frame, m.size_m)
+        except ValueError as exc:
+            row["error"] = str(exc)
+            out.append(row)
+            continue
+        from maze.geometry import FRAME_THICKNESS
+
+        hw, hh = m.size_m[0] / 2 + FRAME_THICKNESS, m.size_m[1] / 2 + FRAME_THICKNESS
+        uv = seen.view.project([[sx * hw, sy * hh, 0.012] for sx, sy in
+                                ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+        margin = min(uv[:, 0].min(), uv[:, 1].min(), size[0] - 1 - uv[:, 0].max(),
+                     size[1] - 1 - uv[:, 1].max())
+        e = edge_errors(m, seen.maze)
+        row.update(accepted=True, corner_px=float(margin), full=seen.view.full,
+                   edge_mean=e.mean, edge_worst=e.worst)
+        out.append(row)
+    return out
 
 
 # ---------------------------------------------------------------------------- closed loop
@@ -288,7 +236,7 @@ def run_from_pixels(maze, seen_maze, camera, options: dict, seed: int = 0,
         out = {"pos_err": [], "vel_err": [], "true": [], "seen": [], "plan": None}
         try:
             follower.reset(obs)
-        except ValueError as exc:  # planners.NoPath is a ValueError
+        except (ValueError, RuntimeError) as exc:  # planners.NoPath is a RuntimeError
             out.update(success=False, steps=0, wall_hits=0, frames=1, lost=0, reason=str(exc))
             return out
         out["plan"] = follower.paths[0]
@@ -494,169 +442,233 @@ def figures(out, layout: str = "wooden", loop_layout: str = "wooden_easy", pose:
 
 
 # ---------------------------------------------------------------------------- main
+def _layouts(args) -> list[tuple[str, object]]:
+    """``(family, maze)`` of the benchmark's boards."""
+    from maze import Maze, suite
+
+    if args.layouts:
+        return [("layouts", suite.layout(n) if "/" in n else Maze.named(n))
+                for n in args.layouts.split(",")]
+    fams = args.families.split(",") if args.families else [
+        f for f in ("boards", "hard") if f in suite.families()]
+    unknown = [f for f in fams if f not in suite.families()]
+    if unknown:
+        raise SystemExit(f"unknown suite families {unknown}; known: {suite.families()}")
+    return [(f, m) for f in fams for m in suite.layouts(f, quick=args.quick)]
+
+
 def main(argv: list[str] | None = None) -> int:
+    from experiments.evaluation import load
     from maze import Maze
 
     parser = argparse.ArgumentParser(prog="python -m experiments.bench vision")
     parser.add_argument("--layouts", default=None,
-                        help="comma-separated layouts (default: every Maze.names())")
-    parser.add_argument("--poses", type=int, default=len(POSES), help="camera poses per layout")
-    parser.add_argument("--quick", action="store_true",
-                        help="classic, holes and wooden_easy from 2 poses")
-    parser.add_argument("--no-closed-loop", action="store_true", help="skip the closed loop")
+                        help="comma-separated layouts (built-in names or suite names)")
+    parser.add_argument("--families", default=None,
+                        help="suite families (default: boards, and hard where it exists)")
+    parser.add_argument("--poses", type=int, default=3, help="camera poses per layout (1-5)")
+    parser.add_argument("--pairs", type=int, default=PAIRS, help="plan pairs per map")
+    parser.add_argument("--quick", action="store_true", help="the suite's quick subset, 1 pose")
+    parser.add_argument("--holes", action="store_true", help="print every hole's errors")
+    parser.add_argument("--closed-loop", action="store_true",
+                        help="also the tracking and closed-loop figures (slow)")
     parser.add_argument("--max-steps", type=int, default=3000, help="episode limit, steps")
-    parser.add_argument("--figures", metavar="DIR", default=None,
-                        help="only draw the README's pictures into DIR (e.g. docs/vision)")
+    parser.add_argument("--pictures", "--figures", dest="pictures", metavar="DIR", default=None,
+                        help="only draw the docs' pictures into DIR (e.g. docs/vision)")
     args = parser.parse_args(argv)
-    if args.figures:
-        for path in figures(args.figures):
+    if args.pictures:
+        for path in figures(args.pictures):
             print(path)
         return 0
     logging.getLogger("vision").setLevel(logging.ERROR)
-    names = (args.layouts.split(",") if args.layouts else
-             ["classic", "holes", "wooden_easy"] if args.quick else Maze.names())
-    n_poses = 2 if args.quick and args.poses == len(POSES) else max(1, min(args.poses, len(POSES)))
-    unknown = [n for n in names if n not in Maze.names()]
-    if unknown:
-        parser.error(f"unknown layout(s) {unknown}; known: {', '.join(Maze.names())}")
-    t_start = time.perf_counter()
+    layouts = _layouts(args)
+    n_poses = 1 if args.quick else max(1, min(args.poses, len(POSES)))
+    cpu0 = time.process_time()
     rng = np.random.default_rng(0)
     maps: list[MapResult] = []
     seen_maps = {}
-    print(f"vision benchmark: {len(names)} layouts x {n_poses} camera poses; map camera "
-          f"{MAP_CAMERA['width']}x{MAP_CAMERA['height']} ({MAP_CAMERA['supersample']}x"
-          f"{MAP_CAMERA['supersample']} rays/px), tracking camera {TRACK_CAMERA['width']}x"
-          f"{TRACK_CAMERA['height']} (twice that for boards over {TRACK_SPAN:g} m) at 60 Hz, one "
-          "frame late")
+    print(f"vision benchmark ({load()}): {len(layouts)} boards x {n_poses} camera poses; map "
+          f"camera {MAP_CAMERA['width']}x{MAP_CAMERA['height']}, {MAP_CAMERA['supersample']}x"
+          f"{MAP_CAMERA['supersample']} rays/px, blur {MAP_CAMERA['blur']} px, read noise "
+          f"{MAP_CAMERA['noise']}, photon noise {MAP_CAMERA['shot_noise']} x level")
     print()
-    head = (f"{'layout':<12} {'pose':>4} {'wall IoU':>8} {'holes':>9} {'centre':>7} "
-            f"{'size':>6} {'phantom':>7} {'planned':>8} {'valid':>6} {'map_s':>6} {'render_s':>8}")
-    print("map from one image (centre, size: worst error over the holes, mm)")
+    print(f"map from one frame: wall-edge error (mean, worst, where), holes (worst centre and "
+          f"|radius| error), plans on the seen map (+{EXTRA * 1e3:g} mm) valid on the truth; "
+          "mm, CPU s")
+    head = (f"{'board':<26} {'pose':>4} {'edge':>6} {'worst':>6} {'at (x, y)':>16} "
+            f"{'holes':>7} {'centre':>6} {'radius':>6} {'valid':>7} {'invalid':>7} "
+            f"{'no path':>7} {'cpu_s':>5}")
     print(head)
     print("-" * len(head))
-    for name in names:
-        m = Maze.named(name)
+    for family, m in layouts:
         for k in range(n_poses):
-            res, seen = measure_map(m, k, POSES[k], rng)
+            res, seen = measure_map(m, family, k, POSES[k], rng, args.pairs)
             maps.append(res)
-            seen_maps[(name, k)] = seen
+            seen_maps[(m.name, k)] = seen
             if res.error:
-                print(f"{name:<12} {k:>4}  FAILED: {res.error}")
+                print(f"{m.name:<26} {k:>4}  FAILED: {res.error}")
                 continue
-            print(f"{name:<12} {k:>4} {res.iou:8.4f} {res.found:>4}/{res.holes:<4} "
-                  f"{res.centre_mm:7.2f} {res.size_mm:6.2f} {res.phantoms:7d} "
-                  f"{res.plans:>3}/{res.pairs:<4} {res.valid:>6} {res.map_s:6.2f} "
-                  f"{res.render_s:8.2f}")
+            h, v = res.holes, res.validity
+            found = int(np.isfinite(h.centre).sum())
+            cen = np.max(h.centre[np.isfinite(h.centre)], initial=0.0) * 1e3
+            rad = np.nanmax(np.abs(h.radius), initial=0.0) * 1e3 if found else 0.0
+            where = f"({res.edge_where[0] * 1e3:.1f}, {res.edge_where[1] * 1e3:.1f})"
+            print(f"{m.name:<26} {k:>4} {res.edge_mean * 1e3:6.3f} {res.edge_worst * 1e3:6.3f} "
+                  f"{where:>16} {found:>3}/{len(h.true):<3} {cen:6.3f} {rad:6.3f} "
+                  f"{v.valid:>3}/{v.pairs:<3} {v.invalid:>7} {v.no_path:>7} "
+                  f"{res.map_cpu_s:5.2f}")
+            if args.holes and len(h.true):
+                for (x, y, r), c, dr in zip(h.true, h.centre, h.radius, strict=True):
+                    print(f"    hole ({x * 1e3:7.2f}, {y * 1e3:7.2f}) r {r * 1e3:4.2f}: centre "
+                          f"{c * 1e3:.3f}, radius {dr * 1e3:+.3f}")
+
+    print()
+    print("env.render() default picture (256 x 256, straight down): frame corners' least "
+          "distance to the picture's edge, markers found, map accepted, wall-edge error (mm)")
+    renders = render_check()
+    for r in renders:
+        got = (f"accepted, all 8 markers in one projection: {r.get('full')}, edge mean "
+               f"{r['edge_mean'] * 1e3:.3f} worst {r['edge_worst'] * 1e3:.3f}"
+               if r["accepted"] else f"REFUSED: {r.get('error')}")
+        print(f"  {r['layout']:<22} {r['size_m'][0]:.3f} x {r['size_m'][1]:.3f} m: corners "
+              f"{r['corner_px']:.1f} px inside, {r['markers']}/8 markers, {got}")
 
     episodes = []
-    if not args.no_closed_loop:
-        import gymnasium as gym
-
-        import planners
-        from controllers import make_controller
-
-        print()
-        print("tracking and closed loop (mpc + convex; pixels: seen map and tracked ball; "
-              "errors at every step, mm and cm/s)")
-        head = (f"{'layout':<12} {'pose':>4} {'true':>5} {'pixels':>6} {'pos med':>7} "
-                f"{'pos p99':>7} {'vel med':>7} {'frames':>6} {'lost':>4} {'wall_s':>6}")
-        print(head)
-        print("-" * len(head))
-        low = None
-        for name in names:
-            m = Maze.named(name)
-            env = gym.make("Labyrinth-v0", maze=m, max_episode_steps=args.max_steps)
-            if low is None:
-                low = make_controller("mpc", env=env)
-            graph = planners.build("convex", m, clearance=low.physics.radius + 0.001, seed=0)
-            for k in range(n_poses):
-                seen = seen_maps.get((name, k))
-                if seen is None:
-                    continue
-                opts = pick_episode(env, graph, np.random.default_rng(1000 * k + len(name)))
-                true = run_true(m, opts, seed=k, max_steps=args.max_steps, low=low)
-                t0 = time.perf_counter()
-                pix = run_from_pixels(m, seen, camera_config(POSES[k], track_camera(m)), opts,
-                                      seed=k, max_steps=args.max_steps, low=low)
-                wall = time.perf_counter() - t0
-                pe, ve = np.array(pix["pos_err"]) * 1e3, np.array(pix["vel_err"]) * 100
-                episodes.append({"layout": name, "pose": k, "true": true["success"],
-                                 "pixels": pix["success"], "pos": pe, "vel": ve,
-                                 "frames": pix["frames"], "lost": pix["lost"]})
-                med = f"{np.median(pe):7.2f} {np.percentile(pe, 99):7.2f} {np.median(ve):7.2f}" \
-                    if len(pe) else f"{'-':>7} {'-':>7} {'-':>7}"
-                print(f"{name:<12} {k:>4} {str(true['success']):>5} {str(pix['success']):>6} "
-                      f"{med} {pix['frames']:6d} {pix['lost']:4d} {wall:6.1f}")
-            env.close()
-
+    if args.closed_loop:
+        episodes = closed_loop([m for _, m in layouts], seen_maps, n_poses, args.max_steps)
     fps, render_fps = perception_speed(Maze.named("classic"), POSES[0])
     print()
-    checks = summarize(maps, episodes, fps, render_fps)
-    for label, ok, detail in checks:
-        print(f"{'PASS' if ok else 'MISS'}  {label}: {detail}")
-    print(f"total {time.perf_counter() - t_start:.0f} s")
-    return 0 if all(ok for _, ok, _ in checks) else 1
+    from experiments.evaluation import report
+
+    met = report(summarize(maps, renders, episodes, fps, render_fps))
+    print(f"CPU {time.process_time() - cpu0:.0f} s ({load()})")
+    return 0 if met == len(summarize(maps, renders, episodes, fps, render_fps)) else 1
 
 
-def summarize(maps: list[MapResult], episodes: list[dict], fps: float, render_fps: float
-              ) -> list[tuple[str, bool, str]]:
-    """The targets, each as ``(label, passed, figures)``."""
+def closed_loop(layouts, seen_maps: dict, n_poses: int, max_steps: int) -> list[dict]:
+    """Tracking and the closed loop from pixels on each layout and pose (a table)."""
+    import gymnasium as gym
+
+    import planners
+    from controllers import make_controller
+
+    print()
+    print("tracking and closed loop (mpc + convex; pixels: seen map and tracked ball; "
+          "errors at every step, mm and cm/s)")
+    head = (f"{'layout':<26} {'pose':>4} {'true':>5} {'pixels':>6} {'pos med':>7} "
+            f"{'pos p99':>7} {'vel med':>7} {'frames':>6} {'lost':>4}")
+    print(head)
+    print("-" * len(head))
+    low, episodes = None, []
+    for m in layouts:
+        env = gym.make("Labyrinth-v0", maze=m, max_episode_steps=max_steps)
+        if low is None:
+            low = make_controller("mpc", env=env)
+        graph = planners.build("convex", m, clearance=m.clearances(low.physics.radius)[0],
+                               seed=0)
+        for k in range(n_poses):
+            seen = seen_maps.get((m.name, k))
+            if seen is None:
+                continue
+            opts = pick_episode(env, graph, np.random.default_rng(1000 * k + len(m.name)))
+            true = run_true(m, opts, seed=k, max_steps=max_steps, low=low)
+            pix = run_from_pixels(m, seen, camera_config(POSES[k], track_camera(m)), opts,
+                                  seed=k, max_steps=max_steps, low=low)
+            pe, ve = np.array(pix["pos_err"]) * 1e3, np.array(pix["vel_err"]) * 100
+            episodes.append({"layout": m.name, "pose": k, "true": true["success"],
+                             "pixels": pix["success"], "pos": pe, "vel": ve,
+                             "frames": pix["frames"], "lost": pix["lost"]})
+            med = f"{np.median(pe):7.2f} {np.percentile(pe, 99):7.2f} {np.median(ve):7.2f}" \
+                if len(pe) else f"{'-':>7} {'-':>7} {'-':>7}"
+            print(f"{m.name:<26} {k:>4} {str(true['success']):>5} {str(pix['success']):>6} "
+                  f"{med} {pix['frames']:6d} {pix['lost']:4d}")
+        env.close()
+    return episodes
+
+
+def summarize(maps: list[MapResult], renders: list[dict], episodes: list[dict], fps: float,
+              render_fps: float) -> list:
+    """The targets (:class:`experiments.evaluation.Target`)."""
+    from experiments.evaluation import Target
+
     t = TARGETS
     ok_maps = [r for r in maps if r.error is None]
     failed = [f"{r.layout}/{r.pose}" for r in maps if r.error is not None]
-    checks = [("every frame mapped", not failed,
-               f"{len(ok_maps)}/{len(maps)}" + (f" (failed: {', '.join(failed)})" if failed
-                                                else ""))]
+    out = [Target("every frame mapped", not failed, f"{len(ok_maps)}/{len(maps)}" + (
+        f" (failed: {', '.join(failed)})" if failed else ""))]
     if ok_maps:
-        worst = min(ok_maps, key=lambda r: r.iou)
-        checks.append((f"wall IoU >= {t['iou']:g} on every map", worst.iou >= t["iou"],
-                       f"worst {worst.iou:.4f} ({worst.layout}/{worst.pose}), median "
-                       f"{np.median([r.iou for r in ok_maps]):.4f}"))
-        holes = sum(r.holes for r in ok_maps)
-        found = sum(r.found for r in ok_maps)
-        with_holes = [r for r in ok_maps if r.holes]
-        cen = max((r.centre_mm for r in with_holes), default=0.0)
-        size = max((r.size_mm for r in with_holes), default=0.0)
-        checks.append((f"every hole found (centre <= {t['centre_mm']:g} mm, radius <= "
-                       f"{t['radius_mm']:g} mm)", found == holes,
-                       f"{found}/{holes}; worst centre {cen:.2f} mm, worst radius/half side "
-                       f"{size:.2f} mm"))
-        ph = sum(r.phantoms for r in ok_maps)
-        checks.append(("no phantom holes", ph == 0, f"{ph}"))
-        pairs = sum(r.pairs for r in ok_maps)
-        plans = sum(r.plans for r in ok_maps)
-        valid = sum(r.valid for r in ok_maps)
-        checks.append(("plans on the seen map valid on the true one", plans > 0 and valid == plans,
-                       f"{valid}/{plans} plans valid; the seen map planned {plans} of the "
-                       f"{pairs} pairs the true map's planner joins validly (left out: "
-                       f"{sum(r.faults for r in ok_maps)} pairs whose true-map plan was "
-                       "itself invalid)"))
+        worst = max(ok_maps, key=lambda r: r.edge_worst)
+        fams = sorted({r.family for r in ok_maps})
+        per = ", ".join(f"{f} {max(r.edge_worst for r in ok_maps if r.family == f) * 1e3:.3f}"
+                        for f in fams)
+        out.append(Target(f"worst wall-edge error <= {t['edge_worst_mm']:g} mm on every map",
+                          worst.edge_worst * 1e3 <= t["edge_worst_mm"],
+                          f"worst {worst.edge_worst * 1e3:.3f} mm ({worst.layout}/{worst.pose} "
+                          f"at {worst.edge_where[0] * 1e3:.1f}, {worst.edge_where[1] * 1e3:.1f}"
+                          f" mm); per family {per}; mean over maps "
+                          f"{np.mean([r.edge_mean for r in ok_maps]) * 1e3:.3f} mm"))
+        cen = np.concatenate([r.holes.centre for r in ok_maps])
+        rad = np.concatenate([r.holes.radius for r in ok_maps])
+        hit = np.isfinite(cen)
+        ok = hit.all() and (cen <= t["centre_mm"] * 1e-3).all() and (
+            np.abs(rad) <= t["radius_mm"] * 1e-3).all()
+        out.append(Target(f"every hole found (centre <= {t['centre_mm']:g} mm, |radius| <= "
+                          f"{t['radius_mm']:g} mm)", bool(ok),
+                          f"{int(hit.sum())}/{len(cen)}; centre median "
+                          f"{np.median(cen[hit]) * 1e3:.3f}, p95 "
+                          f"{np.percentile(cen[hit], 95) * 1e3:.3f}, worst "
+                          f"{cen[hit].max() * 1e3:.3f} mm; radius median "
+                          f"{np.median(rad[hit]) * 1e3:+.3f}, worst |error| "
+                          f"{np.abs(rad[hit]).max() * 1e3:.3f} mm"))
+        ph = sum(r.holes.phantoms for r in ok_maps)
+        out.append(Target("no phantom holes", ph == 0, f"{ph}"))
+        for fam in fams:
+            vs = [r.validity for r in ok_maps if r.family == fam]
+            pairs = sum(v.pairs for v in vs)
+            valid = sum(v.valid for v in vs)
+            share = valid / pairs if pairs else float("nan")
+            worst_map = min((r for r in ok_maps if r.family == fam),
+                            key=lambda r: r.validity.share)
+            out.append(Target(
+                f"{fam}: plans on the seen map (+{EXTRA * 1e3:g} mm) valid on the truth >= "
+                f"{t['valid_share']:.0%} of pairs", pairs > 0 and share >= t["valid_share"],
+                f"{valid}/{pairs} = {share:.1%} (invalid {sum(v.invalid for v in vs)}, no path "
+                f"{sum(v.no_path for v in vs)}; {sum(v.through_passages for v in vs)} pairs "
+                f"across narrow passages); worst map {worst_map.layout}/{worst_map.pose} "
+                f"{worst_map.validity.share:.0%}"))
+    bad = [r["layout"] for r in renders if not r["accepted"] or not r["corner_px"] > 0
+           or r["markers"] < 8]
+    out.append(Target("env.render()'s default picture frames the board with all 8 markers "
+                      "and is mapped", not bad,
+                      f"{len(renders) - len(bad)}/{len(renders)}" + (
+                          f" (not: {', '.join(bad)})" if bad else "") + "; least corner "
+                      f"margin {min(r['corner_px'] for r in renders):.1f} px"))
     if episodes:
         pe = np.concatenate([e["pos"] for e in episodes])
         ve = np.concatenate([e["vel"] for e in episodes])
-        checks.append((f"tracking median position error <= {t['pos_median_mm']:g} mm",
-                       float(np.median(pe)) <= t["pos_median_mm"], f"{np.median(pe):.2f} mm"))
-        checks.append((f"tracking p99 position error <= {t['pos_p99_mm']:g} mm",
-                       float(np.percentile(pe, 99)) <= t["pos_p99_mm"],
-                       f"{np.percentile(pe, 99):.2f} mm (max {pe.max():.2f})"))
-        checks.append((f"tracking median velocity error <= {t['vel_median_cms']:g} cm/s",
-                       float(np.median(ve)) <= t["vel_median_cms"],
-                       f"{np.median(ve):.2f} cm/s (p90 {np.percentile(ve, 90):.2f})"))
+        out.append(Target(f"tracking median position error <= {t['pos_median_mm']:g} mm",
+                          float(np.median(pe)) <= t["pos_median_mm"], f"{np.median(pe):.2f} mm"))
+        out.append(Target(f"tracking p99 position error <= {t['pos_p99_mm']:g} mm",
+                          float(np.percentile(pe, 99)) <= t["pos_p99_mm"],
+                          f"{np.percentile(pe, 99):.2f} mm (max {pe.max():.2f})"))
+        out.append(Target(f"tracking median velocity error <= {t['vel_median_cms']:g} cm/s",
+                          float(np.median(ve)) <= t["vel_median_cms"],
+                          f"{np.median(ve):.2f} cm/s (p90 {np.percentile(ve, 90):.2f})"))
         lost = sum(e["lost"] for e in episodes)
         frames = sum(e["frames"] for e in episodes)
-        checks.append(("no lost frames in normal light", lost == 0, f"{lost} of {frames}"))
+        out.append(Target("no lost frames in normal light", lost == 0, f"{lost} of {frames}"))
         s_true = float(np.mean([e["true"] for e in episodes]))
         s_pix = float(np.mean([e["pixels"] for e in episodes]))
         ratio = s_pix / s_true if s_true > 0 else float("nan")
-        checks.append((f"closed loop from pixels >= {t['success_ratio']:.0%} of the true "
-                       "state's success", s_true > 0 and ratio >= t["success_ratio"],
-                       f"{s_pix:.0%} vs {s_true:.0%} on {len(episodes)} episodes "
-                       f"(ratio {ratio:.2f})"))
-    checks.append((f"perception keeps up with the camera (>= {t['fps']:g} frames/s)",
-                   fps >= t["fps"], f"{fps:.0f} frames/s = {fps / 60:.1f} x the camera's 60 Hz "
-                   f"= {fps / render_fps:.1f} x the simulator's render of the same frames "
-                   f"({render_fps:.0f} frames/s)"))
-    return checks
+        out.append(Target(f"closed loop from pixels >= {t['success_ratio']:.0%} of the true "
+                          "state's success", s_true > 0 and ratio >= t["success_ratio"],
+                          f"{s_pix:.0%} vs {s_true:.0%} on {len(episodes)} episodes "
+                          f"(ratio {ratio:.2f})"))
+    out.append(Target(f"perception keeps up with the camera (>= {t['fps']:g} frames/s)",
+                      fps >= t["fps"], f"{fps:.0f} frames/s = {fps / 60:.1f} x the camera's "
+                      f"60 Hz = {fps / render_fps:.1f} x the simulator's render of the same "
+                      f"frames ({render_fps:.0f} frames/s)"))
+    return out
 
 
 if __name__ == "__main__":

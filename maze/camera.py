@@ -3,8 +3,8 @@
 Two cameras render the PyBullet scene with the TinyRenderer (no display needed):
 
 - :class:`OverheadCamera`, the picture of the board: straight down at the pivot from 1 m, the
-  board with its frame and all its markers framed with a 5 % margin, no noise. It is ``board.camera_image`` by default and what
-  ``env.render()`` returns.
+  board with its frame and all its markers framed with a 5 % margin, no noise. It is
+  ``board.camera_image`` by default and what ``env.render()`` returns.
 - :class:`PerspectiveCamera`, configured by a :class:`CameraConfig`: a pinhole camera above the
   board with a small tilt and offset (not straight down), its own lighting, optional lens
   distortion (OpenCV's model), blur, exposure and seeded image noise, and a frame rate and

@@ -17,8 +17,7 @@ from scipy import ndimage
 
 from maze.geometry import merge_cells
 
-
-MERGE_PX = 0.15  # px: edge segments whose sub-pixel positions agree this closely are one line
+MERGE_PX = 0.4  # px: edge segments whose sub-pixel positions agree this closely are one line
 STEP_PX = 0.25  # px: a jump of an edge's position along it this large starts a new segment
 
 

@@ -16,8 +16,8 @@ from maze.camera import (
     PerspectiveCamera,
     fiducials,
 )
-from maze.vision.reference import find_markers, marker_mask
-from maze.vision.tracking import board_pose
+from vision.reference import find_markers, marker_mask
+from vision.tracking import board_pose
 
 
 @pytest.fixture(scope="module")
