@@ -203,7 +203,7 @@ def run_from_pixels(maze, seen_maze, camera, options: dict, seed: int = 0,
     """One episode of the hierarchical agent seeing for itself.
 
     The agent plans on ``seen_maze`` (``PlanFollower(maze=seen_maze, planner="convex",
-    low=mpc)``) and acts on the tracked ball (:class:`maze.vision.CameraObservation`); the
+    low=mpc)``) and acts on the tracked ball (:class:`vision.CameraObservation`); the
     physics is ``maze``'s. The agent gets no wall-contact events (a camera does not see them).
 
     Args:
