@@ -301,8 +301,9 @@ def test_camera_shows_walls_plate_and_goal(open_maze):
         b.reset((0.0, 0.0), goal_xy=(0.06, 0.06))
         img = b.camera_image(128, 128)
         assert img.shape == (128, 128, 3) and img.dtype == np.uint8
-        # The frame spans 1.1 x the board's larger side, centred; +x right, +y up.
-        px_per_m = 64 / (0.55 * max(open_maze.size_m))
+        # Centred, +x right, +y up, at the camera's own field of view (board, frame, markers).
+        half = b.camera.distance * math.tan(math.radians(b.camera.fov_deg(128, 128)) / 2)
+        px_per_m = 64 / half
 
         def pixel(x: float, y: float) -> np.ndarray:
             return img[int(64 - y * px_per_m), int(64 + x * px_per_m)].astype(int)
