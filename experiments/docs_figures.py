@@ -166,7 +166,7 @@ def vision_png(out: Path) -> list[Path]:
     """``vision/*.png``: a camera frame, the map read off it, an episode from pixels."""
     from experiments import bench_vision
 
-    bench_vision.main(["--figures", str(out / "vision")])
+    bench_vision.main(["--figures", str(out / "vision")])  # draws the pictures only
     return sorted((out / "vision").glob("*.png"))
 
 
