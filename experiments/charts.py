@@ -30,7 +30,10 @@ __all__ = ["bars", "first_panel", "run_trajectories", "success_vs_size", "thumbn
 
 # Metrics of bars.png: (column of the table, panel title).
 BAR_PANELS = [("success_rate", "success rate"), ("median_time_to_goal_s", "time to goal (s)"),
-              ("wall_hits", "wall hits / episode"), ("path_ratio", "path ratio")]
+              ("wall_hits", "wall hits / episode"),
+              ("path_ratio", "path ratio (1 = shortest)")]
+# Panels drawn as dots on an axis fitted to the data, with the axis' (floor, ceiling).
+DOT_PANELS = {"success_rate": (0.0, 1.02), "path_ratio": (0.98, None)}
 
 
 def _save(fig: Figure, path: str | Path | None, dpi: int) -> None:
@@ -167,7 +170,8 @@ def first_panel(image: np.ndarray, episodes: int) -> np.ndarray:
 # ---------------------------------------------------------------------------- sweeps
 def bars(table, labels: Sequence[str], controllers: Sequence[str], seeds: int,
          path: str | Path | None = None, dpi: int = 100) -> Figure:
-    """Horizontal bars per agent: success, time to goal, wall hits, path ratio.
+    """One row per agent: success and path ratio as dots on axes fitted to the data (their
+    differences are small next to their size), time to goal and wall hits as bars from zero.
 
     Args:
         table: one row per agent with the :data:`BAR_PANELS` columns and their ``<col>_sd``
@@ -186,12 +190,30 @@ def bars(table, labels: Sequence[str], controllers: Sequence[str], seeds: int,
                                                             height), sharey=True, squeeze=False)
     y = np.arange(len(table))
     for ax, (col, title) in zip(axes[0], panels, strict=False):
-        values = table[col].astype(float).fillna(0.0).to_numpy()
+        values = table[col].astype(float).to_numpy()
         sd = f"{col}_sd"
         xerr = table[sd].astype(float).fillna(0.0).to_numpy() if seeds >= 2 and sd in table \
             else None
-        ax.barh(y, values, xerr=xerr, color=[colours[str(c)] for c in controllers],
-                capsize=2 if xerr is not None else 0, height=0.7)
+        colour = [colours[str(c)] for c in controllers]
+        if col in DOT_PANELS:
+            # Rates and ratios crowd near their best value: dots on an axis fitted to the data
+            # show the differences that bars from zero would hide.
+            ok = np.isfinite(values)
+            for yi, v, e, c in zip(y[ok], values[ok], (xerr[ok] if xerr is not None else
+                                                       [None] * int(ok.sum())), np.array(
+                                       colour, dtype=object)[ok], strict=True):
+                ax.errorbar(v, yi, xerr=e, fmt="o", color=c, ms=6, capsize=2 if e else 0)
+            lo_v = values[ok] - (xerr[ok] if xerr is not None else 0.0)
+            hi_v = values[ok] + (xerr[ok] if xerr is not None else 0.0)
+            if ok.any():
+                lo, hi = float(lo_v.min()), float(hi_v.max())
+                pad = max(0.1 * (hi - lo), 0.01)
+                floor, ceil = DOT_PANELS[col]
+                ax.set_xlim(max(floor, lo - pad) if floor is not None else lo - pad,
+                            min(ceil, hi + pad) if ceil is not None else hi + pad)
+        else:
+            ax.barh(y, np.nan_to_num(values), xerr=xerr, color=colour,
+                    capsize=2 if xerr is not None else 0, height=0.7)
         ax.set_title(title, fontsize=9)
         ax.tick_params(labelsize=7)
         ax.grid(axis="x", alpha=0.3)
@@ -243,6 +265,27 @@ def success_vs_size(lines: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarra
     return fig
 
 
+def _trajectory_key(fig: Figure) -> None:
+    """The marks of a trajectory panel (:func:`run_trajectories`), as one legend under a page
+    of thumbnails too small to carry their own."""
+    from matplotlib.lines import Line2D
+
+    from maze import render
+
+    handles = [
+        Line2D([], [], color="tab:orange", ls="--", lw=1.2, label="plan"),
+        Line2D([], [], color=plt.cm.viridis(0.7), lw=2.0, label="ball (colour: speed)"),
+        Line2D([], [], color="#d62728", marker="x", ls="none", label="wall hit"),
+        Line2D([], [], color="#d62728", marker="X", ms=9, mec="k", ls="none",
+               label="fell into a hole"),
+        Line2D([], [], color=render.START_COLOR, marker="o", ls="none", mec="k", label="start"),
+        Line2D([], [], color=render.GOAL_COLOR, marker="*", ms=10, ls="none", mec="k",
+               label="goal"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8,
+               frameon=False, bbox_to_anchor=(0.5, 0.0))
+
+
 def thumbnail_grid(cells: Mapping[tuple[int, int], np.ndarray | str | None],
                    agents: Sequence[Sequence[str]], layouts: Sequence[str],
                    path: str | Path | None = None, dpi: int = 100, max_rows: int = 8,
@@ -290,7 +333,8 @@ def thumbnail_grid(cells: Mapping[tuple[int, int], np.ndarray | str | None],
                                 fontsize=9, transform=ax.transAxes)
                     elif img is not None:
                         ax.imshow(img)
-            fig.tight_layout(pad=0.3)
+            fig.tight_layout(pad=0.3, rect=(0.0, 0.5 / (panel * nr + 0.4), 1.0, 1.0))
+            _trajectory_key(fig)
             figures.append(fig)
     if path is not None:
         path = Path(path)

@@ -37,10 +37,14 @@ def test_bars_name_their_colours_and_show_error_bars_only_over_seeds(seeds):
     fig = charts.bars(table, ["a", "b", "c"], table["controller"].tolist(), seeds)
     legend = fig.legends[0]
     assert sorted(t.get_text() for t in legend.get_texts()) == ["mpc", "pid"]
-    colours = {tuple(np.round(p.get_facecolor(), 3)) for p in fig.axes[0].patches}
+    colours = {tuple(np.round(p.get_facecolor(), 3)) for p in fig.axes[1].patches}
     assert len(colours) == 2
     # Error bars draw line collections beside the bars; none with a single seed.
-    assert bool(fig.axes[0].collections) == (seeds > 1)
+    assert bool(fig.axes[1].collections) == (seeds > 1)
+    # Success rates of 0.8-1.0 are dots on an axis that shows their differences, not bars
+    # from zero; time to goal keeps bars from zero.
+    assert not fig.axes[0].patches and fig.axes[0].get_xlim()[0] > 0.5
+    assert fig.axes[1].get_xlim()[0] == 0.0
     assert ("one seed: no error bars" in legend.get_title().get_text()) == (seeds == 1)
     for ax in fig.axes:
         assert not _overlaps(fig, legend, ax)
