@@ -131,12 +131,17 @@ def planners_png(out: Path) -> list[Path]:
     return [path]
 
 
+def _command(*args: str) -> None:
+    """Another entry point, run as its own process (entry points never import each other)."""
+    import subprocess
+
+    subprocess.run([sys.executable, "-m", *args], cwd=ROOT, check=True)
+
+
 def speed_profile_png(out: Path) -> list[Path]:
     """``speed_profile.png``: the profile along the wooden course at the env's 5-degree tilt."""
-    from experiments import profile_figure
-
     path = out / "speed_profile.png"
-    profile_figure.main(["--out", str(path)])
+    _command("experiments.profile_figure", "--out", str(path.resolve()))
     return [path]
 
 
@@ -164,9 +169,7 @@ def boards_png(out: Path) -> list[Path]:
 
 def vision_png(out: Path) -> list[Path]:
     """``vision/*.png``: a camera frame, the map read off it, an episode from pixels."""
-    from experiments import bench_vision
-
-    bench_vision.main(["--figures", str(out / "vision")])  # draws the pictures only
+    _command("experiments.bench", "vision", "--figures", str((out / "vision").resolve()))
     return sorted((out / "vision").glob("*.png"))
 
 
@@ -216,15 +219,12 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
 def results_png(out: Path) -> list[Path]:
     """``results/*.png``: the planner and controller sweeps on the built-in layouts and their
     report (about 15 min on 2 cores): bars, success against size, trajectory thumbnails."""
-    import subprocess
-
-    py = sys.executable
     for exp in ("planners", "controllers"):
-        subprocess.run([py, "-m", "experiments.run", "-m", f"experiment={exp}",
-                        f"hydra.sweep.dir=multirun/{exp}/figures"], cwd=ROOT, check=True)
-    subprocess.run([py, "-m", "experiments.report", "multirun/planners/figures",
-                    "multirun/controllers/figures", "--out", str(out / "results"), "--dpi",
-                    "70", "--grid-where", "planner=convex"], cwd=ROOT, check=True)
+        _command("experiments.run", "-m", f"experiment={exp}",
+                 f"hydra.sweep.dir=multirun/{exp}/figures")
+    _command("experiments.report", "multirun/planners/figures", "multirun/controllers/figures",
+             "--out", str((out / "results").resolve()), "--dpi", "70", "--grid-where",
+             "planner=convex")
     return sorted((out / "results").glob("*.png"))
 
 
