@@ -302,6 +302,9 @@ class Setup:
         env: keyword arguments of ``gym.make("Labyrinth-v0", ...)`` (``max_tilt_deg``,
             ``ball``, ``perturb``, ``max_episode_steps``, ...).
         label: the name in tables (default ``"<controller> + <planner>"``).
+        wrap: a function ``env -> env`` applied to every env made (e.g. a camera wrapper, so
+            that the low level sees the ball through
+            :class:`vision.wrapper.CameraObservation`), or None.
     """
 
     controller: Any = "cmpc"
@@ -311,6 +314,7 @@ class Setup:
     follow: dict = field(default_factory=dict)
     env: dict = field(default_factory=dict)
     label: str | None = None
+    wrap: Callable | None = None
 
     @property
     def name(self) -> str:
@@ -584,6 +588,8 @@ def compare(setups: Sequence[Setup], layouts=None, family: str | None = None,
             res = results[setup.name]
             planner = "course" if course else setup.planner
             env = gym.make("Labyrinth-v0", maze=m, **setup.env)
+            if setup.wrap is not None:
+                env = setup.wrap(env)
             try:
                 whole = not isinstance(setup.controller, str) and is_whole_policy(
                     setup.controller)
