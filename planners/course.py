@@ -33,7 +33,7 @@ import numpy as np
 from maze.measure import segment_clearances
 from maze.numbers import plain
 from planners.cspace import CSpace
-from planners.graph import NoPath, WaypointGraph
+from planners.graph import GRAPH_KINDS, NoPath, WaypointGraph
 
 logger = logging.getLogger(__name__)
 
@@ -240,6 +240,12 @@ class CourseGraph(WaypointGraph):
         return {**super().to_dict(), "course_nodes": self.course_nodes.tolist(),
                 "join": self.join}
 
+    @classmethod
+    def from_parts(cls, cspace: CSpace, d: dict) -> CourseGraph:
+        """The graph of its saved form ``d`` (:meth:`WaypointGraph.to_dict`) on ``cspace``."""
+        return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
+                   d["course_nodes"], d.get("join", JOIN))
+
 
 def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
                  strict: bool = False, join: float = JOIN) -> CourseGraph:
@@ -308,3 +314,6 @@ def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
              "edges_checked": True}
     return CourseGraph(cspace, nodes, edges, ["course"] * len(nodes), "course", stats=stats,
                        course_nodes=course_nodes, join=join, rng=rng, helper=helper)
+
+
+GRAPH_KINDS["course"] = CourseGraph

@@ -33,6 +33,11 @@ class NoPath(RuntimeError):
     """The goal cannot be reached from the start through the graph."""
 
 
+# Subclasses that keep their own queries, by the key their saved form carries (a subclass
+# registers itself here, so this module does not import its subclasses' modules).
+GRAPH_KINDS: dict[str, type] = {}
+
+
 class WaypointGraph:
     """Waypoints in world metres, undirected edges, and the C-space they were built on.
 
@@ -378,10 +383,8 @@ class WaypointGraph:
                 maze = Maze.from_ascii(c["maze"], name=name, source=source)
             cspace = CSpace(maze, c["clearance"], c.get("hole_clearance"), c.get("res"))
             if d.get("course_nodes") is not None:  # a course graph keeps its own queries
-                from planners.course import JOIN, CourseGraph
-
-                return CourseGraph(cspace, d["nodes"], d["edges"], d["kinds"], d["name"],
-                                   d["stats"], d["course_nodes"], d.get("join", JOIN))
+                course_graph = GRAPH_KINDS["course"]  # registered by planners.course
+                return course_graph.from_parts(cspace, d)
             return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
                        d["regions"], d["fovea"], d["search"])
         except KeyError as exc:
