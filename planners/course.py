@@ -33,7 +33,7 @@ import numpy as np
 from maze.measure import segment_clearances
 from maze.numbers import plain
 from planners.cspace import CSpace
-from planners.graph import SAVED_KINDS, NoPath, WaypointGraph
+from planners.graph import GRAPH_KINDS, NoPath, WaypointGraph
 
 logger = logging.getLogger(__name__)
 
@@ -241,12 +241,10 @@ class CourseGraph(WaypointGraph):
                 "join": self.join}
 
     @classmethod
-    def restore(cls, cspace: CSpace, d: dict) -> CourseGraph:
+    def from_parts(cls, cspace: CSpace, d: dict) -> CourseGraph:
+        """The graph of its saved form ``d`` (:meth:`WaypointGraph.to_dict`) on ``cspace``."""
         return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
                    d["course_nodes"], d.get("join", JOIN))
-
-
-SAVED_KINDS["course_nodes"] = CourseGraph
 
 
 def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
@@ -316,3 +314,6 @@ def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
              "edges_checked": True}
     return CourseGraph(cspace, nodes, edges, ["course"] * len(nodes), "course", stats=stats,
                        course_nodes=course_nodes, join=join, rng=rng, helper=helper)
+
+
+GRAPH_KINDS["course"] = CourseGraph

@@ -27,11 +27,15 @@ logger = logging.getLogger(__name__)
 KINDS = ("centre", "gateway", "attraction", "sample", "cell", "fixation", "course")
 _ATTACH_K = 16  # nearest nodes tried first when joining a query point to the graph
 _REPAIRS = 4  # queries re-run after removing an edge the exact engine refuses
-SAVED_KINDS: dict[str, type] = {}  # a key of a saved graph -> the subclass that restores it
 
 
 class NoPath(RuntimeError):
     """The goal cannot be reached from the start through the graph."""
+
+
+# Subclasses that keep their own queries, by the key their saved form carries (a subclass
+# registers itself here, so this module does not import its subclasses' modules).
+GRAPH_KINDS: dict[str, type] = {}
 
 
 class WaypointGraph:
@@ -365,17 +369,13 @@ class WaypointGraph:
             else:
                 maze = Maze.from_ascii(c["maze"], name=name, source=source)
             cspace = CSpace(maze, c["clearance"], c.get("hole_clearance"), c.get("res"))
-            # a subclass with queries of its own (the course's chain) reads its own keys
-            kind = next((k for key, k in SAVED_KINDS.items() if d.get(key) is not None), cls)
-            return kind.restore(cspace, d)
+            if d.get("course_nodes") is not None:  # a course graph keeps its own queries
+                course_graph = GRAPH_KINDS["course"]  # registered by planners.course
+                return course_graph.from_parts(cspace, d)
+            return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
+                       d["regions"], d["fovea"], d["search"])
         except KeyError as exc:
             raise ValueError(f"{source}: not a waypoint graph (missing key {exc})") from None
-
-    @classmethod
-    def restore(cls, cspace: CSpace, d: dict) -> WaypointGraph:
-        """The graph of a :meth:`to_dict` dict on its rebuilt C-space."""
-        return cls(cspace, d["nodes"], d["edges"], d["kinds"], d["name"], d["stats"],
-                   d["regions"], d["fovea"], d["search"])
 
     @classmethod
     def load(cls, path: str | Path) -> WaypointGraph:
