@@ -80,6 +80,10 @@ def run_trajectories(path: str | Path, maze, graph, episodes: Sequence[dict],
         ax.title.set_fontsize(9)
         if graph is not None:  # muted and under the ball's path: context, not the subject
             render.draw_graph(ax, graph, muted=True)
+            for k, rep in enumerate(graph.stats.get("repairs") or ()):  # the course's repairs
+                render.draw_polyline(ax, rep["polyline"], color="magenta", lw=2.4, alpha=0.7,
+                                     zorder=2.6, label="repaired course segment" if k == 0
+                                     else None)
         for k, plan in enumerate(tr["paths"]):
             first = k == 0
             render.draw_polyline(ax, plan, color="tab:orange", lw=1.2 if first else 0.8,

@@ -315,6 +315,11 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
         print(f"{maze.name} | controller {ctl_name} | planner "
               f"{planner_info['name'] if planner_info else 'none (flat)'} | sim {cfg.sim.ball}")
         _print_table(records, summary)
+        if graph is not None:
+            from planners.course import describe_repairs
+
+            for line in describe_repairs(graph.stats):
+                print(line)
         print(f"metrics:    {out / 'metrics.json'}")
         print(f"trajectory: {picture}")
         if video_path is not None:

@@ -56,6 +56,10 @@ class CourseViolation:
     def __str__(self) -> str:
         what = f"segment {self.index} ({self.index} -> {self.index + 1})" if self.segment \
             else f"waypoint {self.index}"
+        if self.kept <= 0.0 and self.obstacle:
+            how = ("runs through" if self.segment else "lies in") if self.which == "clearance" \
+                else ("crosses" if self.segment else "lies over")
+            return f"{what} {how} {self.obstacle}"
         where = "walls and the frame" if self.which == "clearance" else "holes' edges"
         near = f" of {self.obstacle}" if self.obstacle else ""
         return (f"{what} comes {self.by * 1000:.3f} mm inside the {self.which}{near} (keeps "
@@ -247,6 +251,19 @@ class CourseGraph(WaypointGraph):
                    d["course_nodes"], d.get("join", JOIN))
 
 
+def describe_repairs(stats: dict) -> list[str]:
+    """One line per repaired course segment of a graph's ``stats`` (empty when none was
+    repaired or the graph is not a course graph), for a run's table."""
+    out = []
+    for rep in stats.get("repairs") or ():
+        i = rep["segment"]
+        k = len(rep["polyline"]) - 2
+        out.append(f"course segment {i} ({i} -> {i + 1}) repaired: {rep['why']}; planned "
+                   f"round it through {k} point{'s' if k != 1 else ''} "
+                   f"({rep['length_m']:.3f} m instead of {rep['straight_m']:.3f} m)")
+    return out
+
+
 def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
                  strict: bool = False, join: float = JOIN) -> CourseGraph:
     """The layout's course as a chain graph (:class:`CourseGraph`).
@@ -300,10 +317,10 @@ def build_course(cspace: CSpace, rng: np.random.Generator, repair: bool = True,
                             "polyline": way.tolist(), "length_m": length,
                             "straight_m": float(np.hypot(*(pts[i + 1] - pts[i]))),
                             "obstacles": sorted({v.obstacle for v in why}),
+                            "why": "; ".join(str(v) for v in why) or "it joins moved waypoints",
                             "violations": [v.to_dict() for v in why]})
-            logger.warning("course of %r: segment %d (%d -> %d) %s; the plan goes round it "
-                           "through %d points (%.3f m instead of %.3f m)", name, i, i, i + 1,
-                           "; ".join(str(v) for v in why) or "joins moved waypoints",
+            logger.warning("course of %r: %s; the plan goes round it through %d points "
+                           "(%.3f m instead of %.3f m)", name, repairs[-1]["why"],
                            len(way) - 2, length, repairs[-1]["straight_m"])
         nodes.append(pts[i + 1])
         course_nodes.append(len(nodes) - 1)

@@ -172,3 +172,21 @@ def test_failure_reasons_print_plain_numbers(compose_cfg, tmp_path):
     text = (tmp_path / "out" / "metrics.json").read_text()
     assert "no plan: goal (0.06, -0.01) lies in another free region" in text
     assert "np.float" not in text
+
+
+def test_a_board_file_runs_from_its_course_and_prints_its_repairs(compose_cfg, tmp_path, capsys):
+    board = tmp_path / "board.yaml"  # no start, no goal; segment 1 runs through the 2nd wall
+    board.write_text("units: mm\nsize: [276, 231]\nwalls:\n  - [-100, -50, -95.5, 115.5]\n"
+                     "  - [20, -115.5, 24.5, 40]\ncourse:\n  - [-120, -100]\n  - [0, -100]\n"
+                     "  - [120, 100]\n")
+    cfg = compose_cfg(overrides=["maze=file", f"maze.path={board}", "+planner=course",
+                                 "controller=direction", *TINY])
+    result = run(cfg, out_dir=tmp_path / "out")
+    out = capsys.readouterr().out
+    assert "course segment 1 (1 -> 2) repaired: segment 1 (1 -> 2) runs through walls[1]" in out
+    (rep,) = result["planner"]["stats"]["repairs"]
+    assert rep["segment"] == 1 and rep["obstacles"] == ["walls[1]"]
+    ep = result["episodes"][0]
+    assert abs(ep["start"][0] + 0.12) < 3e-3 and abs(ep["start"][1] + 0.1) < 3e-3  # course ends
+    assert abs(ep["goal"][0] - 0.12) < 1e-9 and abs(ep["goal"][1] - 0.1) < 1e-9
+    assert ep["course_waypoints"] == 3

@@ -121,7 +121,14 @@ def test_a_course_through_a_wall_is_named_repaired_and_reported(caplog):
     assert _contains_in_order(path, course) and _contains_in_order(path, way)
     wall, _ = shapely_clearances(m, path)
     assert wall >= BALL - 1e-9
-    with pytest.raises(ValueError, match=r"segment 0 \(0 -> 1\) comes .* of walls\[0\]"):
+    assert rep["why"] == "segment 0 (0 -> 1) runs through walls[0]"
+    from planners.course import describe_repairs
+
+    (line,) = describe_repairs(g.stats)
+    assert line.startswith("course segment 0 (0 -> 1) repaired: segment 0 (0 -> 1) runs "
+                           "through walls[0]; planned round it through")
+    assert describe_repairs(planners.build("convex", m, clearance=BALL).stats) == []
+    with pytest.raises(ValueError, match=r"segment 0 \(0 -> 1\) runs through walls\[0\]"):
         planners.build("course", m, clearance=BALL, repair=False)
 
 
