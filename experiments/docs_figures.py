@@ -161,10 +161,11 @@ def wooden_course_png(out: Path) -> list[Path]:
 
 
 def boards_png(out: Path) -> list[Path]:
-    """``boards/<name>.png``: the built-in boards with their course and narrow passages."""
+    """``boards/<name>.png``: the built-in boards with their course and narrow passages;
+    ``boards/hard.png``: the suite's hard family in one picture."""
     from maze import suite
 
-    return suite.write_pictures(out / "boards")
+    return [*suite.write_pictures(out / "boards"), suite.write_family_picture(out / "boards")]
 
 
 def vision_png(out: Path) -> list[Path]:

@@ -378,6 +378,47 @@ def _board(name: str) -> Maze:
     return layout(name) if "/" in name else Maze.named(name)
 
 
+def _mark_board(ax, m: Maze, ring: np.ndarray, labels: bool = True) -> None:
+    """Gold diamonds on the passages, red rings round the holes just beyond a turn."""
+    from maze.render import draw_points, draw_polyline
+
+    g = m.geometry
+    narrow = [p.xy for lo, hi in (TIGHT, NARROW) for p in passages(g, g.course, lo, hi)]
+    if narrow:
+        draw_points(ax, narrow, color="gold", marker="D", size=40, zorder=7,
+                    label="passage (0.2-1 mm a side)" if labels else None)
+    for k, t in enumerate(holes_near_turns(g, g.course)):
+        x, y, r = g.holes[t.hole]
+        draw_polyline(ax, np.c_[x + (r + 0.0012) * np.cos(ring), y + (r + 0.0012)
+                                * np.sin(ring)], color="red", lw=1.0, zorder=6,
+                      label="hole just beyond a turn" if k == 0 and labels else None)
+
+
+def write_family_picture(out_dir: str | Path, family: str = "hard") -> Path:
+    """``<out_dir>/<family>.png``: every board of a metric family in one picture, four to a
+    row, each with its course, passages and holes beyond turns (as :func:`write_pictures`),
+    the held-out ones named so; returns the file written."""
+    from maze.render import draw_layout, new_figure, save_figure
+
+    mazes = layouts(family)
+    fig, axes = new_figure(len(mazes), size=3.6, ncols=4)
+    ring = np.linspace(0.0, 2.0 * np.pi, 40)
+    for k, (ax, m) in enumerate(zip(axes, mazes, strict=True)):
+        f = board_figures(m)
+        title = (f"{m.name}{' (held out)' if m.meta.get('holdout') else ''}\n{f['holes']} "
+                 f"holes, {f['holes_near_turns']} beyond turns, {f['course_m']:.2f} m")
+        draw_layout(ax, m, title=title)
+        ax.title.set_fontsize(8)
+        _mark_board(ax, m, ring, labels=k == 0)
+    handles, names_ = axes[0].get_legend_handles_labels()
+    names_ = ["course" if n.startswith("course (") else n for n in names_]
+    fig.legend(handles, names_, loc="lower center", ncol=len(handles), fontsize=8,
+               frameon=False, bbox_to_anchor=(0.5, -0.02))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return save_figure(fig, out / f"{family}.png")
+
+
 def write_pictures(out_dir: str | Path, boards: Sequence[str] = PICTURES) -> list[Path]:
     """Draw metric boards with their course as ``<out_dir>/<name>.png`` (``/`` in a suite name
     becomes ``_``): the tight passages (0.2-0.4 mm a side) and the narrow ones (0.5-1 mm) as
@@ -389,14 +430,7 @@ def write_pictures(out_dir: str | Path, boards: Sequence[str] = PICTURES) -> lis
         boards: built-in board names or suite names (``hard/gen-s1-276x231mm``); see
             :func:`metric_boards` for all of them.
     """
-    from maze.render import (
-        draw_layout,
-        draw_points,
-        draw_polyline,
-        legend_outside,
-        new_figure,
-        save_figure,
-    )
+    from maze.render import draw_layout, legend_outside, new_figure, save_figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -404,21 +438,12 @@ def write_pictures(out_dir: str | Path, boards: Sequence[str] = PICTURES) -> lis
     ring = np.linspace(0.0, 2.0 * np.pi, 40)
     for name in boards:
         m = _board(name)
-        g = m.geometry
         f = board_figures(m)
         title = (f"{name}: {f['holes']} holes ({f['holes_near_turns']} beyond turns), "
                  f"{f['waypoints']} waypoints, {f['course_m']:.2f} m")
         fig, (ax,) = new_figure(1, size=5)
         draw_layout(ax, m, title=title)
-        narrow = [p.xy for lo, hi in (TIGHT, NARROW) for p in passages(g, g.course, lo, hi)]
-        if narrow:
-            draw_points(ax, narrow, color="gold", marker="D", size=40, zorder=7,
-                        label="passage (0.2-1 mm a side)")
-        for k, t in enumerate(holes_near_turns(g, g.course)):
-            x, y, r = g.holes[t.hole]
-            draw_polyline(ax, np.c_[x + (r + 0.0012) * np.cos(ring), y + (r + 0.0012)
-                                    * np.sin(ring)], color="red", lw=1.0, zorder=6,
-                          label="hole just beyond a turn" if k == 0 else None)
+        _mark_board(ax, m, ring)
         legend_outside(ax, ncol=3)
         written.append(save_figure(fig, out / f"{name.replace('/', '_')}.png"))
     return written
@@ -491,7 +516,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         except LayoutError as exc:
             parser.error(str(exc))
     if args.pictures:
-        for path in write_pictures(args.pictures, metric_boards()):
+        for path in [*write_pictures(args.pictures, metric_boards()),
+                     write_family_picture(args.pictures, "hard")]:
             print(f"wrote {path}")
     return 0
 

@@ -225,8 +225,8 @@ def test_start_and_goal_default_to_the_course_ends(tmp_path):
     np.testing.assert_array_equal(given.goal_xy, given.course[-1])
     path.write_text("size: [200, 100]\nunits: mm\nwalls:\n  - [-90, 10, -70, 30]\n"
                     "course:\n  - [-80, 20]\n  - [80, -20]\n")
-    with pytest.raises(LayoutError, match=r"start \(the course's first waypoint, .*course\[0\]"
-                       r".* lies on a wall"):
+    with pytest.raises(LayoutError, match=r"start \(by default the course's first waypoint, "
+                       r"course\[0\], line 6\) \(-0.08, 0.02\) m lies on a wall"):
         Maze.from_file(path)
 
 
