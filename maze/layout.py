@@ -461,11 +461,12 @@ class Maze:
             if p is not None:
                 problem = _fit_problem(g, p, float(ball_radius))
                 if problem:
-                    k = 0 if end == 0 else len(g.course) - 1
-                    line = (lines or {}).get(("course", k))
-                    whose = (f" (by default the course's {'first' if end == 0 else 'last'} "
-                             f"waypoint, course[{k}]{f', line {line}' if line else ''})"
-                             if by_course else "")
+                    whose = ""
+                    if by_course:
+                        k = 0 if end == 0 else len(g.course) - 1
+                        line = (lines or {}).get(("course", k))
+                        whose = (f" (by default the course's {'first' if end == 0 else 'last'} "
+                                 f"waypoint, course[{k}]{f', line {line}' if line else ''})")
                     raise LayoutError(f"{g._loc(what)}{whose} ({_fmt(p[0])}, {_fmt(p[1])}) m "
                                       f"{problem}")
             points[what] = p
