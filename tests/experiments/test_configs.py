@@ -144,7 +144,7 @@ def test_every_entry_point_writes_under_outputs_and_reports_progress(compose_ful
     assert runs["plan"].startswith("outputs/plan/")
 
 
-def test_the_notebook_extra_installs_jupyterlab_and_the_readme_says_how():
+def test_the_notebook_extra_installs_jupyterlab_and_the_handbook_says_how():
     import configparser
 
     setup = configparser.ConfigParser()
@@ -154,5 +154,6 @@ def test_the_notebook_extra_installs_jupyterlab_and_the_readme_says_how():
     assert "jupyterlab" not in setup["options"]["install_requires"]  # optional only
     makefile = (CONFIGS.parent / "Makefile").read_text()
     assert '.[notebook]' in makefile and "jupyter lab notebooks/" in makefile
-    readme = (CONFIGS.parent / "README.md").read_text()
-    assert "make notebook" in readme
+    handbook = "\n".join(p.read_text() for p in [CONFIGS.parent / "README.md",
+                                                  *(CONFIGS.parent / "docs").glob("*.md")])
+    assert "make notebook" in handbook

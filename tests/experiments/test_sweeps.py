@@ -156,12 +156,12 @@ def _jobs(overrides: list[str]) -> list[list[str]]:
     return BasicSweeper.split_arguments(parsed, None)[0]
 
 
-def test_the_readme_sweep_subset_runs_only_the_named_controllers():
+def test_the_documented_sweep_subset_runs_only_the_named_controllers():
     from experiments.callbacks import sweep_size
 
-    readme = (REPO / "README.md").read_text()
+    docs = (REPO / "docs" / "experiments.md").read_text()
     command = "python -m experiments.run -m experiment=controllers controller=pid,mpc"
-    assert command in readme
+    assert command in docs
     jobs = _jobs(["experiment=controllers", "controller=pid,mpc"])
     assert len(jobs) == 2 * 5 * 3
     assert {o for job in jobs for o in job if o.startswith("controller=")} == {
