@@ -7,7 +7,7 @@
 # left), a lower gallery (bottom right) and a spiral that ends in its middle (top right). Two
 # blind alleys open straight on beyond the serpentine's turns on the right.
 #
-# 46 round holes of 7-7.5 mm radius: 18 of them just beyond a turn, on its outer side, their
+# 45 round holes of 7-7.5 mm radius: 18 of them just beyond a turn, on its outer side, their
 # edge 3.2-4.8 mm from the corner, where a ball that overshoots falls in ("beyond turn k": the
 # course's waypoint k); the rest beside the course, at least 1.2 mm from it. Three gates
 # (N1-N3) leave the ball 0.25, 0.30 and 0.35 mm a side.
@@ -55,7 +55,6 @@ walls:                                  # [x_min, y_min, x_max, y_max]
   - [67.43, -71.07, 71.93, -51.9]       # N3, the other
 
 holes:                                  # [x, y, radius]
-  - [-104.5, 105.07, 7.1]                # kept 15 mm off the start
   - [-78.52, 106.29, 7.2]
   - [-34.1, 99.37, 7.4]                 # beyond turn 3, 3.4 mm from the corner
   - [-56.07, 105.55, 7.2]
