@@ -152,3 +152,15 @@ def test_the_hard_boards_courses_are_plans_as_they_stand():
         assert planners.check_course(cs) == [], m.name
         labels = cs.component(m.course)
         assert len(set(labels.tolist())) == 1 and labels[0] > 0, m.name  # one free region
+
+
+def test_the_board_file_example_of_the_docs_is_a_course_as_it_stands():
+    import re
+
+    page = Path(__file__).resolve().parents[2] / "docs" / "boards.md"
+    (text,) = re.findall(r"```yaml\n(.*?)```", page.read_text(encoding="utf-8"), flags=re.S)
+    m = Maze.from_yaml(text, source="docs/boards.md")
+    g = planners.build("course", m)  # the board's own clearances
+    assert g.stats["violations"] == [] and g.stats["repairs"] == []
+    path = g.plan(m.start_xy, m.goal_xy)
+    assert _contains_in_order(path, m.course)
