@@ -251,33 +251,34 @@ def _builtin(family: str, name: str) -> Maze:
                                meta={**m.meta, **_board_meta(m, family, "builtin", None)})
 
 
-def _boards_specs() -> list[_Spec]:
-    out = [_Spec("boards", b, functools.partial(_builtin, "boards", b)) for b in BOARD_BUILTINS]
-    for seed, (w, h) in zip(BOARD_SEEDS, BOARD_SIZES, strict=True):
+def _metric_specs(family: str, builtins: Sequence[str], seeds: Sequence[int],
+                  sizes: Sequence[tuple[float, float]], make: Callable[..., Maze],
+                  holdout: Sequence[int] = (), extra: Callable[[Maze], dict] | None = None
+                  ) -> list[_Spec]:
+    """A family of metric boards: the built-in ones, then ``make(seed=, size=, name=)`` per
+    seed (``extra(maze)``: more entries of its meta; ``holdout``: the seeds held out)."""
+    out = [_Spec(family, b, functools.partial(_builtin, family, b)) for b in builtins]
+    for seed, (w, h) in zip(seeds, sizes, strict=True):
         name = f"gen-s{seed}-{round(w * 1000)}x{round(h * 1000)}mm"
 
         def build(seed=seed, size=(w, h), name=name) -> Maze:
-            m = board(seed=seed, size=size, name=f"boards/{name}")
-            return dataclasses.replace(m, meta={**m.meta,
-                                                **_board_meta(m, "boards", "generated", seed)})
+            m = make(seed=seed, size=size, name=f"{family}/{name}")
+            more = extra(m) if extra is not None else {}
+            return dataclasses.replace(m, meta={**m.meta, **_board_meta(
+                m, family, "generated", seed, holdout=seed in holdout, **more)})
 
-        out.append(_Spec("boards", name, build))
+        out.append(_Spec(family, name, build, seed in holdout))
     return out
+
+
+def _boards_specs() -> list[_Spec]:
+    return _metric_specs("boards", BOARD_BUILTINS, BOARD_SEEDS, BOARD_SIZES, board)
 
 
 def _hard_specs() -> list[_Spec]:
-    out = [_Spec("hard", b, functools.partial(_builtin, "hard", b)) for b in HARD_BUILTINS]
-    for seed, (w, h) in zip(HARD_SEEDS, HARD_SIZES, strict=True):
-        name = f"gen-s{seed}-{round(w * 1000)}x{round(h * 1000)}mm"
-
-        def build(seed=seed, size=(w, h), name=name) -> Maze:
-            m = hard_board(seed=seed, size=size, name=f"hard/{name}")
-            extra = _board_meta(m, "hard", "generated", seed, holdout=seed in HARD_HOLDOUT,
-                                holes_near_turns=len(holes_near_turns(m.geometry, m.course)))
-            return dataclasses.replace(m, meta={**m.meta, **extra})
-
-        out.append(_Spec("hard", name, build, seed in HARD_HOLDOUT))
-    return out
+    return _metric_specs("hard", HARD_BUILTINS, HARD_SEEDS, HARD_SIZES, hard_board,
+                         HARD_HOLDOUT, lambda m: {"holes_near_turns": len(holes_near_turns(
+                             m.geometry, m.course))})
 
 
 @functools.lru_cache(maxsize=1)
