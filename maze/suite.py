@@ -402,7 +402,7 @@ def write_family_picture(out_dir: str | Path, family: str = "hard") -> Path:
     from maze.render import draw_layout, new_figure, save_figure
 
     mazes = layouts(family)
-    fig, axes = new_figure(len(mazes), size=3.6, ncols=4)
+    fig, axes = new_figure(len(mazes), size=3.0, ncols=4)
     ring = np.linspace(0.0, 2.0 * np.pi, 40)
     for k, (ax, m) in enumerate(zip(axes, mazes, strict=True)):
         f = board_figures(m)
@@ -417,7 +417,7 @@ def write_family_picture(out_dir: str | Path, family: str = "hard") -> Path:
                frameon=False, bbox_to_anchor=(0.5, -0.02))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return save_figure(fig, out / f"{family}.png")
+    return save_figure(fig, out / f"{family}.png", dpi=80)
 
 
 def write_pictures(out_dir: str | Path, boards: Sequence[str] = PICTURES) -> list[Path]:
