@@ -17,8 +17,9 @@
 3. Re-planning (``--replan-only`` runs only this, ``--no-replan`` skips it): CPU time of
    ``graph.plan(a, b, shortcut=True)`` on the ``convex`` graph of real boards (``wooden`` and
    every board of the ``hard`` family) over :data:`REPLAN_PAIRS` random free pairs, median and
-   p99 against :data:`REPLAN_MS`; the first query (which builds the certified raster of
-   :mod:`planners.sight`) apart; against the same query pulled tight by the exact engine (the
+   p99 against :data:`REPLAN_MS`; the certified raster of :mod:`planners.sight` (built once per
+   graph, on its first shortcut) timed apart as "setup"; against the same query pulled tight by
+   the exact engine (the
    shortcut as it was before, :data:`REPLAN_BASELINE` pairs of the same run); every returned
    path checked with the exact engine, and its length against the exact shortcut's.
 """
@@ -146,9 +147,9 @@ def replanning(boards: list[str], pairs: int = REPLAN_PAIRS, baseline: int = REP
     from maze import suite
 
     print(f"\nre-planning: convex graph, plan(a, b, shortcut=True) over {pairs} random free "
-          f"pairs a board, CPU ms a query ({load()}); 'exact': the same paths pulled tight by "
-          f"the exact engine, {baseline} pairs")
-    head = (f"{'board':<26}{'nodes':>6}{'first':>8}{'median':>8}{'p99':>8}{'max':>8}"
+          f"pairs a board, CPU ms a query ({load()}); 'setup': the certified raster, once a "
+          f"graph; 'exact': the same paths pulled tight by the exact engine, {baseline} pairs")
+    head = (f"{'board':<26}{'nodes':>6}{'setup':>8}{'median':>8}{'p99':>8}{'max':>8}"
             f"{'exact':>9}{'speed-up':>9}{'length':>8}{'invalid':>8}")
     print(head + "\n" + "-" * len(head))
     medians, p99s, bad, worst_len = {}, {}, 0, 0.0
@@ -157,7 +158,7 @@ def replanning(boards: list[str], pairs: int = REPLAN_PAIRS, baseline: int = REP
         g = planners.build("convex", m, seed=0)
         starts, goals = sample_pairs(g.cspace, pairs, np.random.default_rng(1))
         c0 = time.process_time()
-        g.plan(starts[0], goals[0], shortcut=True)  # builds the certified raster
+        g.sight()  # the certified raster, built once per graph (on the first shortcut)
         first = time.process_time() - c0
         cpu, lengths, invalid = [], [], 0
         for s, q in zip(starts, goals, strict=True):

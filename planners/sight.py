@@ -154,15 +154,17 @@ class Sight:
     """
 
     def __init__(self, cspace: CSpace) -> None:
-        from scipy import ndimage
+        import cv2
 
         f = cspace.free_px
         self.cspace = cspace
         self.cells = np.ascontiguousarray(f[:-1, :-1] & f[1:, :-1] & f[:-1, 1:] & f[1:, 1:])
         # each certified cell's distance to the nearest uncertified one (and to the raster's
-        # edge, which counts as uncertified), centre to centre, cells
-        self.room = np.ascontiguousarray(ndimage.distance_transform_edt(
-            np.pad(self.cells, 1))[1:-1, 1:-1], dtype=np.float64)
+        # edge, which counts as uncertified), centre to centre, cells: OpenCV's exact Euclidean
+        # transform (DIST_MASK_PRECISE), a tenth of scipy's time on a real board's raster
+        room = cv2.distanceTransform(np.pad(self.cells, 1).astype(np.uint8), cv2.DIST_L2,
+                                     cv2.DIST_MASK_PRECISE)
+        self.room = np.ascontiguousarray(room[1:-1, 1:-1], dtype=np.float64)
 
     def cell_coords(self, xy) -> np.ndarray:
         """World points ``(..., 2)`` in cell units ``(..., 2)`` (row, col)."""
