@@ -13,7 +13,7 @@ import logging
 from pathlib import Path
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
@@ -263,14 +263,16 @@ class WaypointGraph:
 
     def _dijkstra(self, si, sd, gi, gd) -> list[int] | None:
         # A virtual source node (index N) joined to the visible nodes by their distances.
+        # The adjacency's CSR arrays with one more row appended (no conversion per query).
         n = len(self.nodes)
         if self._coo is None:
-            self._coo = self._adjacency().tocoo()
-        adj = self._coo
-        w = np.maximum(sd, 1e-12)
-        aug = coo_matrix(
-            (np.r_[adj.data, w], (np.r_[adj.row, np.full(len(si), n)], np.r_[adj.col, si])),
-            shape=(n + 1, n + 1)).tocsr()
+            adj = self._adjacency()
+            self._coo = (adj.data, adj.indices.astype(np.int64), adj.indptr.astype(np.int64))
+        data, indices, indptr = self._coo
+        order = np.argsort(si, kind="stable")  # a CSR row's columns ascending
+        aug = csr_matrix((np.r_[data, np.maximum(sd, 1e-12)[order]],
+                          np.r_[indices, np.asarray(si, dtype=np.int64)[order]],
+                          np.r_[indptr, indptr[-1] + len(si)]), shape=(n + 1, n + 1))
         dist, pred = dijkstra(aug, directed=True, indices=n, return_predecessors=True)
         total = dist[gi] + gd
         best = int(np.argmin(total))
