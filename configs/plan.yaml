@@ -12,9 +12,9 @@ hole_clearance: null   # metres it keeps outside every hole's edge; null: 1 mm
 
 hydra:
   run:
-    dir: outputs/plan/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/plan/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweep:
-    dir: multirun/plan/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/plan/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   callbacks:
     record_failure:      # a run that raises leaves error.txt for experiments.report
       _target_: experiments.callbacks.RecordFailure

@@ -30,8 +30,11 @@ follow:                  # controllers.PlanFollower parameters
   hit_window: 100
 
 hydra:
-  run:
-    dir: outputs/run/${now:%Y-%m-%d_%H-%M-%S}
+  run:                   # <maze>-<planner|flat>-<controller>-s<seed>/<time>-<pid>: never shared
+    dir: outputs/run/${lab.run_name:}/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
+  sweep:                 # one folder per sweep, a numbered folder per job, named by what ran
+    dir: multirun/run/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
+    subdir: ${hydra.job.num}-${lab.run_name:}
   callbacks:
     record_failure:      # a run that raises leaves error.txt for experiments.report
       _target_: experiments.callbacks.RecordFailure

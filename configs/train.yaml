@@ -3,8 +3,8 @@
 #   python -m experiments.train task=flat                   # whole maze, one policy (flat baseline)
 #   python -m experiments.train task=local rl=ddpg_reference   # the reference's HER ("next", k=1)
 #   python -m experiments.train task=local task.budget.n_epochs=40 seed=1
-#   python -m experiments.train task=local resume=outputs/train/local/<time>/checkpoints/last.pt
-# Curves of a run: python -m experiments.report_training outputs/train/local/<time>
+#   python -m experiments.train task=local resume=outputs/train/local-ddpg-s0/<time>-<pid>/checkpoints/last.pt
+# Curves of a run: python -m experiments.report_training outputs/train/local-ddpg-s0/<time>-<pid>
 defaults:
   - task: local          # configs/task/: local (LabyrinthLocal-v0 hops), flat (Labyrinth-v0)
   - rl: ddpg             # configs/rl/: network sizes, learning rates, exploration, replay, HER
@@ -19,10 +19,11 @@ init: null               # a policy (.pt) whose networks and normalisers start t
 export: null             # a .pt path: also write a small copy of the best policy there (+ .json)
 
 hydra:
-  run:
-    dir: outputs/train/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
+  run:                   # <task>-<rl>-s<seed>/<time>-<pid>: two runs never share a folder
+    dir: outputs/train/${lab.run_name:}/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweep:
-    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/train/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
+    subdir: ${hydra.job.num}-${lab.run_name:}
   callbacks:
     record_failure:      # a run that raises leaves error.txt for experiments.report
       _target_: experiments.callbacks.RecordFailure

@@ -12,7 +12,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: multirun/ball_presets/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/ball_presets/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweeper:
     params:
       sim: steel,glass,wood,balloon

@@ -12,7 +12,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: multirun/controllers/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/controllers/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweeper:
     params:
       controller: direction,knn,pid,mpc,cmpc,ddpg

@@ -19,7 +19,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: multirun/flat_vs_hierarchical/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/flat_vs_hierarchical/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweeper:
     params:
       agent: flat,two_level

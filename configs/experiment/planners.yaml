@@ -12,7 +12,7 @@ progress: false
 
 hydra:
   sweep:
-    dir: multirun/planners/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/planners/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
   sweeper:
     params:
       +planner: astar,attraction,convex,curiosity,floodfill,los,prm,quadtree,rrt

@@ -23,7 +23,7 @@ rl:
 
 hydra:
   sweep:
-    dir: multirun/ablations/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/ablations/${now:%Y-%m-%d_%H-%M-%S}-${lab.unique:}
     subdir: ${hydra.job.num}
   sweeper:
     params:

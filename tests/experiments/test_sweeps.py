@@ -92,8 +92,12 @@ def sweep(tmp_path_factory) -> Path:
 
 
 def test_local_multirun_writes_one_folder_per_point(sweep):
-    jobs = sorted(p for p in sweep.iterdir() if p.is_dir() and p.name.isdigit())
-    assert [p.name for p in jobs] == ["0", "1", "2", "3"]
+    jobs = sorted(p for p in sweep.iterdir() if p.is_dir() and p.name[0].isdigit())
+    # numbered in order and named by what ran (layout file stem, planner, controller, seed)
+    assert [p.name.split("-", 1)[0] for p in jobs] == ["0", "1", "2", "3"]
+    assert {p.name.split("-", 1)[1] for p in jobs} == {
+        f"{layout}-{planner}-direction-s0" for layout in ("bend", "nonexistent")
+        for planner in ("convex", "astar")}
     for job in jobs:
         assert (job / ".hydra" / "overrides.yaml").is_file()
     finished = [j for j in jobs if (j / "metrics.json").is_file()]
