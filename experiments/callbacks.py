@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import importlib
 import logging
-import traceback
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +21,11 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from experiments.io import ERROR_FILE, write_error
+
 log = logging.getLogger(__name__)
 
-ERROR_FILE = "error.txt"
+__all__ = ["ERROR_FILE", "CheckLauncher", "RecordFailure", "SweepProgress", "check_launcher"]
 
 
 class RecordFailure(Callback):
@@ -36,10 +37,7 @@ class RecordFailure(Callback):
         exc = job_return._return_value  # reading .return_value would re-raise it
         if not isinstance(exc, BaseException):
             return
-        out = Path(config.hydra.runtime.output_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
-        (out / ERROR_FILE).write_text(f"{type(exc).__name__}: {exc}\n\n{text}")
+        write_error(Path(config.hydra.runtime.output_dir), exc)
         log.error("run failed: %s: %s", type(exc).__name__, exc)
 
 

@@ -7,17 +7,40 @@ run fails in one line before it sets anything up (and leaves no ``metrics.json``
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator
 from typing import Any
 
+from hydra.errors import CompactHydraException
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
-__all__ = ["ConfigError", "boolean", "integer", "number", "plain_number", "value"]
+__all__ = ["ConfigError", "boolean", "integer", "number", "one_line_errors", "plain_number",
+           "value"]
 
 
-class ConfigError(ValueError):
-    """A config option that no object accepts, or a bad value (the message names the key)."""
+class ConfigError(ValueError, CompactHydraException):
+    """A config option that no object accepts, or a bad value (the message names the key).
+
+    A compact Hydra error: the command line prints its one-line message, not a traceback.
+    """
+
+
+@contextlib.contextmanager
+def one_line_errors() -> Iterator[None]:
+    """Turns the errors of bad input an entry point meets (a layout file, a checkpoint) into
+    :class:`ConfigError`, so that the command line prints their message in one line (the
+    cause stays chained for ``error.txt`` and ``HYDRA_FULL_ERROR=1``)."""
+    from maze.geometry import LayoutError
+    from rl.replay import CheckpointError
+
+    try:
+        yield
+    except ConfigError:
+        raise
+    except (LayoutError, CheckpointError) as exc:
+        raise ConfigError(str(exc)) from exc
 
 
 _MISSING = object()

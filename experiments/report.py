@@ -36,6 +36,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from experiments.io import ERROR_FILE, atomic_file, save_figure, write_text
+
 log = logging.getLogger(__name__)
 
 RUN_COLUMNS = [
@@ -127,17 +129,22 @@ def _overrides(d: Path) -> list[str]:
     return [str(o) for o in got] if isinstance(got, list) else []
 
 
+INCOMPLETE = "no metrics.json and no error: the run was killed or has not finished"
+
+
 def _error_of(d: Path) -> str:
-    """Why a run left no metrics: ``error.txt``, else the last error line of a log."""
-    err = d / "error.txt"
-    if err.is_file() and err.read_text().strip():
-        return err.read_text().strip().splitlines()[0]
+    """Why a run left no metrics: ``error.txt``, else the last error line of a log, else
+    :data:`INCOMPLETE`."""
+    err = d / ERROR_FILE
+    text = err.read_text(errors="replace").strip() if err.is_file() else ""
+    if text:
+        return text.splitlines()[0]
     for logfile in sorted(d.glob("*.log")):
         lines = [ln for ln in logfile.read_text(errors="replace").splitlines()
                  if "[ERROR]" in ln or "Error" in ln or "Traceback" in ln]
         if lines:
             return lines[-1].split(" - ", 1)[-1].strip()
-    return "no metrics.json (the run crashed or has not finished)"
+    return INCOMPLETE
 
 
 def _experiment(overrides: Sequence[str]) -> str:
@@ -184,7 +191,9 @@ def _failed_row(d: Path, name: str) -> dict:
     """What the saved config of a failed run tells about it."""
     from omegaconf import OmegaConf
 
-    row: dict[str, Any] = {"run": name, "status": "failed", "error": _error_of(d)}
+    error = _error_of(d)
+    row: dict[str, Any] = {"run": name, "status": "incomplete" if error == INCOMPLETE
+                           else "failed", "error": error}
     cfg_file = d / ".hydra" / "config.yaml"
     if cfg_file.is_file():
         cfg = OmegaConf.load(cfg_file)
@@ -208,11 +217,15 @@ def read_run(d: Path, name: str) -> tuple[dict, list[dict]]:
     metrics_file = d / "metrics.json"
     try:
         m = json.loads(metrics_file.read_text()) if metrics_file.is_file() else None
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         m = None
         err = f"unreadable metrics.json: {exc}"
     else:
         err = None
+    if m is not None and (d / ERROR_FILE).is_file():
+        # A run that failed after its metrics (a full disk while writing its pictures, in a
+        # version that wrote metrics.json first) is not a result.
+        m, err = None, f"failed after its metrics.json: {_error_of(d)}"
     if m is None:
         row = _failed_row(d, name)
         if err:
@@ -260,6 +273,12 @@ def read_run(d: Path, name: str) -> tuple[dict, list[dict]]:
     s = m.get("summary") or {}
     n = max(len(eps), 1)
     ep = pd.DataFrame(eps, columns=EPISODE_COLUMNS)
+    timings = d / "timings.json"
+    try:
+        build_s = json.loads(timings.read_text()).get("planner_build_s") \
+            if timings.is_file() else planner.get("build_s")  # (older runs: in the metrics)
+    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+        build_s = None
     row = {
         **base, "status": "ok", "error": "", "experiment": _experiment(overrides),
         "overrides": " ".join(overrides), "layout_shape": shape, "episodes": len(eps),
@@ -274,7 +293,7 @@ def read_run(d: Path, name: str) -> tuple[dict, list[dict]]:
         "plan_ratio": float(ep["plan_ratio"].median()) if ep["plan_ratio"].notna().any()
         else math.nan,
         "graph_nodes": planner.get("nodes"), "graph_edges": planner.get("edges"),
-        "build_ms": planner["build_s"] * 1000.0 if planner.get("build_s") is not None else None,
+        "build_ms": float(build_s) * 1000.0 if isinstance(build_s, int | float) else None,
     }
     return row, eps
 
@@ -534,9 +553,20 @@ def plot_trajectory_grid(runs: pd.DataFrame, roots: Sequence[str | Path],
             if r["status"] != "ok" or not picture.is_file():
                 cells[(i, j)] = "failed"
                 continue
-            cells[(i, j)] = charts.first_panel(mpimg.imread(picture), int(r["episodes"] or 1))
-    pages = charts.thumbnail_grid(cells, agents, layouts, path, dpi, max_rows=max_rows,
+            try:
+                image = mpimg.imread(picture)
+            except (OSError, ValueError, SyntaxError) as exc:  # a cut-short or empty picture
+                log.warning("%s: unreadable picture (%s); its panel is left empty", picture, exc)
+                cells[(i, j)] = "no picture"
+                continue
+            cells[(i, j)] = charts.first_panel(image, int(r["episodes"] or 1))
+    pages = charts.thumbnail_grid(cells, agents, layouts, None, dpi, max_rows=max_rows,
                                   max_cols=max_cols)
+    if path is not None:
+        path = Path(path)
+        for k, fig in enumerate(pages):  # each page complete or not at all
+            target = path if k == 0 else path.with_name(f"{path.stem}_{k + 1}{path.suffix}")
+            save_figure(fig, target, dpi=dpi, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
     for fig in pages[1:]:
@@ -561,20 +591,24 @@ def write_report(roots: Sequence[str | Path], out: str | Path | None = None,
     out.mkdir(parents=True, exist_ok=True)
     runs, episodes = collect(roots)
     paths = {"results.csv": out / "results.csv", "episodes.csv": out / "episodes.csv"}
-    runs.to_csv(paths["results.csv"], index=False)
-    episodes.to_csv(paths["episodes.csv"], index=False)
+    for name, table in (("results.csv", runs), ("episodes.csv", episodes)):
+        with atomic_file(paths[name], "w") as f:
+            table.to_csv(f, index=False)
     figures = []
     for name, plot in (("bars.png", lambda p: plot_bars(runs, episodes, p, dpi)),
                        ("trajectories.png", lambda p: plot_trajectory_grid(runs, roots, p, dpi,
                                                                    where=grid_where)),
                        ("success_vs_size.png",
                         lambda p: plot_success_vs_size(runs, episodes, p, dpi))):
-        plt.close(plot(out / name))
+        if name == "trajectories.png":  # pages, each written atomically
+            plt.close(plot(out / name))
+        else:
+            with atomic_file(out / name, by_name=True) as tmp:
+                plt.close(plot(tmp))
         paths[name] = out / name
         figures.append(name)
-    paths["results.md"] = out / "results.md"
-    paths["results.md"].write_text(to_markdown(runs, episodes, [str(r) for r in roots],
-                                               figures))
+    paths["results.md"] = write_text(out / "results.md", to_markdown(
+        runs, episodes, [str(r) for r in roots], figures))
     return paths
 
 
@@ -597,10 +631,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (NoRuns, ValueError) as exc:
         parser.error(str(exc))
     runs = pd.read_csv(paths["results.csv"])
-    failed = runs[runs["status"] != "ok"]
-    print(f"{len(runs)} runs, {len(failed)} failed")
+    failed = runs[runs["status"] == "failed"]
+    skipped = runs[runs["status"] == "incomplete"]
+    print(f"{len(runs)} runs, {len(failed)} failed, {len(skipped)} incomplete (skipped)")
     for r in failed.itertuples():
         print(f"  failed: {r.run}: {r.error}")
+    for r in skipped.itertuples():
+        print(f"  incomplete: {r.run}: {r.error}")
     for name, p in paths.items():
         print(f"{name:20s} {p}")
     return 0

@@ -34,7 +34,7 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from experiments.config import ConfigError, boolean, integer, number
+from experiments.config import ConfigError, boolean, integer, number, one_line_errors
 from experiments.config import value as config_value
 
 log = logging.getLogger(__name__)
@@ -419,13 +419,10 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
         "layout": maze.name, "controller": ctl_name, "controller_setup_s": ctl_time,
         "planner": planner_info, "episodes": episodes, "summary": summary,
     }
-    (out / "metrics.json").write_text(json.dumps(result, indent=2, default=_json_default))
-    picture = draw_trajectories(out / "trajectory.png", maze, graph, episodes, tracks)
-    video_path = None
-    if frames:
-        from maze.render import write_video
-
-        video_path = write_video(frames, out / "episode.mp4", fps=VIDEO_FPS)
+    result, timings = split_timings(result, low)
+    picture, video_path = write_results(
+        out, result, timings, lambda p: draw_trajectories(p, maze, graph, episodes, tracks),
+        frames)
     if verbose:
         print(f"{maze.name} | controller {ctl_name} | planner "
               f"{planner_info['name'] if planner_info else 'none (flat)'} | sim {cfg.sim.ball}")
@@ -438,24 +435,81 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     return result
 
 
+def split_timings(result: dict[str, Any], low) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(metrics, timings)``: the wall-clock figures of a run (set-up, graph build, solver
+    times) apart from its results, so that ``metrics.json`` is bitwise the same for the same
+    seed on an idle or a busy machine; the controller's solver counters (solves, fallbacks to
+    its backup law) stay in the metrics as ``controller_stats``."""
+    metrics = dict(result)
+    timings: dict[str, Any] = {"controller_setup_s": metrics.pop("controller_setup_s", None)}
+    planner = metrics.get("planner")
+    if planner is not None:
+        planner = dict(planner)
+        stats = dict(planner.get("stats") or {})
+        timings["planner_build_s"] = planner.pop("build_s", None)
+        timings["planner_stats"] = {k: stats.pop(k) for k in list(stats) if "time" in k}
+        planner["stats"] = stats
+        metrics["planner"] = planner
+    solver = getattr(low, "solve_time_stats", None)
+    if isinstance(solver, dict):
+        metrics["controller_stats"] = {k: v for k, v in solver.items()
+                                       if k in ("solves", "fallbacks")}
+        timings["controller_solve"] = {k: v for k, v in solver.items()
+                                       if k not in ("solves", "fallbacks")}
+    return metrics, timings
+
+
+def write_results(out: Path, metrics: dict, timings: dict, draw, frames: list
+                  ) -> tuple[Path, Path | None]:
+    """Writes a run's files, each atomically, ``metrics.json`` last: the pictures, the video,
+    ``timings.json``, then ``metrics.json``, the mark of a complete run. When a write fails (a
+    full disk) the files already in place are taken away, ``error.txt`` says why and the error
+    is raised, so ``experiments.report`` counts the run as failed, never as a success.
+
+    Args:
+        out: the run folder.
+        metrics: the ``metrics.json`` content.
+        timings: the ``timings.json`` content (wall-clock figures).
+        draw: ``draw(path)`` writes ``trajectory.png`` at ``path``.
+        frames: video frames (none: no video).
+
+    Returns:
+        The picture and the video (or None).
+    """
+    from experiments.io import atomic_file, discard, write_error, write_json
+
+    done: list[Path] = []
+    try:
+        picture = out / "trajectory.png"
+        with atomic_file(picture, by_name=True) as tmp:
+            draw(tmp)
+        done.append(picture)
+        video_path = None
+        if frames:
+            from maze.render import write_video
+
+            video_path = out / "episode.mp4"
+            with atomic_file(video_path, by_name=True) as tmp:
+                write_video(frames, tmp, fps=VIDEO_FPS)
+            done.append(video_path)
+        done.append(write_json(out / "timings.json", timings))
+        write_json(out / "metrics.json", metrics)
+    except Exception as exc:
+        discard(done)
+        write_error(out, exc)
+        raise
+    return picture, video_path
+
+
 def _plain(node) -> dict:
     """A config mapping (or None) as a plain dict."""
     return {} if node is None else dict(OmegaConf.to_container(node, resolve=True))
 
 
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return str(value)
-
-
 @hydra.main(version_base="1.3", config_path="../configs", config_name="run")
 def main(cfg: DictConfig) -> None:
-    run(cfg)
+    with one_line_errors():
+        run(cfg)
 
 
 if __name__ == "__main__":

@@ -29,9 +29,9 @@ and still writes the final evaluation and the export of the best policy.
 from __future__ import annotations
 
 import inspect
-import json
 import logging
 import math
+import os
 import platform
 import sys
 import time
@@ -44,9 +44,10 @@ import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from experiments.config import ConfigError, boolean, integer
+from experiments.config import ConfigError, boolean, integer, one_line_errors
+from experiments.io import check_writable, write_json
 from maze.wrappers import ActionRepeat, ChainedHops, MultiLayoutEnv
-from rl.export import export_policy, json_default
+from rl.export import export_policy
 from rl.train import final_evaluation
 
 log = logging.getLogger(__name__)
@@ -237,7 +238,7 @@ def check_config(cfg: DictConfig) -> None:
     Raises:
         ConfigError: naming the option and the bad value.
     """
-    integer(cfg, "seed", allow_none=True)
+    integer(cfg, "seed", low=0, allow_none=True)
     integer(cfg, "num_threads", low=1, allow_none=True)
     boolean(cfg, "progress")
     integer(cfg, "final_eval_episodes", low=0)
@@ -262,6 +263,11 @@ def check_config(cfg: DictConfig) -> None:
     export = cfg.get("export")
     if export is not None and not str(export).endswith(".pt"):
         raise ConfigError(f"export: must be a .pt file path, got {export!r}")
+    if export is not None:  # a folder that cannot be written fails now, not after training
+        try:
+            check_writable(hydra.utils.to_absolute_path(str(export)), "export")
+        except OSError as err:
+            raise ConfigError(str(err)) from err
 
 
 def agent_kwargs(rl: DictConfig) -> dict[str, Any]:
@@ -300,6 +306,107 @@ def train_config(cfg: DictConfig):
         raise ConfigError(f"task.budget / rl.schedule: {err}") from err
 
 
+# --------------------------------------------------------------------------- memory
+def _memory_now() -> tuple[int, int]:
+    """``(virtual, resident)`` bytes of this process (Linux ``/proc/self/statm``; 0, 0
+    elsewhere)."""
+    try:
+        with open("/proc/self/statm") as f:
+            vm, rss = f.read().split()[:2]
+    except OSError:
+        return 0, 0
+    page = os.sysconf("SC_PAGE_SIZE")
+    return int(vm) * page, int(rss) * page
+
+
+def memory_available() -> list[tuple[str, str, int]]:
+    """The limits a process's memory meets now, as ``(kind, name, bytes left)``: ``kind`` is
+    ``"virtual"`` (address-space limits, compared with virtual size) or ``"resident"``
+    (physical memory: the memory cgroup's limit, the machine's available memory)."""
+    import resource
+
+    vm, _ = _memory_now()
+    out = []
+    for name, which in (("RLIMIT_AS (ulimit -v)", resource.RLIMIT_AS),
+                        ("RLIMIT_DATA (ulimit -d)", resource.RLIMIT_DATA)):
+        soft = resource.getrlimit(which)[0]
+        if soft != resource.RLIM_INFINITY:
+            out.append(("virtual", name, soft - vm))
+    for limit_file, usage_file in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                                   ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                    "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        try:
+            limit = Path(limit_file).read_text().strip()
+            usage = int(Path(usage_file).read_text().strip())
+        except (OSError, ValueError):
+            continue
+        if limit.isdigit() and int(limit) < 1 << 60:
+            out.append(("resident", "the memory cgroup's limit", int(limit) - usage))
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                out.append(("resident", "the machine's available memory",
+                            int(line.split()[1]) * 1024))
+    except (OSError, ValueError, IndexError):
+        pass
+    return out
+
+
+def check_memory(task: DictConfig, eval_env_bytes: tuple[int, int], replay_bytes: int,
+                 worker_bytes: tuple[int, int]) -> dict[str, float]:
+    """Refuses a training whose envs and replay buffer would not fit in memory, before they are
+    built (PyBullet aborts the process, without a Python exception, when an allocation fails).
+
+    The training envs' memory is estimated from the evaluation env's (built first, over all of
+    the task's layouts): each of the ``task.n_envs`` envs holds its share of the layouts, and
+    with ``task.vector=async`` each runs in a worker process that also imports this package.
+
+    Args:
+        task: the ``task`` config.
+        eval_env_bytes: ``(virtual, resident)`` growth of this process while the evaluation env
+            was built.
+        replay_bytes: the replay buffer's arrays.
+        worker_bytes: ``(virtual, resident)`` of a process with this package imported.
+
+    Returns:
+        The estimate: ``envs_mb``, ``replay_mb``, ``total_mb`` (resident) and
+        ``total_virtual_mb``.
+
+    Raises:
+        ConfigError: naming ``task.n_envs``, the estimate and the limit it exceeds.
+    """
+    n = int(task.get("n_envs") or 1)
+    n_layouts = max(len(build_layouts(task)), 1)
+    shares = sum(len(range(i % n, n_layouts, n)) if n_layouts > n else n_layouts
+                 for i in range(n)) / n_layouts
+    workers = n if n > 1 and str(task.get("vector") or "sync") == "async" else 0
+    need = {kind: shares * eval_env_bytes[k] + workers * worker_bytes[k] + replay_bytes
+            for k, kind in enumerate(("virtual", "resident"))}
+    mb = 2.0 ** 20
+    estimate = {"envs_mb": (need["resident"] - replay_bytes) / mb, "replay_mb": replay_bytes / mb,
+                "total_mb": need["resident"] / mb, "total_virtual_mb": need["virtual"] / mb}
+    for kind, name, left in memory_available():
+        if need[kind] > 0.9 * left:
+            per_env = eval_env_bytes[1 if kind == "resident" else 0] * (shares / n) / mb
+            raise ConfigError(
+                f"task.n_envs={n}: the training needs about {need[kind] / 2**30:.1f} GB "
+                f"{'of address space' if kind == 'virtual' else 'of memory'} ({n} envs of "
+                f"about {per_env:.0f} MB each, measured on the evaluation env"
+                + (f", {workers} worker processes" if workers else "")
+                + f", and a replay buffer of {replay_bytes / mb:.0f} MB), but {name} leaves "
+                f"{max(left, 0) / 2**30:.1f} GB; lower task.n_envs or rl.replay.capacity")
+    return estimate
+
+
+def replay_bytes(capacity: int, max_episode_steps: int, dims: tuple[int, int, int]) -> int:
+    """Bytes of a :class:`rl.HerReplayBuffer`'s arrays (float32 observations, goals, actions and
+    rewards, bool flags)."""
+    obs, goal, action = dims
+    T = int(max_episode_steps)
+    per_episode = 4 * ((T + 1) * (obs + goal) + T * (goal + action + 1)) + T + 8
+    return int(capacity) * per_episode
+
+
 # --------------------------------------------------------------------------- the run
 def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = None
                  ) -> dict[str, Any]:
@@ -324,7 +431,20 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
     agent_kw = agent_kwargs(cfg.rl)
     capacity, replay_kw = buffer_kwargs(cfg.rl)
     T = agent_steps(cfg.task)
-    env, eval_env = build_vector_env(cfg.task), build_env(cfg.task, evaluation=True)
+    before = _memory_now()
+    eval_env = build_env(cfg.task, evaluation=True)
+    grown = tuple(max(a - b, 0) for a, b in zip(_memory_now(), before, strict=True))
+    try:
+        from rl.train import env_dims
+
+        memory = check_memory(cfg.task, grown, replay_bytes(capacity, T, env_dims(eval_env)),
+                              before)
+        log.info("memory estimate: %.0f MB (envs %.0f MB, replay %.0f MB)",
+                 memory["total_mb"], memory["envs_mb"], memory["replay_mb"])
+        env = build_vector_env(cfg.task)
+    except BaseException:
+        eval_env.close()
+        raise
     try:
         seed = int(cfg.seed) if cfg.seed is not None else None
         agent, buffer = make_agent_and_buffer(env, seed, capacity=capacity, max_episode_steps=T,
@@ -381,12 +501,20 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "machine": {"python": sys.version.split()[0], "torch": torch.__version__,
                     "platform": platform.platform(), "torch_threads": config.num_threads},
     }
-    (out / "result.json").write_text(json.dumps(info, indent=2, default=json_default) + "\n")
-    if cfg.get("export") and final is not None:
+    if cfg.get("export"):
         path = Path(hydra.utils.to_absolute_path(str(cfg.export)))
-        export_policy(result.best_checkpoint, path, info,
-                      action_repeat=int(cfg.task.get("action_repeat") or 1))
-        log.info("exported the best policy to %s", path)
+        best = result.best_checkpoint
+        if best is not None and best.is_file():
+            export_policy(best, path, info,
+                          action_repeat=int(cfg.task.get("action_repeat") or 1))
+            info["exported_to"] = str(path)
+            log.info("exported the best policy to %s%s", path, "" if final is not None else
+                     " (final_eval_episodes=0: its .json has no final evaluation)")
+        else:
+            info["export_skipped"] = f"export={path}: skipped, the run has no best.pt"
+            log.warning("%s", info["export_skipped"])
+    # result.json last: a run folder with it is a finished run.
+    write_json(out / "result.json", info)
     return info
 
 
@@ -401,7 +529,8 @@ def main(cfg: DictConfig) -> float:
 
     hc = HydraConfig.get()
     command = " ".join(["python -m experiments.train", *hc.overrides.task])
-    info = run_training(cfg, hc.runtime.output_dir, command=command)
+    with one_line_errors():
+        info = run_training(cfg, hc.runtime.output_dir, command=command)
     final = info["final_evaluation"]
     print(f"{info['task']}: {info['total_episodes']} episodes, {info['total_agent_steps']} agent "
           f"steps of {info['action_repeat']} env steps "

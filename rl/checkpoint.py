@@ -25,11 +25,22 @@ from typing import Any
 import numpy as np
 import torch
 
+from maze.files import atomic_file
 from rl.replay import CheckpointError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["CheckpointError", "check_env_dims", "content_digest", "file_digest", "seal"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "LEGACY_VERSIONS", "REQUIRED_KEYS", "SHAPE_KEYS",
+           "CheckpointError", "check_env_dims", "content_digest", "file_digest", "read_payload",
+           "seal", "write_payload"]
+
+FORMAT = "labyrinth-ddpg"
+# 2: the file carries a content checksum; 1: written before checksums (legacy).
+FORMAT_VERSION = 2
+LEGACY_VERSIONS = (1,)
+REQUIRED_KEYS = ("config", "agent", "extra")
+# Config keys that fix the shapes of the networks: a checkpoint that differs in one is refused.
+SHAPE_KEYS = ("obs_dim", "goal_dim", "action_dim", "hidden_sizes")
 
 _warned_legacy: set[str] = set()
 
@@ -88,8 +99,55 @@ def file_digest(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def write_payload(path: str | Path, payload: dict) -> None:
+    """Writes a checkpoint ``payload`` (without ``checksum``) with its checksum, atomically
+    (:func:`maze.files.atomic_file`: a kill at any moment leaves the old file or the new one)."""
+    path = Path(path)
+    body = {**payload, "version": FORMAT_VERSION}
+    body["checksum"] = content_digest(body)
+    with atomic_file(path, "wb") as f:
+        torch.save(body, f)
+
+
+def read_payload(path: str | Path) -> dict:
+    """Reads and checks a checkpoint file written by :func:`write_payload`
+    (:meth:`rl.DDPG.read_checkpoint`).
+
+    Raises:
+        FileNotFoundError: no such file.
+        CheckpointError: not a readable checkpoint of this format, a checksum that does not
+            match its content, or a missing ``config`` / ``agent`` / ``extra`` entry.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise CheckpointError(f"checkpoint {path}: is a directory, not a .pt file")
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many types on damaged archives and pickles
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"checkpoint {path}: not a readable checkpoint ({first})") from err
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CheckpointError(f"checkpoint {path}: not a {FORMAT} checkpoint")
+    version = payload.get("version")
+    if version != FORMAT_VERSION and version not in LEGACY_VERSIONS:
+        raise CheckpointError(
+            f"checkpoint {path}: format version {version!r} is not {FORMAT_VERSION}")
+    verify(path, payload, legacy_ok=version in LEGACY_VERSIONS)
+    missing = [k for k in REQUIRED_KEYS if not isinstance(payload.get(k), dict)]
+    if missing:
+        raise CheckpointError(f"checkpoint {path}: no {' / '.join(missing)} entry (a DDPG "
+                              f"checkpoint holds {', '.join(REQUIRED_KEYS)})")
+    config = payload["config"]
+    absent = [k for k in SHAPE_KEYS if k not in config]
+    if absent:
+        raise CheckpointError(f"checkpoint {path}: its config lacks {', '.join(absent)}")
+    return payload
+
+
 def verify(path: Path, payload: dict, legacy_ok: bool) -> None:
-    """Checks the stored checksum of a loaded ``payload`` (see :meth:`rl.DDPG.read_checkpoint`).
+    """Checks the stored checksum of a loaded ``payload`` (see :func:`read_payload`).
 
     Raises:
         CheckpointError: the checksum is missing where it is required, or does not match.
@@ -158,11 +216,9 @@ def seal(path: str | Path, out: str | Path | None = None) -> Path:
     A sealed file loads the same tensors and values as the original, so a policy acts
     bitwise the same. A file that already carries a checksum is verified and rewritten as is.
     """
-    from rl.ddpg import DDPG
-
     path = Path(path)
-    payload = DDPG.read_checkpoint(path)
+    payload = read_payload(path)
     body = {k: v for k, v in payload.items() if k != "checksum"}
     target = Path(out) if out is not None else path
-    DDPG.write_payload(target, body)
+    write_payload(target, body)
     return target

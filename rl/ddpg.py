@@ -22,7 +22,6 @@ observation and goal at every network input, so hindsight relabelling stays exac
 from __future__ import annotations
 
 import logging
-import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -30,24 +29,27 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from rl.checkpoint import (
+    FORMAT,
+    FORMAT_VERSION,
+    LEGACY_VERSIONS,
+    REQUIRED_KEYS,
+    SHAPE_KEYS,
+    read_payload,
+    write_payload,
+)
 from rl.networks import Actor, Critic, init_linear_layers
 from rl.normalizer import Normalizer
 from rl.replay import Batch, CheckpointError
 
 log = logging.getLogger(__name__)
 
-FORMAT = "labyrinth-ddpg"
-# 2: the file carries a content checksum (rl.checkpoint); 1: written before checksums (legacy).
-FORMAT_VERSION = 2
-LEGACY_VERSIONS = (1,)
-REQUIRED_KEYS = ("config", "agent", "extra")
-# Config keys that fix the shapes of the networks: a checkpoint that differs in one is refused.
-SHAPE_KEYS = ("obs_dim", "goal_dim", "action_dim", "hidden_sizes")
 FEATURES = ("raw", "relative")
 HISTORY = 4  # ball positions and board tilts in the env's observation (maze.env)
 FEATURE_DT = 0.01  # s between the observation's positions (one env step)
 
-__all__ = ["DDPG", "CheckpointError", "polyak_update"]
+__all__ = ["DDPG", "FORMAT", "FORMAT_VERSION", "LEGACY_VERSIONS", "REQUIRED_KEYS", "SHAPE_KEYS",
+           "CheckpointError", "polyak_update"]
 
 
 def polyak_update(
@@ -357,19 +359,14 @@ class DDPG:
 
     @staticmethod
     def write_payload(path: str | Path, payload: dict) -> None:
-        """Writes a checkpoint ``payload`` (without ``checksum``) with its checksum, atomically."""
-        from rl.checkpoint import content_digest
-
-        path = Path(path)
-        body = {**payload, "version": FORMAT_VERSION}
-        body["checksum"] = content_digest(body)
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save(body, tmp)
-        os.replace(tmp, path)
+        """Writes a checkpoint ``payload`` (without ``checksum``) with its checksum, atomically
+        (:func:`rl.checkpoint.write_payload`)."""
+        write_payload(path, payload)
 
     @staticmethod
     def read_checkpoint(path: str | Path) -> dict:
-        """Reads and checks a checkpoint file written by :meth:`save`.
+        """Reads and checks a checkpoint file written by :meth:`save`
+        (:func:`rl.checkpoint.read_payload`).
 
         Only tensors and plain values are unpickled (``weights_only=True``), so a file cannot run
         code when loaded. The content checksum is verified; a file of the legacy format version
@@ -381,35 +378,7 @@ class DDPG:
             CheckpointError: not a readable checkpoint of this format, a checksum that does not
                 match its content, or a missing ``config`` / ``agent`` / ``extra`` entry.
         """
-        from rl.checkpoint import verify
-
-        path = Path(path)
-        if path.is_dir():
-            raise CheckpointError(f"checkpoint {path}: is a directory, not a .pt file")
-        if not path.is_file():
-            raise FileNotFoundError(f"checkpoint {path} does not exist")
-        try:
-            payload = torch.load(path, map_location="cpu", weights_only=True)
-        except Exception as err:  # torch raises many types on damaged archives and pickles
-            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-            raise CheckpointError(
-                f"checkpoint {path}: not a readable checkpoint ({first})") from err
-        if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-            raise CheckpointError(f"checkpoint {path}: not a {FORMAT} checkpoint")
-        version = payload.get("version")
-        if version != FORMAT_VERSION and version not in LEGACY_VERSIONS:
-            raise CheckpointError(
-                f"checkpoint {path}: format version {version!r} is not {FORMAT_VERSION}")
-        verify(path, payload, legacy_ok=version in LEGACY_VERSIONS)
-        missing = [k for k in REQUIRED_KEYS if not isinstance(payload.get(k), dict)]
-        if missing:
-            raise CheckpointError(f"checkpoint {path}: no {' / '.join(missing)} entry (a DDPG "
-                                  f"checkpoint holds {', '.join(REQUIRED_KEYS)})")
-        config = payload["config"]
-        absent = [k for k in SHAPE_KEYS if k not in config]
-        if absent:
-            raise CheckpointError(f"checkpoint {path}: its config lacks {', '.join(absent)}")
-        return payload
+        return read_payload(path)
 
     def load(self, path: str | Path) -> dict:
         """Loads a checkpoint into this agent and returns its ``extra`` dict.

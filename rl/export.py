@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from maze.files import atomic_write
 from rl.ddpg import DDPG
 
 __all__ = ["export_policy", "json_default"]
@@ -38,9 +39,11 @@ def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: i
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     final = info.get("final_evaluation") or {}
+    # The description first, then the policy (each atomic): a policy file always has its .json.
+    atomic_write(path.with_suffix(".json"),
+                 json.dumps(info, indent=2, default=json_default) + "\n")
     fresh.save(path, extra={"source": str(best), "action_repeat": int(action_repeat),
                             "final_success_rate": final.get("success_rate")})
-    path.with_suffix(".json").write_text(json.dumps(info, indent=2, default=json_default) + "\n")
     return path
 
 

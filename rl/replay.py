@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from maze.files import atomic_file
 
 log = logging.getLogger(__name__)
 
@@ -290,11 +291,16 @@ class HerReplayBuffer:
 
     _ARRAYS = ("obs", "achieved_goal", "desired_goal", "action", "reward", "terminated", "lengths")
 
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, generation: int | None = None) -> None:
         """Writes the stored episodes, positions and sampling RNG state to an ``.npz`` file.
 
-        The file is written beside ``path`` first and then moved over it, so a run killed while
-        saving leaves the previous file intact.
+        The file appears complete or not at all (:func:`maze.files.atomic_file`), so a run
+        killed while saving leaves the previous file intact.
+
+        Args:
+            path: the file.
+            generation: the checkpoint generation the file belongs to (recorded in it, checked
+                by :meth:`load` against the checkpoint that names it).
         """
         path = Path(path)
         n = self.n_episodes
@@ -307,15 +313,18 @@ class HerReplayBuffer:
             "n_episodes": n,
             "n_stored_total": self.n_stored_total,
             "rng_state": self.rng.bit_generator.state,
+            "generation": generation,
         }
         arrays = {name: getattr(self, name)[:n] for name in self._ARRAYS}
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as f:
+        with atomic_file(path, "wb") as f:
             np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-        os.replace(tmp, path)
 
-    def load(self, path: str | Path) -> None:
+    def load(self, path: str | Path) -> dict:
         """Restores a buffer written by :meth:`save` into this one (same shapes required).
+
+        Returns:
+            The file's metadata (``generation``: the checkpoint generation it belongs to, None
+            for files written without one).
 
         Raises:
             CheckpointError: the file is unreadable or its shapes differ from this buffer's.
@@ -350,3 +359,4 @@ class HerReplayBuffer:
         self.pos = int(meta["pos"])
         self.n_stored_total = int(meta["n_stored_total"])
         self.rng.bit_generator.state = meta["rng_state"]
+        return meta

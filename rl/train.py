@@ -4,8 +4,17 @@ The schedule follows the reference (section 4.2.4) and the usual DDPG + HER prac
 of ``cycles``; each cycle collects ``n_episodes_per_cycle`` exploratory episodes into the replay
 buffer, then takes ``n_batches`` gradient steps and moves the target networks (once per cycle by
 default, or after every batch). Each epoch ends with an evaluation of the deterministic policy,
-TensorBoard scalars and checkpoints (``last.pt`` with the replay buffer beside it as
-``last.replay.npz``, and ``best.pt`` by evaluation success).
+TensorBoard scalars and checkpoints (``last.pt`` with the replay buffer beside it, and
+``best.pt`` by evaluation success).
+
+Checkpoints survive a kill at any moment. Each epoch's set is one *generation* (the epochs done):
+the replay buffer goes to a new file of its own (``replay-<generation>.npz``) beside the
+previous generation's, then ``last.pt`` (which names that file, its checksum and generation) is
+moved into place, and only then is ``best.pt`` written and the previous replay file removed. A
+kill before ``last.pt`` is in place leaves the previous generation whole; a kill after it, the
+new one; a ``best.pt`` one generation behind (a kill just before it) is rewritten on resume from
+the resumed agent, which ``last.pt`` records as the best. Every file is written atomically
+(:mod:`maze.files`).
 
 Scalars are logged against the total number of training env steps: ``eval/success_rate``,
 ``eval/episode_length``, ``charts/episode_length`` (mean training episode length of the epoch),
@@ -21,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -34,6 +42,7 @@ import torch
 from torch.utils.tensorboard import SummaryWriter
 from tqdm.auto import tqdm
 
+from maze.files import atomic_write, remove_stale_temps
 from rl.checkpoint import file_digest
 from rl.collect import VectorCollector, env_rng_states, set_env_rng_states
 from rl.ddpg import DDPG
@@ -41,7 +50,9 @@ from rl.replay import CheckpointError, HerReplayBuffer
 
 log = logging.getLogger(__name__)
 
-LAST, BEST, LAST_REPLAY = "last.pt", "best.pt", "last.replay.npz"
+LAST, BEST = "last.pt", "best.pt"
+REPLAY = "replay-{generation:06d}.npz"  # the replay buffer of one checkpoint generation
+LAST_REPLAY = "last.replay.npz"  # the replay file of runs written before generations
 # Fields that may differ between a run and its resumption without changing what is learnt.
 _RESUME_FREE = {"n_epochs", "progress", "num_threads"}
 
@@ -275,7 +286,8 @@ def train(
         config: the schedule.
         eval_env: env for evaluation; the training env when None.
         log_dir: TensorBoard directory; no logging when None.
-        checkpoint_dir: where ``last.pt``, ``last.replay.npz`` and ``best.pt`` go; none when None.
+        checkpoint_dir: where ``last.pt``, the replay file it names and ``best.pt`` go; none
+            when None.
         resume: a ``last.pt`` to continue from. Agent, buffer, env random streams and progress
             are restored, so the run continues as if it had not stopped (same seed, same config).
             The earlier run's ``best.pt`` is carried into ``checkpoint_dir``, so the best policy
@@ -305,9 +317,10 @@ def train(
         ckpt_dir.mkdir(parents=True, exist_ok=True)
         result.last_checkpoint, result.best_checkpoint = ckpt_dir / LAST, ckpt_dir / BEST
     if resume is not None:
-        start_epoch = _resume(Path(resume), agent, buffer, env, eval_env, config, result)
+        last_extra = _resume(Path(resume), agent, buffer, env, eval_env, config, result)
+        start_epoch = int(last_extra["epochs_done"])
         if ckpt_dir is not None:
-            _carry_best(Path(resume), ckpt_dir / BEST, agent, result)
+            _carry_best(Path(resume), last_extra, ckpt_dir / BEST, agent, result)
         if start_epoch >= config.n_epochs:
             result.budget_spent = (
                 f"resume {resume}: its {start_epoch} epochs already reach the budget of "
@@ -402,40 +415,72 @@ def train(
 def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env,
                 eval_env: gym.Env, config: TrainConfig, result: TrainResult, epochs_done: int,
                 is_best: bool) -> None:
-    """Writes the replay buffer, then ``last.pt`` (which names the buffer version), then best."""
+    """Writes generation ``epochs_done``: its replay buffer (a new file), then ``last.pt`` (the
+    commit: it names the replay file), then ``best.pt`` when the epoch is the best, then removes
+    the older replay files. A kill at any point leaves one complete generation."""
+    generation = epochs_done
+    replay = REPLAY.format(generation=generation)
     extra = {
+        "generation": generation,
         "epochs_done": epochs_done,
         "total_env_steps": result.total_env_steps,
         "total_episodes": result.total_episodes,
         "success_history": list(result.success_history),
         "best_success": result.best_success,
+        "best_generation": _best_generation(result.success_history),
         "env_rng_states": env_rng_states(env),
         "eval_env_rng_states": env_rng_states(eval_env),
         "train_config": dataclasses.asdict(config),
-        "replay_file": LAST_REPLAY,
+        "replay_file": replay,
         "replay_n_stored_total": buffer.n_stored_total,
     }
-    buffer.save(ckpt_dir / LAST_REPLAY)
-    extra["replay_sha256"] = file_digest(ckpt_dir / LAST_REPLAY)
+    buffer.save(ckpt_dir / replay, generation=generation)
+    extra["replay_sha256"] = file_digest(ckpt_dir / replay)
     agent.save(ckpt_dir / LAST, extra=extra)
     if is_best:
         agent.save(ckpt_dir / BEST, extra={**extra, "replay_file": None})
+    _remove_older_replays(ckpt_dir, keep=replay)
+
+
+def _best_generation(history: list[float]) -> int | None:
+    """The generation (epochs done) of the first epoch with the best success, as ``best.pt``
+    records it (a later epoch replaces it only when strictly better)."""
+    return int(np.argmax(history)) + 1 if history else None
+
+
+def _remove_older_replays(ckpt_dir: Path, keep: str) -> None:
+    """Removes the replay files of earlier generations (and temporary files of killed
+    writers); the generation ``last.pt`` names is kept."""
+    for p in [*ckpt_dir.glob("replay-*.npz"), ckpt_dir / LAST_REPLAY]:
+        if p.name != keep and p.is_file():
+            p.unlink()
+    remove_stale_temps(ckpt_dir)
 
 
 def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval_env: gym.Env,
-            config: TrainConfig, result: TrainResult) -> int:
-    """Restores a run from ``path``; returns the number of epochs already done."""
+            config: TrainConfig, result: TrainResult) -> dict:
+    """Restores a run from ``path``; returns its ``extra`` (``epochs_done``: epochs done)."""
     extra = agent.load(path)
     if not extra.get("replay_file"):
         raise CheckpointError(f"checkpoint {path}: has no replay buffer to resume from "
                               f"(resume from a {LAST}, not a {BEST})")
     replay = path.parent / extra["replay_file"]
-    if extra.get("replay_sha256") and replay.is_file() and \
-            file_digest(replay) != extra["replay_sha256"]:
+    generation = extra.get("generation")
+    if not replay.is_file():
+        newer = sorted(p.name for p in path.parent.glob("replay-*.npz"))
+        raise CheckpointError(
+            f"checkpoint {path}: its replay buffer {replay.name} (generation {generation}) is "
+            f"gone" + (f"; the folder holds {', '.join(newer)} of a later generation: resume "
+                       f"from the {LAST} beside them" if newer else ""))
+    if extra.get("replay_sha256") and file_digest(replay) != extra["replay_sha256"]:
         raise CheckpointError(
             f"replay buffer {replay}: its checksum differs from the one checkpoint {path} "
             f"recorded (damaged, or written by another epoch)")
-    buffer.load(replay)
+    meta = buffer.load(replay)
+    if generation is not None and meta.get("generation") != generation:
+        raise CheckpointError(
+            f"replay buffer {replay}: generation {meta.get('generation')} but checkpoint {path} "
+            f"is generation {generation} (written by another epoch)")
     if buffer.n_stored_total != extra["replay_n_stored_total"]:
         raise CheckpointError(
             f"replay buffer {replay}: holds {buffer.n_stored_total} stored episodes but checkpoint "
@@ -460,38 +505,45 @@ def _resume(path: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env, eval
     result.total_env_steps = int(extra["total_env_steps"])
     result.total_episodes = int(extra["total_episodes"])
     log.info("resumed %s after %d epochs", path, extra["epochs_done"])
-    return int(extra["epochs_done"])
+    return extra
 
 
-def _carry_best(resumed: Path, best: Path, agent: DDPG, result: TrainResult) -> None:
+def _carry_best(resumed: Path, last_extra: dict, best: Path, agent: DDPG,
+                result: TrainResult) -> None:
     """Puts the resumed run's best policy at ``best`` (the new run's ``best.pt``).
 
-    The earlier run's ``best.pt`` sits beside its ``last.pt``. A run killed between writing
-    ``last.pt`` and ``best.pt`` of a best epoch left a stale ``best.pt``; then the resumed agent
-    itself is the best one and is written.
+    The earlier run's ``best.pt`` sits beside its ``last.pt``, which records the generation of
+    the best epoch. A run killed between writing ``last.pt`` and ``best.pt`` of a best epoch
+    left a ``best.pt`` one generation behind; then the resumed agent itself is the best one and
+    is written, exactly as that epoch would have written it.
 
     Raises:
         CheckpointError: the earlier ``best.pt`` is missing, damaged, or not of that run.
     """
     source = resumed.parent / BEST
-    last_is_best = bool(result.success_history) and \
-        result.success_history[-1] == result.best_success
+    generation = last_extra.get("generation")
+    want = last_extra.get("best_generation")
+    last_is_best = bool(result.success_history) and (
+        want == generation if want is not None and generation is not None
+        else result.success_history[-1] == result.best_success)
     if source.is_file():
         extra = DDPG.read_checkpoint(source)["extra"]  # checksum verified
-        if extra.get("best_success") == result.best_success:
+        same = (extra.get("generation") == want if want is not None
+                else extra.get("best_success") == result.best_success)
+        if same:
             if source.resolve() != best.resolve():
-                shutil.copyfile(source, best)
+                atomic_write(best, source.read_bytes())
             return
         if not last_is_best:
             raise CheckpointError(
-                f"checkpoint {source}: best success {extra.get('best_success')} is not the "
-                f"{result.best_success} that {resumed} records (another run's best.pt?)")
+                f"checkpoint {source}: generation {extra.get('generation')} (best success "
+                f"{extra.get('best_success')}) is not the best generation {want} (success "
+                f"{result.best_success}) that {resumed} records (another run's best.pt?)")
     elif not last_is_best:
         raise CheckpointError(
             f"checkpoint {resumed}: its run's {BEST} ({source}) is missing; a resumed run "
             f"carries the best policy over from it")
-    agent.save(best, extra={"best_success": result.best_success,
-                            "epochs_done": len(result.success_history), "replay_file": None})
+    agent.save(best, extra={**last_extra, "replay_file": None})
 
 
 def final_evaluation(agent, env: gym.Env, n_episodes: int, max_steps: int, seed: int,

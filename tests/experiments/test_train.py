@@ -39,7 +39,7 @@ def test_tiny_run_writes_events_checkpoints_and_result(compose_cfg, tmp_path):
     info = run_training(cfg, tmp_path, command="test")
     assert {"eval/success_rate", "charts/episode_length", "charts/episodes_per_epoch",
             "charts/SPS", "losses/actor", "losses/critic"} <= scalar_tags(tmp_path / "tb")
-    for name in ("last.pt", "best.pt", "last.replay.npz"):
+    for name in ("last.pt", "best.pt", "replay-000001.npz"):
         assert (tmp_path / "checkpoints" / name).is_file()
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["total_episodes"] == 1 == len(saved["success_per_epoch"])

@@ -85,7 +85,11 @@ def test_logs_scalars_and_checkpoints(tmp_path):
     assert last["epochs_done"] == 3
     assert best["best_success"] == max(result.success_history) == result.best_success
     assert best["epochs_done"] == int(np.argmax(result.success_history)) + 1
-    assert (tmp_path / "ckpt" / "last.replay.npz").is_file()
+    # one generation on disk: last.pt names its replay file, the earlier ones are gone
+    assert last["generation"] == 3 and last["replay_file"] == "replay-000003.npz"
+    assert sorted(p.name for p in (tmp_path / "ckpt").iterdir()) == [
+        "best.pt", "last.pt", "replay-000003.npz"]
+    assert best["generation"] == last["best_generation"] == best["epochs_done"]
     with pytest.raises(CheckpointError, match="no replay buffer"):
         train(*tiny_setup(), TrainConfig(n_epochs=4, **TINY), resume=result.best_checkpoint)
 
@@ -96,8 +100,13 @@ def test_resume_refuses_a_replay_file_from_another_epoch(tmp_path):
     stale = tmp_path / "stale.pt"
     (tmp_path / "last.pt").rename(stale)
     train(env, agent, buffer, TrainConfig(n_epochs=2, **TINY), checkpoint_dir=tmp_path,
-          resume=stale)  # rewrites last.replay.npz one epoch later
-    with pytest.raises(CheckpointError, match="written by another epoch"):
+          resume=stale)  # generation 2 replaces generation 1's replay file
+    with pytest.raises(CheckpointError, match=r"replay-000001.npz \(generation 1\) is gone.*"
+                                              r"replay-000002.npz"):
+        train(*tiny_setup(), TrainConfig(n_epochs=3, **TINY), resume=stale)
+    # a replay file of another generation under the recorded name is named as such
+    (tmp_path / "replay-000002.npz").rename(tmp_path / "replay-000001.npz")
+    with pytest.raises(CheckpointError, match="checksum differs|written by another epoch"):
         train(*tiny_setup(), TrainConfig(n_epochs=3, **TINY), resume=stale)
 
 
@@ -113,3 +122,53 @@ def test_dims_of_env_and_agent_must_match():
     other = PointMassGoalEnv(double_integrator=True)
     with pytest.raises(ValueError, match=r"env dims \(4, 2, 2\)"):
         train(other, agent, buffer, TrainConfig(n_epochs=1, **TINY))
+
+
+def _state(agent, buffer) -> tuple:
+    """Everything a continued run depends on: weights, optimisers, normalisers, generators and
+    the stored episodes."""
+    from rl.checkpoint import content_digest
+
+    arrays = {name: getattr(buffer, name) for name in buffer._ARRAYS}
+    return (content_digest(agent.state_dict()),
+            content_digest({**arrays, "pos": buffer.pos, "n": buffer.n_stored_total,
+                            "rng": str(buffer.rng.bit_generator.state)}))
+
+
+@pytest.mark.slow
+def test_a_kill_at_any_write_point_leaves_a_run_that_resumes_bitwise(tmp_path):
+    from maze.files import SimulatedKill, inject
+
+    config = TrainConfig(n_epochs=2, seed=5, **TINY)
+    env, agent, buffer = tiny_setup(seed=5)
+    points = tmp_path / "points.txt"
+    with inject(f"record={points}"):
+        full = train(env, agent, buffer, config, checkpoint_dir=tmp_path / "full")
+    written = points.read_text().splitlines()
+    names = {line.split()[1] for line in written}
+    assert {"replay-000001.npz", "replay-000002.npz", "last.pt", "best.pt"} <= names
+    assert len(written) >= 4 * 5  # four points per file, five files at least
+    want = _state(agent, buffer)
+    best = DDPG.from_checkpoint(full.best_checkpoint).state_dict()
+    from rl.checkpoint import content_digest
+
+    for n in range(1, len(written) + 1):
+        killed = tmp_path / f"kill{n}"
+        with inject(f"crash@{n}"), pytest.raises(SimulatedKill):
+            train(*tiny_setup(seed=5), config, checkpoint_dir=killed)
+        last = killed / "last.pt"
+        env2, agent2, buffer2 = tiny_setup(seed=77)  # other generators: all comes from disk
+        if last.is_file():  # killed after the first generation: resume
+            assert (killed / DDPG.read_checkpoint(last)["extra"]["replay_file"]).is_file()
+            got = train(env2, agent2, buffer2, config, checkpoint_dir=killed / "resumed",
+                        resume=last)
+        else:  # killed before any generation was complete: start again
+            env2, agent2, buffer2 = tiny_setup(seed=5)
+            got = train(env2, agent2, buffer2, config, checkpoint_dir=killed / "resumed")
+        where = written[n - 1]
+        assert got.success_history == full.success_history, where
+        assert (got.total_env_steps, got.total_episodes) == (full.total_env_steps,
+                                                             full.total_episodes), where
+        assert _state(agent2, buffer2) == want, where
+        resumed_best = DDPG.from_checkpoint(got.best_checkpoint).state_dict()
+        assert content_digest(resumed_best) == content_digest(best), where
