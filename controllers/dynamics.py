@@ -13,16 +13,19 @@ is learnt once, in seconds, and reused afterwards.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
 import os
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from controllers.base import Physics
+from maze.files import atomic_file
 
 logger = logging.getLogger(__name__)
 
@@ -185,6 +188,11 @@ def load_or_collect(physics: Physics, plan: SamplePlan | None = None,
                     directory: str | Path | None = None) -> Samples:
     """The samples for ``physics`` from the cache, collected and cached when missing.
 
+    A cache file that cannot be read or does not hold what its name promises (cut short,
+    overwritten, arrays of other shapes) is named in a warning, moved aside
+    (``<name>.damaged-<pid>``) and rebuilt; a cache folder that cannot be written costs only
+    the caching (a warning), never the run.
+
     Args:
         physics: the board's physics (the cache key hashes them with the plan).
         plan: the sampling plan; default :class:`SamplePlan()`.
@@ -194,25 +202,82 @@ def load_or_collect(physics: Physics, plan: SamplePlan | None = None,
     key = physics.key(**_plan_fields(plan))
     folder = Path(directory) if directory is not None else cache_dir()
     path = folder / f"dynamics-{key}.npz"
-    if path.is_file():
+    if path.exists():
         try:
-            with np.load(path, allow_pickle=False) as data:
-                meta = json.loads(str(data["meta"]))
-                if meta.get("key") == key and meta.get("version") == FORMAT_VERSION:
-                    logger.info("dynamics samples from cache %s", path)
-                    return Samples(data["pos"], data["tilt"], data["command"], data["clear"],
-                                   float(meta["dt"]), int(meta["settle_steps"]), key)
-        except (OSError, ValueError, KeyError) as exc:
-            logger.warning("ignoring unreadable dynamics cache %s (%s)", path, exc)
+            samples = _read_cache(path, key, plan)
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            aside = _move_aside(path)
+            logger.warning("dynamics cache %s is damaged (%s: %s); %s and rebuilding it", path,
+                           type(exc).__name__, str(exc).splitlines()[0] if str(exc) else "",
+                           f"moved it aside to {aside.name}" if aside else "removing it")
+        else:
+            if samples is not None:
+                logger.info("dynamics samples from cache %s", path)
+                return samples
     logger.info("collecting dynamics samples (%d commands x %d steps) for %s",
                 plan.n_commands, plan.hold_steps, key)
     samples = collect(physics, plan)
-    folder.mkdir(parents=True, exist_ok=True)
     meta = {"key": key, "version": FORMAT_VERSION, "dt": samples.dt,
             "settle_steps": samples.settle_steps, "physics": physics.ball_dict,
             "actuator": physics.actuator}
-    tmp = path.with_name(path.stem + f".{os.getpid()}.tmp.npz")
-    np.savez_compressed(tmp, pos=samples.pos, tilt=samples.tilt, command=samples.command,
-                        clear=samples.clear, meta=np.array(json.dumps(meta)))
-    os.replace(tmp, path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with atomic_file(path, "wb") as f:
+            np.savez_compressed(f, pos=samples.pos, tilt=samples.tilt, command=samples.command,
+                                clear=samples.clear, meta=np.array(json.dumps(meta)))
+    except OSError as exc:  # a full disk or a read-only cache: the run goes on uncached
+        logger.warning("could not cache the dynamics samples in %s (%s); they will be collected "
+                       "again next time", path, exc)
     return samples
+
+
+def _read_cache(path: Path, key: str, plan: SamplePlan) -> Samples | None:
+    """The samples in a cache file; None for a file of another format version (rebuilt).
+
+    Raises:
+        ValueError, KeyError, OSError, EOFError, zipfile.BadZipFile: a damaged file.
+    """
+    if path.is_dir():
+        raise IsADirectoryError(f"{path} is a folder")
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        if not isinstance(meta, dict):
+            raise ValueError("its meta entry is not a mapping")
+        if meta.get("version") != FORMAT_VERSION:
+            logger.info("dynamics cache %s has format version %r; rebuilding it", path,
+                        meta.get("version"))
+            return None
+        if meta.get("key") != key:
+            raise ValueError(f"it holds the samples of key {meta.get('key')!r}")
+        arrays = {name: np.asarray(data[name]) for name in ("pos", "tilt", "command", "clear")}
+    c, t = plan.n_commands, plan.hold_steps + 1
+    shapes = {"pos": (c, t, 2), "tilt": (c, t, 2), "command": (c, 2), "clear": (c, t)}
+    for name, shape in shapes.items():
+        a = arrays[name]
+        if a.shape != shape:
+            raise ValueError(f"{name} has shape {a.shape}, the plan needs {shape}")
+        if name != "clear" and not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} holds values that are not finite")
+    return Samples(arrays["pos"], arrays["tilt"], arrays["command"],
+                   arrays["clear"].astype(bool), float(meta["dt"]), int(meta["settle_steps"]),
+                   key)
+
+
+def _move_aside(path: Path) -> Path | None:
+    """Moves a damaged cache file out of the way; None when another process already did (or
+    it could only be removed)."""
+    aside = path.with_name(f"{path.name}.damaged-{os.getpid()}")
+    try:
+        os.replace(path, aside)
+        return aside
+    except FileNotFoundError:
+        return None
+    except OSError:
+        if path.is_dir():
+            import shutil
+
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                path.unlink()
+        return None

@@ -251,6 +251,7 @@ def test_a_resume_whose_best_checkpoint_is_gone_is_refused(compose_cfg, tmp_path
     ("rl.agent.hidden_sizes=[0,8]", "rl.agent.hidden_sizes"),
     ("resume=/no/such/last.pt", "resume: no checkpoint at /no/such/last.pt"),
     ("export=policy.txt", "export: must be a .pt file"),
+    ("seed=-1", "seed: must be an integer >= 0, got -1"),
 ])
 def test_bad_training_options_are_named_before_anything_is_built(compose_cfg, tmp_path,
                                                                   override, named):
@@ -355,3 +356,47 @@ def test_bench_rl_names_the_extra_when_sb3_is_missing(monkeypatch):
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # an uninstalled package
     with pytest.raises(ImportError, match=r"pip install -e \.\[bench\]"):
         bench_rl.main(["--peer", "sb3"])
+
+
+def test_an_export_into_a_folder_that_cannot_be_written_fails_before_training(compose_cfg,
+                                                                             tmp_path):
+    (tmp_path / "a-file").write_text("x")
+    target = tmp_path / "a-file" / "policy.pt"  # a folder that cannot be made
+    with pytest.raises(ConfigError, match=re.escape(f"export={target}: cannot write into")):
+        run_training(compose_cfg("train", [*TINY, f"export={target}"]), tmp_path / "run")
+    assert not (tmp_path / "run" / "tb").exists()
+
+
+def test_export_without_a_final_evaluation_is_written_and_says_so(compose_cfg, tmp_path, caplog):
+    export = tmp_path / "policy.pt"
+    with caplog.at_level("INFO"):
+        info = run_training(compose_cfg("train", [*TINY, "final_eval_episodes=0",
+                                                  f"export={export}"]), tmp_path / "run")
+    assert export.is_file() and info["exported_to"] == str(export)
+    assert info["final_evaluation"] is None
+    assert any("final_eval_episodes=0" in r.getMessage() for r in caplog.records)
+    assert json.loads(export.with_suffix(".json").read_text())["final_evaluation"] is None
+
+
+@pytest.mark.slow
+def test_more_envs_than_memory_allows_are_refused_with_the_estimate(tmp_path):
+    """Under an address-space limit the trainer refuses before building the envs (PyBullet
+    would abort the process without a Python exception)."""
+    import resource
+
+    def limit():  # 3 GB of address space: imports and one env fit, 30 envs do not
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, "-m", "experiments.train", "task=local",
+                           "task.generated=[]", "+task.n_envs=30", "progress=false",
+                           f"hydra.run.dir={out}"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300, preexec_fn=limit)
+    assert proc.returncode == 1, proc.stderr[-2000:]  # an exception, not a signal
+    message = re.search(r"task.n_envs=30: the training needs about ([\d.]+) GB of address "
+                        r"space \(30 envs of about \d+ MB each.*RLIMIT_AS.*leaves ([\d.]+) GB",
+                        proc.stderr)
+    assert message, proc.stderr[-2000:]
+    assert float(message.group(1)) > float(message.group(2))
+    assert "task.n_envs=30" in (out / "error.txt").read_text()
+    assert not (out / "result.json").exists()
