@@ -11,6 +11,7 @@ column) and ``+y`` up (decreasing row), in metres.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 from dataclasses import dataclass, field
@@ -30,6 +31,7 @@ from maze.geometry import (
     _fmt,
     default_clearance,
 )
+from maze.numbers import plain as _plain
 
 logger = logging.getLogger(__name__)
 
@@ -38,6 +40,15 @@ _CHARS = {WALL, FREE, START, GOAL, HOLE}
 DEFAULT_CELL_SIZE = 0.02  # metres; a 12x12 layout is then 24 cm wide, like a hand-held labyrinth
 BOARD_GRID_CELL = 0.001  # metres: cell of the grid view of a metric board (pictures, maps)
 BOARD_SUFFIXES = (".yaml", ".yml")
+# Physically plausible sizes (metres): a board's sides and a grid's cell. Outside them a number is
+# almost surely in the wrong unit (millimetres read as metres, or the reverse).
+BOARD_SIDE = (0.02, 5.0)
+CELL_SIZE = (1e-4, 0.1)
+# The header keys of a text layout (``key: value`` lines before the grid); ``meta`` holds any
+# further notes as a JSON object (written so by :meth:`Maze.to_ascii`).
+TEXT_KEYS = ("cell_size", "name", "margin", "hole_margin", "meta")
+BOARD_KEYS = ("name", "units", "size", "walls", "holes", "pits", "start", "goal", "course",
+              "margin", "hole_margin")
 
 __all__ = ["DEFAULT_CELL_SIZE", "LayoutError", "Maze", "load_maze"]
 
@@ -130,7 +141,8 @@ class Maze:
                               ) from None
         if not math.isfinite(cell_size) or cell_size <= 0:
             raise LayoutError(f"cell_size must be a positive number of metres, got "
-                              f"{self.cell_size!r}")
+                              f"{_plain(self.cell_size)}")
+        _check_cell(cell_size)  # (a grid is judged by its cell, a metric board by its sides)
         free = ~walls & ~holes
         if not free.any():
             raise LayoutError(f"layout {self.name!r} has no free cell")
@@ -352,8 +364,12 @@ class Maze:
             grid[self.start] = START
         if self.goal is not None:
             grid[self.goal] = GOAL
-        header = [f"cell_size: {self.cell_size:g}"]
-        header += [f"{k}: {v}" for k, v in self.meta.items() if k != "cell_size"]
+        header = [f"cell_size: {self.cell_size:.12g}"]
+        header += [f"{k}: {self.meta[k]}" for k in ("margin", "hole_margin") if k in self.meta]
+        notes = {k: v for k, v in self.meta.items()
+                 if k not in ("cell_size", "margin", "hole_margin")}
+        if notes:
+            header.append(f"meta: {json.dumps(notes, default=_json_note)}")
         return "\n".join(header + ["".join(row) for row in grid]) + "\n"
 
     def to_yaml(self) -> str:
@@ -451,6 +467,7 @@ class Maze:
             LayoutError: naming the source, the field and the index of the offending item.
         """
         g = Geometry(size, walls, holes, pits, course, source=source, lines=lines)
+        _check_sides(g.size, g._loc("size"))
         points = {}
         for what, value in (("start", start), ("goal", goal)):
             p = _as_point(value, what, g._loc)
@@ -517,8 +534,8 @@ class Maze:
         import yaml
 
         try:
-            data = yaml.safe_load(text)
-            root = yaml.compose(text)
+            data = yaml.load(text, Loader=_board_loader(source))  # noqa: S506 (a SafeLoader)
+            root = yaml.compose(text, Loader=_board_loader(source))
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f", line {mark.line + 1}" if mark is not None else ""
@@ -527,14 +544,13 @@ class Maze:
         if not isinstance(data, dict):
             raise LayoutError(f"{source}: a board file is a mapping of fields (size, walls, "
                               f"holes, start, goal, course), got {type(data).__name__}")
-        known = ("name", "units", "size", "walls", "holes", "pits", "start", "goal", "course",
-                 "margin", "hole_margin")
+        known = BOARD_KEYS
         unknown = [k for k in data if k not in known]
         lines = _yaml_lines(root)
         if unknown:
             k = unknown[0]
-            raise LayoutError(f"{source}, line {lines.get(str(k), '?')}: unknown field {k!r}; "
-                              f"a board has {', '.join(known)}")
+            raise LayoutError(f"{source}, line {lines.get(str(k), '?')}: unknown field {k!r}"
+                              f"{_did_you_mean(str(k), known)}; a board has {', '.join(known)}")
         if data.get("size") is None:
             raise LayoutError(f"{source}: the field 'size' (playing area, [width, height]) is "
                               f"missing")
@@ -548,6 +564,8 @@ class Maze:
                     "hole_margin"):
             if key in data and data[key] is not None:
                 fields[key] = _numbers(data[key], key, source, lines) * scale
+        _check_sides(tuple(fields["size"].reshape(-1)[:2]) if fields["size"].size == 2 else None,
+                     f"{source}, line {lines.get('size', '?')}: size", units=units)
         label = data.get("name", name)
         if label is not None and not isinstance(label, str | int | float):
             raise LayoutError(f"{source}, line {lines.get('name', '?')}: name must be text, got "
@@ -584,6 +602,7 @@ class Maze:
             LayoutError: naming the source, line and column of the problem.
         """
         meta: dict = {}
+        header_lines: dict[str, int] = {}
         rows: list[tuple[int, str]] = []
         for lineno, raw in enumerate(text.splitlines(), start=1):
             line = raw.rstrip()
@@ -591,7 +610,17 @@ class Maze:
                 continue
             if not rows and ":" in line:
                 key, _, value = line.partition(":")
-                meta[key.strip()] = value.strip()
+                key = key.strip()
+                if key not in TEXT_KEYS:
+                    raise LayoutError(
+                        f"{source}, line {lineno}: unknown header key {key!r}"
+                        f"{_did_you_mean(key, TEXT_KEYS)}; a text layout's header has "
+                        f"{', '.join(TEXT_KEYS)} (further notes go into meta: {{...}})")
+                if key in header_lines:
+                    raise LayoutError(f"{source}, line {lineno}: {key!r} given twice (first on "
+                                      f"line {header_lines[key]})")
+                header_lines[key] = lineno
+                meta[key] = value.strip()
                 continue
             rows.append((lineno, line))
         if not rows:
@@ -611,11 +640,35 @@ class Maze:
                     )
         grid = np.array([list(line) for _, line in rows])
         cell_size = DEFAULT_CELL_SIZE
+        for key in ("cell_size", "margin", "hole_margin"):
+            if key in meta:
+                value = meta[key]
+                try:
+                    number = float(value)
+                except ValueError:
+                    number = math.nan
+                if math.isnan(number) and value.strip().lower() not in ("nan", ".nan"):
+                    raise LayoutError(f"{source}, line {header_lines[key]}: {key} is not a "
+                                      f"number of metres, got {value!r}")
+                if not math.isfinite(number) or number < 0 or (key == "cell_size"
+                                                               and number == 0):
+                    raise LayoutError(f"{source}, line {header_lines[key]}: {key} must be a "
+                                      f"{'positive' if key == 'cell_size' else 'non-negative'} "
+                                      f"finite number of metres, got {value!r}")
+                meta[key] = number
         if "cell_size" in meta:
+            cell_size = meta.pop("cell_size")
+        if "meta" in meta:
+            notes = meta.pop("meta")
             try:
-                cell_size = float(meta.pop("cell_size"))
-            except ValueError as exc:
-                raise LayoutError(f"{source}: cell_size is not a number ({exc})") from None
+                notes = json.loads(notes)
+            except json.JSONDecodeError as exc:
+                raise LayoutError(f"{source}, line {header_lines['meta']}: meta must be a JSON "
+                                  f"object ({exc.msg})") from None
+            if not isinstance(notes, dict):
+                raise LayoutError(f"{source}, line {header_lines['meta']}: meta must be a JSON "
+                                  f"object, got {type(notes).__name__}")
+            meta = {**notes, **meta}
         name = meta.pop("name", name)
         marks = {}
         for ch, what in ((START, "start"), (GOAL, "goal")):
@@ -633,7 +686,9 @@ class Maze:
                 grid == WALL, grid == HOLE, marks["start"], marks["goal"], cell_size, name, meta
             )
         except LayoutError as exc:
-            raise LayoutError(f"{source}: {exc}") from None
+            where = f", line {header_lines['cell_size']}" if "cell_size" in header_lines and \
+                "cell_size" in str(exc) else ""
+            raise LayoutError(f"{source}{where}: {exc}") from None
 
     @classmethod
     def from_file(cls, path: str | Path, cell_size: float | None = None) -> Maze:
@@ -669,6 +724,9 @@ class Maze:
         if suffix == ".npy":
             try:
                 arr = np.load(path, allow_pickle=False)
+            except EOFError:
+                raise LayoutError(f"{path}: empty or cut-short .npy file (no array in it)"
+                                  ) from None
             except (ValueError, OSError) as exc:
                 raise LayoutError(f"{path}: unreadable .npy file ({exc})") from None
             try:
@@ -741,6 +799,102 @@ def _fit_problem(g: Geometry, p: np.ndarray, ball_radius: float) -> str | None:
         return (f"leaves the ball no room: {_fmt(d * 1000)} mm from a wall or the frame, the "
                 f"ball's radius is {_fmt(ball_radius * 1000)} mm")
     return None
+
+
+def _check_cell(cell: float) -> None:
+    """Refuses a cell size outside :data:`CELL_SIZE` (metres), naming the likely unit slip."""
+    lo, hi = CELL_SIZE
+    if lo <= cell <= hi:
+        return
+    hint = ""
+    if cell > hi and lo <= cell / 1000 <= hi:
+        hint = f" ({_fmt(cell)} mm would be {_fmt(cell / 1000)} m: cell sizes are in metres)"
+    elif cell < lo and lo <= cell * 1000 <= hi:
+        hint = f" ({_fmt(cell)} m is {_fmt(cell * 1000)} mm)"
+    raise LayoutError(f"cell_size {_fmt(cell)} m is not a plausible cell: a cell is between "
+                      f"0.1 mm and 10 cm ({_fmt(lo)} to {_fmt(hi)} m){hint}")
+
+
+def _check_sides(size, where: str, units: str = "m") -> None:
+    """Refuses a playing area whose sides lie outside :data:`BOARD_SIDE` (metres).
+
+    Args:
+        size: ``(width, height)`` in metres (None: not a pair; left to the geometry's check).
+        where: what is named first in the message (file and line, or the grid).
+        units: the unit the numbers were given in (``m`` or ``mm``), for the hint.
+    """
+    if size is None:
+        return
+    w, h = (float(v) for v in size)
+    lo, hi = BOARD_SIDE
+    if not (math.isfinite(w) and math.isfinite(h)) or (lo <= min(w, h) and max(w, h) <= hi):
+        return
+    given = 1000.0 if units == "mm" else 1.0
+    shown = f"{_fmt(w * given)} x {_fmt(h * given)} {units}"
+    hint = ""
+    if units == "m" and max(w, h) > hi and lo <= min(w, h) / 1000 and max(w, h) / 1000 <= hi:
+        hint = "; the numbers look like millimetres: add 'units: mm'"
+    elif units == "mm" and min(w, h) < lo and lo <= min(w, h) * 1000 and max(w, h) * 1000 <= hi:
+        hint = "; the numbers look like metres: remove 'units: mm'"
+    elif units == "m" and min(w, h) < lo:
+        hint = "; sizes are in metres"
+    metres = f" ({_fmt(w)} x {_fmt(h)} m)" if units != "m" else ""
+    raise LayoutError(f"{where} {shown}{metres} is not a plausible board: a board's sides are "
+                      f"between 2 cm and 5 m{hint}")
+
+
+def _did_you_mean(key: str, known) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _json_note(value):
+    """JSON for a note of a layout's meta: numpy values as numbers, anything else as text."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+_LOADERS: dict = {}
+
+
+def _board_loader(source: str):
+    """A safe YAML loader for board files: duplicate keys are refused with both lines, and
+    numbers such as ``7e-3`` (YAML 1.2 floats, strings in YAML 1.1) are read as numbers."""
+    import re
+
+    import yaml
+
+    if "loader" not in _LOADERS:
+        class BoardLoader(yaml.SafeLoader):
+            source = "<yaml>"
+
+            def construct_mapping(self, node, deep=False):
+                seen: dict = {}
+                for key_node, _ in node.value:
+                    key = self.construct_object(key_node, deep=True)
+                    if key in seen:
+                        raise LayoutError(
+                            f"{self.source}, line {key_node.start_mark.line + 1}: {key!r} given "
+                            f"twice (first on line {seen[key]})")
+                    seen[key] = key_node.start_mark.line + 1
+                return super().construct_mapping(node, deep=deep)
+
+        BoardLoader.add_implicit_resolver(
+            "tag:yaml.org,2002:float",
+            re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                        |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                        |[-+]?\.(?:inf|Inf|INF)
+                        |\.(?:nan|NaN|NAN))$""", re.X),
+            list("-+0123456789."))
+        _LOADERS["loader"] = BoardLoader
+    base = _LOADERS["loader"]
+    return type("BoardLoader", (base,), {"source": source})
 
 
 def _yaml_lines(root) -> dict:

@@ -198,3 +198,88 @@ def test_generator_bad_input():
         generate("backtracker", 2, 9, seed=0)
     with pytest.raises(LayoutError, match="loops must be in"):
         generate("braid", 11, 11, seed=0, loops=2)
+
+
+# ---------------------------------------------------------------------------- strict inputs
+GRID = "#####\n#S.G#\n#####\n"
+
+
+@pytest.mark.parametrize(("text", "fragments"), [
+    ("cellsize: 0.005\n" + GRID, ("line 1", "unknown header key 'cellsize'",
+                                  "did you mean 'cell_size'")),
+    ("cell_size: 0.005\ncell_size: 0.01\n" + GRID, ("line 2", "'cell_size' given twice",
+                                                    "first on line 1")),
+    ("cell_size: 20\n" + GRID, ("line 1", "cell_size 20", "between 0.1 mm and 10 cm",
+                                "cell sizes are in metres")),
+    ("cell_size: 1e150\n" + GRID, ("line 1", "cell_size 1e+150 m", "0.1 mm and 10 cm")),
+    ("cell_size: 0.00001\n" + GRID, ("cell_size 1e-05 m", "0.1 mm and 10 cm")),
+    ("cell_size: inf\n" + GRID, ("line 1", "cell_size must be a positive finite number")),
+    ("margin: -0.001\n" + GRID, ("line 1", "margin must be a non-negative")),
+    ("meta: [1, 2]\n" + GRID, ("line 1", "meta must be a JSON object")),
+])
+def test_a_text_header_with_a_typo_a_repeat_or_an_absurd_value_is_refused(text, fragments):
+    with pytest.raises(LayoutError) as err:
+        Maze.from_ascii(text, source="my.txt")
+    for fragment in ("my.txt", *fragments):
+        assert fragment in str(err.value)
+
+
+def test_the_text_form_keeps_margins_and_notes_through_a_round_trip():
+    from maze import generate
+
+    m = generate("braid", 9, 9, seed=0)
+    m = Maze(m.walls, m.holes, m.start, m.goal, 0.005, m.name,
+             {**m.meta, "margin": 0.0004, "seed": 3, "corridor_d": 1.25})
+    back = Maze.from_ascii(m.to_ascii())
+    assert back.meta == m.meta and back.cell_size == 0.005 and back.margin == 0.0004
+
+
+def test_cell_sizes_outside_a_tenth_of_a_millimetre_to_ten_centimetres_are_refused():
+    for cell in (20.0, 1e150, 1e-5):
+        with pytest.raises(LayoutError, match="0.1 mm and 10 cm"):
+            Maze.from_array(np.zeros((3, 3)), cell_size=cell)
+    for cell in (1e-4, 0.001, 0.1):  # the ends themselves are fine
+        assert Maze.from_array(np.zeros((3, 3)), cell_size=cell).cell_size == cell
+
+
+@pytest.mark.parametrize(("text", "fragments"), [
+    ("size: [0.2, 0.1]\nsize: [0.3, 0.1]\n", ("line 2", "'size' given twice",
+                                              "first on line 1")),
+    ("size: [0.2, 0.1]\nholes:\n  - [0, 0, 0.007]\nholes: []\n", ("line 4", "'holes' given twice")),
+    ("size: [0.2, 0.1]\ncolor: red\n", ("line 2", "unknown field 'color'",)),
+    ("size: [0.2, 0.1]\nhole_margn: 0.001\n", ("line 2", "did you mean 'hole_margin'")),
+    ("size: [276, 231]\n", ("line 1", "276 x 231 m", "between 2 cm and 5 m",
+                            "look like millimetres: add 'units: mm'")),
+    ("units: mm\nsize: [0.276, 0.231]\n", ("line 2", "0.276 x 0.231 mm", "between 2 cm and 5 m",
+                                           "look like metres: remove 'units: mm'")),
+    ("size: [0.01, 0.3]\n", ("line 1", "0.01 x 0.3 m", "between 2 cm and 5 m")),
+    ("size: [9, 9]\n", ("line 1", "9 x 9 m", "between 2 cm and 5 m")),
+])
+def test_a_board_file_with_a_repeat_a_typo_or_the_wrong_unit_is_refused(tmp_path, text,
+                                                                          fragments):
+    path = tmp_path / "board.yaml"
+    path.write_text(text)
+    with pytest.raises(LayoutError) as err:
+        Maze.from_file(path)
+    for fragment in (str(path), *fragments):
+        assert fragment in str(err.value)
+
+
+def test_a_metric_board_in_millimetres_is_refused_before_any_raster_is_made():
+    with pytest.raises(LayoutError, match="between 2 cm and 5 m"):
+        Maze.from_geometry((276.0, 231.0), walls=[(-10.0, -10.0, 10.0, 10.0)])
+
+
+def test_yaml_numbers_without_a_decimal_point_are_numbers(tmp_path):
+    path = tmp_path / "board.yaml"
+    path.write_text("size: [276e-3, 0.231]\nmargin: 1e-4\nholes:\n  - [0, 0, 7e-3]\n")
+    m = Maze.from_file(path)
+    assert m.size_m == pytest.approx((0.276, 0.231))
+    assert m.margin == pytest.approx(1e-4) and m.geometry.holes[0, 2] == pytest.approx(0.007)
+
+
+def test_an_empty_npy_file_is_named(tmp_path):
+    path = tmp_path / "walls.npy"
+    path.write_bytes(b"")
+    with pytest.raises(LayoutError, match=f"{path}: empty or cut-short .npy"):
+        Maze.from_file(path)
