@@ -176,6 +176,10 @@ class PlanFollower:
             raise ValueError(f"PlanFollower: max_accel must be a positive number, got "
                              f"{max_accel!r}")
         self.max_accel = float(max_accel)
+        if isinstance(horizon, bool) or (horizon is not None and (
+                not isinstance(horizon, int | np.integer) or horizon < 1)):
+            raise ValueError(f"PlanFollower: horizon must be an integer >= 1 (reference steps), "
+                             f"got {plain(horizon)}")
         self.horizon = int(horizon if horizon is not None else getattr(low, "h", 30))
         self.corridor = 1.5 * ball_r if corridor is None else float(corridor)
         self.lag = None if lag is None else float(lag)
@@ -208,6 +212,8 @@ class PlanFollower:
                                   **params)
         if not hasattr(planner, "plan"):
             raise ValueError(f"planner must be a name, a WaypointGraph or None, got {planner!r}")
+        if hasattr(planner, "check_maze"):
+            planner.check_maze(self.maze)  # a graph of another maze plans through its walls
         return planner
 
     # ------------------------------------------------------------------ read-outs

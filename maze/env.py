@@ -673,6 +673,13 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         self.place_clearance = max(self.place_clearance, self.clearance)
         self.place_hole_clearance = max(self.place_hole_clearance, self.hole_clearance)
         self._region_parts()  # fail now, not at the first reset, on a board with no room
+        w, h = self.maze.size_m
+        reach = math.hypot(max(w - 2 * self.clearance, 0.0), max(h - 2 * self.clearance, 0.0))
+        if lo > reach:
+            raise ValueError(
+                f"min_goal_dist={lo:.4g} m is longer than any hop on {self.maze.name!r} "
+                f"({w:.4g} x {h:.4g} m: two points where the ball fits are at most "
+                f"{reach:.4g} m apart)")
 
     def _draw_start(self) -> np.ndarray:
         return self.free_point()
@@ -762,6 +769,11 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         best = int(np.argmax(lo))
         if lo[best] < 2 * self.goal_tolerance:
             return None
+        if lo[best] < self.min_goal_dist and not self.__dict__.get("_said_short"):
+            self._said_short = True  # once per env: the hops drawn here are shorter than asked
+            logger.warning("%s: no hop of min_goal_dist=%.4g m in clear sight of some starts; "
+                           "drawing shorter hops there (down to %.4g m)", self.maze.name,
+                           self.min_goal_dist, 2 * self.goal_tolerance)
         return start + lo[best] * dirs[best]
 
     def _draw_start_and_goal(self) -> tuple[np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maze.layout import Maze
 from planners.cspace import CSpace
 from planners.graph import NoPath, WaypointGraph
 
@@ -46,16 +47,23 @@ class CourseViolation:
                 "segment": self.segment}
 
 
-def check_course(cspace: CSpace, course=None) -> list[CourseViolation]:
+def check_course(cspace: CSpace | Maze, course=None) -> list[CourseViolation]:
     """Every segment (and lone waypoint) of ``course`` that breaks a clearance of ``cspace``.
 
     Args:
-        cspace: the C-space (its clearances and exact geometry).
+        cspace: the C-space (its clearances and exact geometry), or a maze: then its C-space at
+            the layout's default clearances (:meth:`maze.Maze.clearances`).
         course: ``(M, 2)`` waypoints, metres; None for the layout's own course.
 
     Raises:
         ValueError: the layout has no course and none is given.
+        TypeError: ``cspace`` is neither a C-space nor a maze.
     """
+    if isinstance(cspace, Maze):
+        cspace = CSpace(cspace)
+    elif not isinstance(cspace, CSpace):
+        raise TypeError(f"check_course needs a planners.CSpace or a maze.Maze, got "
+                        f"{type(cspace).__name__}")
     c = _course_of(cspace, course)
     wall, hole = cspace.clearances_of(c[:-1], c[1:])
     out = []

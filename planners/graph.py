@@ -345,6 +345,27 @@ class WaypointGraph:
             out.append(i)
         return path[out].copy()
 
+    # ------------------------------------------------------------------ which maze
+    def check_maze(self, maze: Maze) -> None:
+        """Refuses a maze other than the one this graph was built on (its playing area and its
+        walls, holes and pits: :func:`geometry_digest`); a graph of another maze would plan
+        through that maze's walls.
+
+        Raises:
+            ValueError: naming both mazes, their sizes and digests.
+        """
+        mine = self.cspace.maze
+        if mine is maze:
+            return
+        a, b = geometry_digest(mine), geometry_digest(maze)
+        if a != b:
+            (w0, h0), (w1, h1) = mine.size_m, maze.size_m
+            raise ValueError(
+                f"the {self.name} graph was built on {mine.name!r} ({plain(w0)} x {plain(h0)} m, "
+                f"geometry {a[:12]}), not on {maze.name!r} ({plain(w1)} x {plain(h1)} m, "
+                f"geometry {b[:12]}): its plans would cross this maze's walls; build the graph "
+                f"on this maze")
+
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:
         """A JSON-ready dict (the layout and C-space parameters included)."""
@@ -391,3 +412,18 @@ class WaypointGraph:
         except (OSError, json.JSONDecodeError) as exc:
             raise ValueError(f"{path}: unreadable graph file ({exc})") from None
         return cls.from_dict(d, source=str(path))
+
+
+def geometry_digest(maze: Maze) -> str:
+    """SHA-256 (hex) of a maze's world model: the playing area, walls, holes and pits, metres
+    (not the start, goal or course, which a graph does not depend on)."""
+    import hashlib
+
+    g = maze.geometry
+    h = hashlib.sha256()
+    h.update(np.asarray(g.size, dtype=np.float64).tobytes())
+    for part in (g.walls, g.holes, g.pits):
+        a = np.ascontiguousarray(np.asarray(part, dtype=np.float64))
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()

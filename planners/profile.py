@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from maze.constants import GRAVITY
+from maze.numbers import plain
 
 DEFAULT_CORNER_ROOM = 0.002  # m the ball may swing out on the outer side of a corner
 
@@ -164,9 +165,13 @@ def speed_profile(path, max_accel: float, max_speed: float, end_speed: float = 0
         raise ValueError(f"path must be a (K >= 2, 2) array of finite metres, got shape "
                          f"{path.shape}")
     for what, v in (("max_accel", max_accel), ("max_speed", max_speed), ("end_speed", end_speed),
-                    ("start_speed", start_speed)):
-        if not (isinstance(v, int | float | np.floating) and math.isfinite(v) and v >= 0):
-            raise ValueError(f"{what} must be a non-negative number, got {v!r}")
+                    ("start_speed", start_speed), ("corner_room", corner_room),
+                    ("max_room", max_room)):
+        if what == "corner_room" and v is None:
+            continue
+        if isinstance(v, bool) or not (isinstance(v, int | float | np.integer | np.floating)
+                                       and math.isfinite(v) and v >= 0):
+            raise ValueError(f"{what} must be a non-negative finite number, got {plain(v)}")
     keep = np.r_[True, np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-12]
     sel = np.flatnonzero(keep) if keep.sum() >= 2 else np.array([0, len(path) - 1])
     lag = np.asarray(lag, dtype=float)
