@@ -482,7 +482,7 @@ def cases() -> list[Case]:
              _cli("experiments.run", "controller=ddpg", "controller.checkpoint=/nope.pt"),
              ("/nope.pt", "export="), check=_no_metrics),
         Case(X, "experiments.run +planner=convex planner.clearance=-1",
-             _cli("experiments.run", "+planner=convex", "+planner.clearance=-1"),
+             _cli("experiments.run", "+planner=convex", "planner.clearance=-1"),
              ("clearance", "-1"), check=_no_metrics),
         Case(X, "experiments.run -m hydra/launcher=ray (no plugin)",
              _cli("experiments.run", "hydra/launcher=ray", multirun=True),

@@ -52,6 +52,8 @@ def check_config(cfg: DictConfig) -> None:
     integer(cfg, "n_pairs", low=1)
     number(cfg, "clearance", low=0.0, strict_low=True, allow_none=True)
     number(cfg, "hole_clearance", low=0.0, allow_none=True)
+    number(cfg, "planner.clearance", low=0.0, strict_low=True, allow_none=True, default=None)
+    number(cfg, "planner.hole_clearance", low=0.0, allow_none=True, default=None)
 
 
 def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
@@ -64,8 +66,13 @@ def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
     maze = load_layout(cfg.maze)
     params = OmegaConf.to_container(cfg.planner, resolve=True)
     name = params.pop("name")
-    graph = planners.build(name, maze, clearance=cfg.get("clearance"),
-                           hole_clearance=cfg.get("hole_clearance"), seed=int(cfg.seed), **params)
+    # planner.clearance=... (the planner's own key) or the top-level clearance=...
+    clearance = params.pop("clearance", None)
+    hole_clearance = params.pop("hole_clearance", None)
+    graph = planners.build(name, maze,
+                           clearance=cfg.get("clearance") if clearance is None else clearance,
+                           hole_clearance=cfg.get("hole_clearance") if hole_clearance is None
+                           else hole_clearance, seed=int(cfg.seed), **params)
     metrics = planners.evaluate(graph, maze, n_pairs=int(cfg.n_pairs), seed=int(cfg.seed))
     planned = None
     if maze.start_xy is not None and maze.goal_xy is not None:

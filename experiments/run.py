@@ -70,7 +70,8 @@ def layout_path(cfg_maze: DictConfig) -> str | None:
     """
     if OmegaConf.is_missing(cfg_maze, "path") or (
             cfg_maze.get("name") == "file" and not cfg_maze.get("path")):
-        raise ConfigError("maze=file needs maze.path=<file> (a .txt, .npy or .png layout)")
+        raise ConfigError("maze=file needs maze.path=<file> (a .txt, .npy or .png layout, or a "
+                          ".yaml board)")
     path = cfg_maze.get("path")
     return hydra.utils.to_absolute_path(str(path)) if path else None
 
@@ -90,6 +91,9 @@ def check_config(cfg: DictConfig) -> None:
         boolean(cfg, key, default=False)
     integer(cfg, "video_size", low=16, high=4096, default=256)
     number(cfg, "sim.max_tilt_deg", low=0.0, high=10.0, strict_low=True)
+    if cfg.get("planner") is not None:
+        number(cfg, "planner.clearance", low=0.0, strict_low=True, allow_none=True, default=None)
+        number(cfg, "planner.hole_clearance", low=0.0, allow_none=True, default=None)
     path = layout_path(cfg.maze)
     if path is not None and not Path(path).is_file():
         raise ConfigError(f"maze.path: no layout file at {path}")
@@ -137,8 +141,10 @@ def build_controller(cfg: DictConfig, env):
     try:
         factory = hydra.utils.get_object(str(target))
     except Exception as exc:  # Hydra wraps import errors in its own types
-        raise ConfigError(f"controller._target_={target}: cannot import it "
-                          f"({str(exc).splitlines()[0]})") from exc
+        # Hydra's first line is "Error loading '<target>':"; the cause follows it.
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        cause = "; ".join(lines[1:]) or (lines[0] if lines else type(exc).__name__)
+        raise ConfigError(f"controller._target_={target}: cannot import it ({cause})") from exc
     if not callable(factory):
         raise ConfigError(f"controller._target_={target}: not a class or function")
     try:

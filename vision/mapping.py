@@ -50,6 +50,8 @@ from vision.reference import BoardNotFound, BoardView, check_image, locate_board
 logger = logging.getLogger(__name__)
 
 DEFAULT_RESOLUTION = 2.5e-4  # m: pixel of the rectified masks
+# m: the pixels a map can be read at: a wall (4 mm or more) must span at least 4 of them
+RESOLUTION_RANGE = (5e-5, 1e-3)
 MIN_HOLE_RADIUS = 0.0015  # m: darker blobs smaller than a disc of this radius are noise
 MAX_CLIPPED = 0.03  # share of the board's pixels allowed at the sensor's ceiling
 MAX_EDGE_WIDTH = 1.2  # px: widest 25-75 % edge of the markers accepted (sharp: 0.5)
@@ -152,6 +154,13 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
         if isinstance(v, bool) or not isinstance(v, int | float | np.number) or not (
                 math.isfinite(v) and v > 0):
             raise ValueError(f"{what} must be a positive number of metres, got {v!r}")
+    lo, hi = RESOLUTION_RANGE
+    if not lo <= resolution <= hi:
+        raise ValueError(
+            f"resolution={float(resolution):.4g} m is outside {lo:g} to {hi:g} m: "
+            + ("coarser than the walls allow (a wall a few millimetres thick spans fewer than "
+               "the 4 pixels a wall needs, and the map would come out without walls)"
+               if resolution > hi else "so fine the rectified masks would not fit in memory"))
     if calibration is not None:
         K, dist = (np.asarray(c, float) for c in calibration)
         image = cv2.undistort(image, K, dist)
