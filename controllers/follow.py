@@ -138,6 +138,13 @@ class PlanFollower:
                     or v <= 0:
                 raise ValueError(f"PlanFollower: {key} must be a positive number of metres, "
                                  f"got {plain(v) if isinstance(v, int | float) else repr(v)}")
+        _check_options(
+            counts={"lost_steps": lost_steps, "stall_steps": stall_steps, "max_hits": max_hits,
+                    "hit_window": hit_window, "max_replans": max_replans},
+            amounts={"clearance": clearance, "hole_clearance": hole_clearance,
+                     "early_speed": early_speed, "sight_clearance": sight_clearance,
+                     "progress": progress, "corridor": corridor, "lag": lag,
+                     "narrow_room": narrow_room, "narrow_speed": narrow_speed})
         self.maze, self.low = maze, low
         ball_r = _known("ball_radius", ball_radius, low, env)
         self.dt = _known("dt", dt, low, env)
@@ -162,7 +169,7 @@ class PlanFollower:
                              f"takes a reference; {type(low).__name__}.act does not")
         for key, v in (("max_speed", max_speed), ("accel_share", accel_share)):
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(f"PlanFollower: {key} must be a positive number, got {v!r}")
+                raise ValueError(f"PlanFollower: {key} must be a positive number, got {plain(v)}")
         self.max_speed = float(max_speed)
         if max_accel is None:
             from planners.profile import max_accel_for_tilt
@@ -174,7 +181,7 @@ class PlanFollower:
                 float(tilt) if tilt is not None else math.radians(5.0))
         if not (math.isfinite(max_accel) and max_accel > 0):
             raise ValueError(f"PlanFollower: max_accel must be a positive number, got "
-                             f"{max_accel!r}")
+                             f"{plain(max_accel)}")
         self.max_accel = float(max_accel)
         if isinstance(horizon, bool) or (horizon is not None and (
                 not isinstance(horizon, int | np.integer) or horizon < 1)):
@@ -383,3 +390,19 @@ def _known(key: str, value: float | None, low, env) -> float:
             not np.isfinite(value) or value <= 0:
         raise ValueError(f"PlanFollower: {key} must be a positive number, got {plain(value)}")
     return float(value)
+
+
+def _check_options(counts: dict, amounts: dict) -> None:
+    """Refuses follower options of the wrong kind, naming the option: ``counts`` must be whole
+    numbers (``max_replans`` >= 0, the others >= 1), ``amounts`` finite numbers >= 0 (or None
+    where the follower has a default)."""
+    for key, v in counts.items():
+        low = 0 if key == "max_replans" else 1
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < low:
+            raise ValueError(f"PlanFollower: {key} must be an integer >= {low}, got {plain(v)}")
+    for key, v in amounts.items():
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, int | float | np.number) \
+                or not math.isfinite(v) or v < 0:
+            raise ValueError(f"PlanFollower: {key} must be a finite number >= 0, got {plain(v)}")

@@ -39,6 +39,7 @@ from maze.contacts import BoardEvents, HoleRule, WallContacts, off_board
 from maze.geometry import LayoutError, merge_cells
 from maze.kinematics import board_to_world, velocity_on_board, world_to_board
 from maze.layout import Maze
+from maze.numbers import plain
 
 logger = logging.getLogger(__name__)
 
@@ -155,7 +156,7 @@ class Board:
                             ("max_lift_accel", max_lift_accel)):
             if isinstance(value, bool) or not isinstance(value, int | float | np.number) or not (
                     math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
+                raise ValueError(f"{name} must be a positive number, got {plain(value)}")
         if max_angle_deg > 45:
             raise ValueError(f"max_angle_deg must be at most 45, got {max_angle_deg!r}")
         if max_lift_speed is not None and not (math.isfinite(max_lift_speed)

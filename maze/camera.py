@@ -31,6 +31,7 @@ import numpy as np
 import pybullet as p
 
 from maze.geometry import FRAME_THICKNESS
+from maze.numbers import plain
 
 MAX_PIXELS = 4096  # per side: beyond this TinyRenderer's buffers fail
 WALL_HEIGHT = 0.012  # m: the board's default wall (and frame) height, as maze.board.Board's
@@ -55,9 +56,9 @@ def check_size(width, height) -> tuple[int, int]:
     for name, v in (("width", width), ("height", height)):
         if isinstance(v, bool) or not isinstance(v, int | np.integer | float) or (
                 isinstance(v, float) and not v.is_integer()):
-            raise ValueError(f"image {name} must be a whole number of pixels, got {v!r}")
+            raise ValueError(f"image {name} must be a whole number of pixels, got {plain(v)}")
         if not 1 <= int(v) <= MAX_PIXELS:
-            raise ValueError(f"image {name} must be in [1, {MAX_PIXELS}] pixels, got {v!r}")
+            raise ValueError(f"image {name} must be in [1, {MAX_PIXELS}] pixels, got {plain(v)}")
         out.append(int(v))
     return out[0], out[1]
 

@@ -52,6 +52,7 @@ from gymnasium import spaces
 from maze.board import Board
 from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
+from maze.numbers import plain
 from maze.observation import HISTORY, ObsLayout
 
 logger = logging.getLogger(__name__)
@@ -96,11 +97,11 @@ def default_max_steps(maze: Maze, ball_radius: float, dt: float) -> int:
 def _positive(name: str, value, allow_zero: bool = False) -> float:
     """A finite positive (or non-negative) number, or a ValueError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.number):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+        raise ValueError(f"{name} must be a number, got {plain(value)}")
     v = float(value)
     if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         need = "a finite number >= 0" if allow_zero else "a finite number > 0"
-        raise ValueError(f"{name} must be {need}, got {value!r}")
+        raise ValueError(f"{name} must be {need}, got {plain(value)}")
     return v
 
 
@@ -170,7 +171,8 @@ class LabyrinthEnv(gym.Env):
         if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(
                 max_steps, int | np.integer | float) or not float(max_steps).is_integer()
                 or max_steps < 1):
-            raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+            raise ValueError(f"max_steps must be a positive integer or None, got "
+                             f"{plain(max_steps)}")
         self.goal_tolerance = _positive("goal_tolerance", goal_tolerance)
         self.success_speed = (None if success_speed is None
                               else _positive("success_speed", success_speed))
@@ -195,7 +197,7 @@ class LabyrinthEnv(gym.Env):
         try:
             self.render_size = check_size(*size)
         except ValueError as exc:
-            raise ValueError(f"render_size={tuple(size)!r}: {exc}") from None
+            raise ValueError(f"render_size={plain(tuple(size))}: {exc}") from None
         if board_kwargs is not None and not isinstance(board_kwargs, dict):
             raise ValueError(f"board_kwargs must be a dict, got {board_kwargs!r}")
         self.max_tilt = float(np.deg2rad(max_tilt_deg))

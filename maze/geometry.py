@@ -293,8 +293,10 @@ class Geometry:
             raise LayoutError(f"{self._loc('size')} must be (width, height) in metres, got {size!r}"
                               ) from None
         if sz.shape != (2,) or not np.isfinite(sz).all() or (sz <= 0).any():
+            from maze.numbers import plain
+
             raise LayoutError(f"{self._loc('size')} must be two positive numbers of metres "
-                              f"(width, height), got {size!r}")
+                              f"(width, height), got {plain(size)}")
         self.size = (float(sz[0]), float(sz[1]))
         hw, hh = self.size[0] / 2.0, self.size[1] / 2.0
         self.walls = _as_array(walls, 4, "walls", self._loc)

@@ -502,7 +502,7 @@ class Maze:
                     else math.nan
                 if not (math.isfinite(v) and v >= 0):
                     raise LayoutError(f"{g._loc(what)} must be a number of metres >= 0, got "
-                                      f"{value!r}")
+                                      f"{_plain(value)}")
                 meta[what] = v
         return cls(wall_grid, hole_grid, cells["start"], cells["goal"], grid_cell, label, meta,
                    board=g, board_start=points["start"], board_goal=points["goal"])

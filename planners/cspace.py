@@ -33,6 +33,7 @@ import numpy as np
 
 from maze.geometry import EPS, Raster, default_clearance
 from maze.layout import Maze
+from maze.numbers import plain
 
 logger = logging.getLogger(__name__)
 
@@ -55,9 +56,9 @@ def check_clearances(clearance, hole_clearance) -> tuple[float, float]:
         try:
             f = float(v)
         except (TypeError, ValueError):
-            raise ValueError(f"{what}={v!r}: must be a number of metres") from None
+            raise ValueError(f"{what}={plain(v)}: must be a number of metres") from None
         if not math.isfinite(f) or f < 0:
-            raise ValueError(f"{what}={v!r}: must be a finite non-negative number of metres "
+            raise ValueError(f"{what}={plain(v)}: must be a finite non-negative number of metres "
                              f"(it would leave the ball no defined free space)")
         out.append(f)
     return out[0], out[1]

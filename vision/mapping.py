@@ -44,6 +44,7 @@ import numpy as np
 from maze.camera import WALL_HEIGHT, fiducials
 from maze.geometry import FRAME_THICKNESS, STEEL_BALL_RADIUS, Raster
 from maze.layout import LayoutError, Maze
+from maze.numbers import plain
 from vision.rectangles import rectangles
 from vision.reference import BoardNotFound, BoardView, check_image, locate_board
 
@@ -153,7 +154,7 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
                     ("ball_radius", ball_radius), ("frame_thickness", frame_thickness)):
         if isinstance(v, bool) or not isinstance(v, int | float | np.number) or not (
                 math.isfinite(v) and v > 0):
-            raise ValueError(f"{what} must be a positive number of metres, got {v!r}")
+            raise ValueError(f"{what} must be a positive number of metres, got {plain(v)}")
     lo, hi = RESOLUTION_RANGE
     if not lo <= resolution <= hi:
         raise ValueError(
@@ -285,7 +286,7 @@ def _check_size(size) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise ValueError(f"size must be (width, height) in metres, got {size!r}") from None
     if s.shape != (2,) or not np.isfinite(s).all() or (s <= 0).any():
-        raise ValueError(f"size must be two positive numbers of metres, got {size!r}")
+        raise ValueError(f"size must be two positive numbers of metres, got {plain(size)}")
     return float(s[0]), float(s[1])
 
 

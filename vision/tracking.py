@@ -22,6 +22,7 @@ import numpy as np
 from maze.camera import WALL_HEIGHT, fiducials
 from maze.geometry import FRAME_THICKNESS, STEEL_BALL_RADIUS
 from maze.kinematics import joints_of_tilt, rotation
+from maze.numbers import plain
 from vision.reference import (
     BoardNotFound,
     BoardView,
@@ -151,7 +152,7 @@ class KalmanFilter:
         for name, v in (("jerk", jerk), ("jerk_alone", jerk_alone), ("noise", noise)):
             if isinstance(v, bool) or not isinstance(v, int | float | np.number) or not (
                     math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
+                raise ValueError(f"{name} must be a positive number, got {plain(v)}")
         self.jerk, self.jerk_alone, self.noise = float(jerk), float(jerk_alone), float(noise)
         self.gate = GATE
         self.x = np.zeros((3, 2))
