@@ -87,6 +87,7 @@ def find_runs(roots: Iterable[str | Path]) -> list[Path]:
             raise NoRuns(f"{root}: no such directory")
         here = {p.parent.parent for p in root.rglob("overrides.yaml") if p.parent.name == ".hydra"}
         here |= {p.parent for p in root.rglob("metrics.json") if p.parent.name != ".hydra"}
+        here |= {p.parent for p in root.rglob(ERROR_FILE)}  # a failed run outside Hydra
         here = {d for d in here if _is_run_dir(d)}
         if not here:
             raise NoRuns(f"{root}: no runs found (expected run folders with .hydra/overrides.yaml "

@@ -119,3 +119,29 @@ def test_cell_format():
     assert report._cell(0.5, 0.1, "pct") == "50% ± 10"
     assert report._cell(math.nan, 0.0, ".2f") == "–"
     assert report._cell(1.234, 0.0, ".2f") == "1.23"
+
+
+def test_incomplete_runs_are_listed_apart_and_a_cut_picture_does_not_stop_the_report(
+        sweep_dir, tmp_path, capsys):
+    import shutil
+
+    root = tmp_path / "sweep"
+    shutil.copytree(sweep_dir / "0", root / "0")
+    (root / "0" / "trajectory.png").write_bytes(b"")  # a picture cut short by a full disk
+    shutil.copytree(sweep_dir / "1", root / "1")
+    (root / "1" / "error.txt").write_text("OSError: [Errno 28] No space left on device\n")
+    killed = root / "2" / ".hydra"  # a job killed before it wrote anything
+    killed.mkdir(parents=True)
+    (killed / "overrides.yaml").write_text("- seed=2\n")
+    assert report.main([str(root)]) == 0
+    out = capsys.readouterr().out
+    assert "3 runs, 1 failed, 1 incomplete (skipped)" in out
+    assert "incomplete: 2: no metrics.json and no error" in out
+    runs = pd.read_csv(root / "results.csv")
+    status = dict(zip(runs["run"].astype(str), runs["status"], strict=True))
+    assert status == {"0": "ok", "1": "failed", "2": "incomplete"}
+    assert "failed after its metrics.json: OSError" in runs.loc[runs["run"] == 1, "error"].item()
+    episodes = pd.read_csv(root / "episodes.csv")
+    assert set(episodes["run"].astype(str)) == {"0"}  # only the complete run's episodes count
+    assert (root / "trajectories.png").stat().st_size > 1000
+    assert not list(root.glob(".*.tmp*"))

@@ -126,12 +126,13 @@ def test_unreachable_goal_is_a_failed_episode_and_the_run_goes_on(compose_cfg, t
     ("max_steps=0", "max_steps"),
     ("controller=external", "controller._target_: needs a value"),
     ("follow.radius=-1", "follow.radius"),
+    ("+planner=convex planner.clearance=-1", "planner.clearance: must be a finite number > 0"),
 ])
 def test_bad_options_fail_before_set_up_and_leave_no_metrics(compose_cfg, tmp_path, override,
                                                               named):
     from experiments.config import ConfigError
 
-    cfg = compose_cfg(overrides=[*TINY, override])
+    cfg = compose_cfg(overrides=[*TINY, *override.split()])
     with pytest.raises(ConfigError) as err:
         run(cfg, out_dir=tmp_path / "out", verbose=False)
     assert named in str(err.value) and "\n" not in str(err.value)
@@ -172,3 +173,78 @@ def test_failure_reasons_print_plain_numbers(compose_cfg, tmp_path):
     text = (tmp_path / "out" / "metrics.json").read_text()
     assert "no plan: goal (0.06, -0.01) lies in another free region" in text
     assert "np.float" not in text
+
+
+# ---------------------------------------------------------------------------- results on disk
+QUICK = ["controller=direction", "maze=open", "episodes=1", "max_steps=30", "progress=false"]
+
+
+@pytest.mark.parametrize("fault", ["enospc@2", "enospc@6", "enospc@10", "enospc@1+"],
+                         ids=["picture", "timings", "metrics", "disk stays full"])
+def test_a_full_disk_leaves_a_failed_run_that_no_report_counts(compose_cfg, tmp_path, fault):
+    """The write points of a run: trajectory.png (1-4), timings.json (5-8), metrics.json
+    (9-12), each begin / torn / written / replaced (maze.files); ENOSPC half-way through one."""
+    from experiments import report
+    from maze.files import inject
+
+    out = tmp_path / "run"
+    with inject(fault), pytest.raises(OSError, match="No space left"):
+        run(compose_cfg(overrides=QUICK), out_dir=out, verbose=False)
+    assert not (out / "metrics.json").exists() and not (out / "trajectory.png").exists()
+    assert not list(out.glob(".*.tmp*"))  # no temporary file left behind
+    error = out / "error.txt"
+    if fault.endswith("+"):
+        assert not error.exists()  # nothing could be written; the report still counts no result
+    else:
+        assert error.read_text().startswith("OSError: [Errno 28] No space left on device")
+    if fault.endswith("+"):  # nothing of the run on disk (outside Hydra): no run to count
+        with pytest.raises(report.NoRuns):
+            report.collect([tmp_path])
+        return
+    runs, episodes = report.collect([tmp_path])
+    assert list(runs["status"]) == ["failed"] and "No space left" in runs["error"][0]
+    assert episodes.empty
+
+
+def test_metrics_hold_results_and_solver_counts_and_timings_go_apart(compose_cfg, tmp_path):
+    result = run(compose_cfg(overrides=[*QUICK, "+planner=convex"]), out_dir=tmp_path,
+                 verbose=False)
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    timings = json.loads((tmp_path / "timings.json").read_text())
+    assert metrics == json.loads(json.dumps(result))
+    text = json.dumps(metrics)
+    assert "_time_s" not in text and "build_s" not in text and "setup_s" not in text
+    assert timings["planner_build_s"] > 0 and timings["controller_setup_s"] >= 0
+    assert "build_time_s" in timings["planner_stats"]
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_bitwise_the_same_metrics_alone_and_on_a_busy_machine(tmp_path):
+    """cmpc's solver stops after a number of iterations, not a time: two CPU-bound processes
+    beside the run change nothing in metrics.json (its fallbacks to LQR are counted there)."""
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[2]
+    cmd = [sys.executable, "-m", "experiments.run", "controller=cmpc", "maze=wooden_easy",
+           "+planner=convex", "episodes=1", "max_steps=200", "progress=false", "seed=0",
+           "controller.n_commands=300"]
+
+    def once(name: str) -> bytes:
+        out = tmp_path / name
+        proc = subprocess.run([*cmd, f"hydra.run.dir={out}"], cwd=repo, capture_output=True,
+                              text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        return (out / "metrics.json").read_bytes()
+
+    alone = once("alone")
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        busy = once("busy")
+    finally:
+        for p in burners:
+            p.kill()
+            p.wait()
+    assert busy == alone
+    stats = json.loads(alone)["controller_stats"]
+    assert stats["solves"] > 0 and stats["fallbacks"] >= 0
