@@ -23,6 +23,7 @@ nav:
   - Learning: learning.md
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md
+  - Robustness: robustness.md
   - Design: design.md
 not_in_nav: |
   results/*.md

@@ -10,8 +10,12 @@ and counted instead of ending the benchmark.
 
 Printed per category and overall: cases, process kills, silent wrong results (no error where
 one was due, or a wrong result), errors that name the problem (%; an error that prints a number
-as ``np.float64(...)`` does not count). Targets: at least 60 cases,
+as ``np.float64(...)`` does not count). Targets: at least 170 cases,
 0 kills, 0 silent, 100 % named.
+
+The categories ``faults``, ``concurrency`` and ``caches`` (:mod:`experiments.bench_faults`) kill
+real runs and trainings at every write point, fill the disk at each write, start runs in the
+same second and damage caches; ``--markdown docs/robustness.md`` writes the table's page.
 """
 
 from __future__ import annotations
@@ -32,7 +36,10 @@ from pathlib import Path
 from typing import Any
 
 CATEGORIES = ("layouts", "boards", "env arguments", "planners", "controllers", "checkpoints",
-              "CLI overrides")
+              "CLI overrides", "files", "caches", "faults", "concurrency")
+# Cases of these categories run real entry points against references measured once, before the
+# cases are forked (experiments.bench_faults).
+NEEDS_REFERENCES = ("faults", "concurrency")
 TIMEOUT_S = 60.0  # a case still running after this counts as a kill (a hang)
 
 
@@ -266,7 +273,7 @@ def cases() -> list[Case]:
 
     from maze import Maze
 
-    L, B, E, P, C, K, X = CATEGORIES
+    L, B, E, P, C, K, X = CATEGORIES[:7]
     obj_array = np.array([[0, None]], dtype=object)
     out: list[Case] = [
         # ---- layouts (maze/layout.py)
@@ -501,7 +508,254 @@ def cases() -> list[Case]:
         Case(X, "experiments.plan +planner=convex n_pairs=-1",
              _cli("experiments.plan", "+planner=convex", "n_pairs=-1"), ("n_pairs", "-1")),
     ]
+    out += _more_cases()
+    from experiments import bench_faults
+
+    out += bench_faults.cases(Case, {c: c for c in CATEGORIES})
     return out
+
+
+def _layout_file(name: str, content: bytes | str):
+    """A layout file of ``content`` read with ``Maze.from_file``."""
+
+    def run(tmp: Path):
+        from maze import Maze
+
+        path = tmp / name
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content)
+        return Maze.from_file(path)
+
+    return run
+
+
+GRID = "#####\n#S.G#\n#####\n"
+
+
+def _more_cases() -> list[Case]:
+    """Strict files, plain numbers, checked options and the messages of the command lines."""
+    import numpy as np
+
+    from maze import Maze
+
+    L, B, E, P, C, K, X, FI = CATEGORIES[:8]
+    n = np.float64(-0.001)
+    files = [
+        ("typo.txt", "cellsize: 0.005\n" + GRID, ("typo.txt", "line 1", "'cellsize'",
+                                                  "did you mean 'cell_size'")),
+        ("twice.txt", "cell_size: 0.005\ncell_size: 0.01\n" + GRID,
+         ("twice.txt", "line 2", "given twice", "line 1")),
+        ("metres.txt", "cell_size: 20\n" + GRID, ("metres.txt", "line 1", "cell_size 20",
+                                                  "0.1 mm and 10 cm")),
+        ("huge.txt", "cell_size: 1e150\n" + GRID, ("huge.txt", "cell_size 1e+150 m")),
+        ("tiny.txt", "cell_size: 0.00001\n" + GRID, ("tiny.txt", "cell_size 1e-05 m")),
+        ("inf.txt", "cell_size: inf\n" + GRID, ("inf.txt", "line 1", "cell_size")),
+        ("margin.txt", "margin: -0.001\n" + GRID, ("margin.txt", "line 1", "margin")),
+        ("meta.txt", "meta: [1, 2]\n" + GRID, ("meta.txt", "line 1", "JSON object")),
+        ("binary.txt", b"\xff\xfe\x00#S.G", ("binary.txt", "not a text file")),
+        ("twice.yaml", "size: [0.2, 0.1]\nsize: [0.3, 0.1]\n",
+         ("twice.yaml", "line 2", "'size' given twice", "line 1")),
+        ("holes.yaml", "size: [0.2, 0.1]\nholes: []\nholes: [[0, 0, 0.007]]\n",
+         ("holes.yaml", "line 3", "'holes' given twice")),
+        ("margn.yaml", "size: [0.2, 0.1]\nhole_margn: 0.001\n",
+         ("margn.yaml", "line 2", "did you mean 'hole_margin'")),
+        ("mm.yaml", "size: [276, 231]\nholes:\n  - [0, 0, 7.5]\n",
+         ("mm.yaml", "line 1", "276 x 231 m", "add 'units: mm'")),
+        ("m-as-mm.yaml", "units: mm\nsize: [0.276, 0.231]\n",
+         ("m-as-mm.yaml", "line 2", "0.276 x 0.231 mm", "remove 'units: mm'")),
+        ("small.yaml", "size: [0.01, 0.3]\n", ("small.yaml", "0.01 x 0.3 m", "2 cm and 5 m")),
+        ("big.yaml", "size: [9, 9]\n", ("big.yaml", "9 x 9 m", "2 cm and 5 m")),
+        ("units.yaml", "units: cm\nsize: [27, 23]\n", ("units.yaml", "line 1", "units")),
+        ("list.yaml", "- 0.2\n- 0.1\n", ("list.yaml", "mapping")),
+        ("empty.yaml", "", ("empty.yaml", "mapping")),
+        ("empty.npy", b"", ("empty.npy", "empty or cut-short")),
+        ("empty.png", b"", ("empty.png", "unreadable image")),
+        ("cut.npy", b"\x93NUMPY\x01\x00v\x00{'descr': '<f8', 'fortran_order'",
+         ("cut.npy",)),
+    ]
+    out = [Case(FI, f"layout file {name}", _layout_file(name, content), named)
+           for name, content, named in files]
+    out += [
+        Case(FI, "board file with 7e-3 (a YAML 1.1 string) read as a number",
+             _layout_file("exp.yaml", "size: [0.276, 0.231]\nholes:\n  - [0, 0, 7e-3]\n"
+                                      "margin: 1e-4\n"),
+             accept=lambda m: abs(float(m.geometry.holes[0, 2]) - 0.007) < 1e-12
+             and abs(m.margin - 1e-4) < 1e-12),
+        Case(FI, "a folder named board.yaml", lambda t: (t / "board.yaml").mkdir() or
+             Maze.from_file(t / "board.yaml"), ("board.yaml",)),
+        Case(FI, "a text layout keeps its notes through to_ascii",
+             lambda t: Maze.from_ascii(Maze(np.pad(np.zeros((3, 3), bool), 1, constant_values=1),
+                                            cell_size=0.005, meta={"seed": 3, "margin": 0.0004}
+                                            ).to_ascii()),
+             accept=lambda m: m.meta == {"seed": 3, "margin": 0.0004} and m.cell_size == 0.005),
+        Case(FI, "WaypointGraph.load of a graph built on another cell size (a saved file)",
+             lambda t: _saved_graph_elsewhere(t), ("built on",)),
+        # ---- numbers printed plainly, numpy scalars accepted
+        Case(L, "Maze.from_array(cell_size=20) (metres by mistake)",
+             lambda t: Maze.from_array(np.zeros((3, 3)), cell_size=20),
+             ("cell_size 20", "cell sizes are in metres")),
+        Case(L, "Maze.from_geometry(size in millimetres)",
+             lambda t: Maze.from_geometry((276.0, 231.0)), ("276 x 231 m", "2 cm and 5 m")),
+        Case(L, "Maze.from_geometry(size=(0.2, np.float64(-0.001)))",
+             lambda t: Maze.from_geometry((0.2, n)), ("size", "-0.001")),
+        Case(L, "map_from_image(resolution=0.003) (coarser than the walls)",
+             lambda t: _seen_map(resolution=0.003), ("resolution=0.003", "walls")),
+        Case(E, "LabyrinthLocal-v0(min_goal_dist=0.5) on a 28 cm board",
+             lambda t: __import__("gymnasium").make("LabyrinthLocal-v0", maze="wooden",
+                                                    min_goal_dist=0.5, max_goal_dist=0.6),
+             ("min_goal_dist=0.5", "0.276 x 0.231 m")),
+        Case(E, "gym.make(render_size=(np.float64(64), np.float64(48)))",
+             lambda t: _render(render_size=(np.float64(64), np.float64(48))),
+             accept=lambda r: r == ("rendered", (48, 64, 3))),
+        Case(E, "gym.make(goal_tolerance=np.float64(-0.001))",
+             lambda t: _env(goal_tolerance=n), ("goal_tolerance", "-0.001")),
+        Case(E, "gym.make(max_steps=np.int64(0))", lambda t: _env(max_steps=np.int64(0)),
+             ("max_steps", "0")),
+        Case(E, "gym.make(render_size=(np.float64(0), 64))",
+             lambda t: _render(render_size=(np.float64(0), 64)), ("render_size", "0")),
+        Case(P, "speed_profile(corner_room=nan)",
+             lambda t: __import__("planners").speed_profile(
+                 np.array([[0, 0], [0.05, 0], [0.05, 0.05]]), 0.5, 0.3,
+                 corner_room=float("nan")), ("corner_room", "nan")),
+        Case(P, "speed_profile(corner_room=-0.01)",
+             lambda t: __import__("planners").speed_profile(
+                 np.array([[0, 0], [0.05, 0], [0.05, 0.05]]), 0.5, 0.3, corner_room=-0.01),
+             ("corner_room", "-0.01")),
+        Case(P, "planners.check_course(m) (a maze, not a C-space)",
+             lambda t: __import__("planners").check_course(Maze.named("wooden")),
+             accept=lambda v: isinstance(v, list)),
+        Case(P, "planners.check_course(42)",
+             lambda t: __import__("planners").check_course(42), ("CSpace", "int")),
+        Case(P, "planners.build('convex', m, clearance=np.float64(-0.001))",
+             lambda t: _graph(clearance=n), ("clearance=-0.001",)),
+        Case(C, "PlanFollower given a graph built on another maze",
+             lambda t: _follower(low=_controller("direction"),
+                                 planner=_graph(layout="classic")),
+             ("'classic'", "'open'", "walls")),
+        Case(C, "PlanFollower(horizon=0)",
+             lambda t: _follower(low=_controller("direction"), horizon=0), ("horizon", "0")),
+        Case(C, "PlanFollower(lost_steps=-3)",
+             lambda t: _follower(low=_controller("direction"), lost_steps=-3),
+             ("lost_steps", "-3")),
+        Case(C, "PlanFollower(early_speed=nan)",
+             lambda t: _follower(low=_controller("direction"), early_speed=float("nan")),
+             ("early_speed", "nan")),
+        Case(C, "PlanFollower(max_speed=np.float64(-0.001))",
+             lambda t: _follower(low=_controller("direction"), max_speed=n),
+             ("max_speed", "-0.001")),
+        Case(K, "resume with the replay file cut short", lambda t: _resume_damaged(t, "cut"),
+             ("replay-000001.npz", "checksum")),
+        Case(K, "resume from a last.pt whose generation was replaced",
+             lambda t: _resume_damaged(t, "stale"),
+             ("replay-000001.npz", "generation 1", "is gone", "replay-000002.npz")),
+        Case(K, "resume with the replay file of another generation in its place",
+             lambda t: _resume_damaged(t, "swap"), ("replay-000001.npz",)),
+        # ---- command lines
+        Case(X, "experiments.train seed=-1", _cli("experiments.train", "seed=-1"),
+             ("seed", ">= 0", "-1")),
+        Case(X, "experiments.train export=<a folder inside a file>",
+             lambda t: (t / "f").write_text("x") and _cli("experiments.train",
+                                                          f"export={t / 'f' / 'p.pt'}")(t),
+             ("export=", "cannot write into"), check=_no_training),
+        Case(X, "experiments.train final_eval_episodes=0 export=<file> (was skipped silently)",
+             lambda t: _train_exports(t), accept=lambda v: v is True),
+        Case(X, "experiments.train task=local_vel task.n_envs=200 (more memory than there is)",
+             _cli("experiments.train", "task=local_vel", "task.n_envs=200"),
+             ("task.n_envs=200", "GB", "lower task.n_envs"), check=_no_training),
+        Case(X, "experiments.run controller=external controller._target_=nosuch.Policy",
+             _cli("experiments.run", "controller=external", "controller._target_=nosuch.Policy"),
+             ("nosuch.Policy", "No module named 'nosuch'"), check=_no_metrics),
+        Case(X, "experiments.run maze=file (the hint names board files)",
+             _cli("experiments.run", "maze=file"), (".yaml",), check=_no_metrics),
+        Case(X, "experiments.run episodes=0 prints one line, not a traceback",
+             lambda t: _one_line(t, "episodes=0"), accept=lambda v: v is True),
+        Case(X, "experiments.run maze=file maze.path=<board in mm without units>",
+             lambda t: (t / "mm.yaml").write_text("size: [276, 231]\n") and _cli(
+                 "experiments.run", "maze=file", f"maze.path={t / 'mm.yaml'}")(t),
+             ("mm.yaml", "add 'units: mm'"), check=_no_metrics),
+    ]
+    return out
+
+
+def _seen_map(**kwargs):
+    import vision
+
+    env = _env(maze="wooden", render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        frame = env.render()
+    finally:
+        env.close()
+    return vision.map_from_image(frame, size=(0.276, 0.231), **kwargs)
+
+
+def _saved_graph_elsewhere(tmp: Path):
+    """A graph saved on one maze and given to a follower on another."""
+    import planners
+
+    g = _graph(layout="classic")
+    g.save(tmp / "g.json")
+    loaded = planners.WaypointGraph.load(tmp / "g.json")
+    return _follower(low=_controller("direction"), planner=loaded)
+
+
+def _resume_damaged(tmp: Path, how: str):
+    from rl import TrainConfig, make_agent_and_buffer, train
+    from rl.pointmass import PointMassGoalEnv
+
+    def setup():
+        env = PointMassGoalEnv(max_episode_steps=10)
+        return (env, *make_agent_and_buffer(env, 0, capacity=8,
+                                            agent_kwargs={"hidden_sizes": (8, 8)}))
+
+    config = dict(n_cycles=1, n_episodes_per_cycle=1, n_batches=1, batch_size=4,
+                  n_eval_episodes=1, progress=False)
+    train(*setup(), TrainConfig(n_epochs=1, **config), checkpoint_dir=tmp)
+    replay = tmp / "replay-000001.npz"
+    if how == "cut":
+        replay.write_bytes(replay.read_bytes()[:200])
+    elif how in ("stale", "swap"):
+        (tmp / "last.pt").rename(tmp / "stale.pt")
+        train(*setup(), TrainConfig(n_epochs=2, **config), checkpoint_dir=tmp,
+              resume=tmp / "stale.pt")
+        if how == "swap":
+            (tmp / "replay-000002.npz").rename(replay)
+        return train(*setup(), TrainConfig(n_epochs=3, **config), resume=tmp / "stale.pt")
+    return train(*setup(), TrainConfig(n_epochs=2, **config), resume=tmp / "last.pt")
+
+
+def _no_training(tmp: Path) -> str | None:
+    out = tmp / "out"
+    for name in ("tb", "result.json", "checkpoints"):
+        if (out / name).exists():
+            return f"trained before refusing ({name} exists)"
+    return None
+
+
+def _train_exports(tmp: Path) -> bool:
+    from experiments.bench_faults import TRAIN, entry
+
+    export = tmp / "policy.pt"
+    code = entry("experiments.train", *TRAIN, "final_eval_episodes=0", f"export={export}",
+                 f"hydra.run.dir={tmp / 'out'}")
+    result = json.loads((tmp / "out" / "result.json").read_text())
+    return code == 0 and export.is_file() and result.get("exported_to") == str(export)
+
+
+def _one_line(tmp: Path, override: str) -> bool:
+    """A config error prints its message in one line (no traceback)."""
+    import contextlib
+    import io
+
+    from experiments.bench_faults import entry
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = entry("experiments.run", override, f"hydra.run.dir={tmp / 'out'}")
+    text = err.getvalue()
+    return code == 1 and "Traceback" not in text and "episodes: must be an integer" in text
 
 
 def _resume_from_best(tmp: Path):
@@ -641,6 +895,65 @@ def summarize(outcomes: list[Outcome]) -> list[dict]:
     return rows
 
 
+MEANING = {
+    "layouts": "grid layouts and metric boards given as arrays, text, images, generators and "
+               "`Maze.from_geometry`: shapes, values, sizes in the wrong unit",
+    "boards": "the PyBullet board's arguments (ball, actuator, substeps, gains, limits)",
+    "env arguments": "`gym.make` arguments, resets with bad starts and goals, a closed env; "
+                     "numpy scalars accepted, numbers printed plainly",
+    "planners": "`planners.build` / `evaluate` / `plan`, speed profiles, course checks",
+    "controllers": "`make_controller` options, external policies, the `PlanFollower`'s "
+                   "options and a graph of another maze",
+    "checkpoints": "damaged, foreign and mismatched policy files; resumes from a wrong or "
+                   "stale checkpoint generation or a damaged replay file",
+    "CLI overrides": "command lines of `experiments.run`, `train` and `plan` with bad "
+                     "values: one line naming the key, no result left, nothing trained first",
+    "files": "layout and board files with typos, repeated keys, wrong units, empty or cut "
+             "files (named with file and line)",
+    "caches": "damaged dynamics cache files (named in a warning, moved aside, rebuilt) and a "
+              "cache that cannot be written",
+    "faults": "real runs and trainings killed with SIGKILL at every write point (begin, torn, "
+              "written, replaced of each file) and a full disk (ENOSPC) at each write: a "
+              "training resumes bitwise like an uninterrupted run, a run leaves its complete "
+              "result or nothing a report counts, a full disk fails naming the file",
+    "concurrency": "runs, trainings and sweeps started in the same second, processes healing "
+                   "one cache at once: separate, complete, identical results",
+}
+
+
+def markdown(outcomes: list[Outcome]) -> str:
+    """The docs page: what each category tries, the table per category and every case."""
+    rows = summarize(outcomes)
+    out = ["# Robustness", "",
+           "Generated by `python -m experiments.bench robustness --markdown docs/robustness.md` "
+           "(every case runs in a process of its own, so a case that kills the process is "
+           "counted, not fatal).", "",
+           "A case either must fail with an exception whose message names the problem (the "
+           "key, the value, the file and line), or, where the input is fine or the situation "
+           "is a fault the code must survive, must give the right result. *kills*: the process "
+           "ended without a Python exception (a signal, an abort, a hang); *silent*: no error "
+           "where one was due, or a wrong result; *named*: share of the due errors that name "
+           "their problem (a number printed as `np.float64(...)` does not count).", "",
+           "| category | what is tried | cases | kills | silent | named | accepted | failing |",
+           "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        pct = "-" if math.isnan(r["named_pct"]) else f"{r['named_pct']:.0f} %"
+        what = MEANING.get(r["category"], "all of the above")
+        out.append(f"| {r['category']} | {what} | {r['cases']} | {r['kills']} | {r['silent']} | "
+                   f"{pct} | {r['accepted']} | {r['failing']} |")
+    out += ["", "## Every case", ""]
+    for cat in CATEGORIES:
+        sel = [o for o in outcomes if o.case.category == cat]
+        if not sel:
+            continue
+        out += [f"### {cat}", "", "| case | outcome | message or result |", "|---|---|---|"]
+        for o in sel:
+            detail = o.detail.replace("|", "\\|").replace("`", "'")
+            out.append(f"| {o.case.name.replace('|', '/')} | {o.kind} | {detail} |")
+        out.append("")
+    return "\n".join(out)
+
+
 def _print(outcomes: list[Outcome], verbose: bool) -> None:
     for o in outcomes:
         if verbose or not o.ok:
@@ -657,13 +970,31 @@ def _print(outcomes: list[Outcome], verbose: bool) -> None:
               f"{pct:>7s} {r['accepted']:8d} {r['failing']:8d}")
 
 
-def _warm_up() -> None:
+def _warm_up(table: list[Case]) -> None:
     """Pays the first-use costs (torch's lazy set-up, a first env and graph) once, in the parent,
-    so that no forked case pays them again."""
+    so that no forked case pays them again; measures the references of the fault and
+    concurrency cases when the table holds some."""
+    import torch
+
+    torch.set_num_threads(1)  # (forked cases must not inherit a busy thread pool)
     with tempfile.TemporaryDirectory() as folder:
         _load(_policy(Path(folder)))
         _env().close()
         _graph()
+    if any(c.category in NEEDS_REFERENCES for c in table):
+        from experiments import bench_faults
+
+        bench_faults.references()
+
+
+def run_all(table: list[Case], jobs: int = 1) -> list[Outcome]:
+    """Runs the cases, ``jobs`` at a time (each in its own forked process), in table order."""
+    if jobs <= 1:
+        return [run_case(c) for c in table]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(jobs) as pool:  # threads only wait for their forked case
+        return list(pool.map(run_case, table))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -672,6 +1003,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", default=None, help="also write the outcomes to this file")
     parser.add_argument("-k", default=None, help="only cases whose name contains this text")
     parser.add_argument("-v", "--verbose", action="store_true", help="print every case")
+    parser.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1),
+                        help="cases run at once (default: 2, or 1 on one core)")
+    parser.add_argument("--markdown", default=None, metavar="FILE",
+                        help="also write the table as markdown (docs/robustness.md)")
     args = parser.parse_args(argv)
     # The cases' own imports, once, before forking.
     import controllers  # noqa: F401
@@ -682,18 +1017,26 @@ def main(argv: list[str] | None = None) -> int:
     import planners  # noqa: F401
     import rl  # noqa: F401
 
-    _warm_up()
     table = [c for c in cases() if args.k is None or args.k.lower() in c.name.lower()]
-    t0 = time.perf_counter()
-    outcomes = [run_case(c) for c in table]
+    _warm_up(table)
+    t0, c0 = time.perf_counter(), os.times()
+    outcomes = run_all(table, args.jobs)
     _print(outcomes, args.verbose)
     overall = summarize(outcomes)[-1]
-    print(f"\n{len(outcomes)} cases in {time.perf_counter() - t0:.0f} s; failing: "
+    c1 = os.times()
+    cpu = c1.children_user + c1.children_system - c0.children_user - c0.children_system
+    print(f"\n{len(outcomes)} cases in {cpu:.0f} s of CPU ({time.perf_counter() - t0:.0f} s "
+          f"wall, {args.jobs} at a time, load {os.getloadavg()[0]:.1f}); failing: "
           f"{overall['failing']}")
-    targets = [("cases >= 60", overall["cases"] >= 60), ("kills 0", overall["kills"] == 0),
+    targets = [("cases >= 170", overall["cases"] >= 170), ("kills 0", overall["kills"] == 0),
                ("silent 0", overall["silent"] == 0),
                ("named 100 %", overall["named_pct"] == 100.0)]
     print("  ".join(f"{'PASS' if ok else 'MISS'} {name}" for name, ok in targets))
+    if args.markdown:
+        from experiments.io import write_text
+
+        write_text(args.markdown, markdown(outcomes))
+        print(f"table: {args.markdown}")
     if args.json:
         Path(args.json).write_text(json.dumps([
             {"category": o.case.category, "name": o.case.name,

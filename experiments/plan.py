@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 
 import planners
 from experiments.config import ConfigError, integer, number
+from experiments.io import atomic_file, write_text
 from experiments.run import layout_path
 from maze import Maze
 
@@ -80,11 +81,13 @@ def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
             planned = graph.plan(maze.start_xy, maze.goal_xy)
         except planners.NoPath as exc:
             log.warning("no plan from start to goal: %s", exc)
-    graph_png(graph, maze, out / "graph.png", planned=planned)
-    graph.save(out / "graph.json")
+    # Each file complete or not at all, metrics.json (the mark of a finished plan) last.
+    with atomic_file(out / "graph.png", by_name=True) as tmp:
+        graph_png(graph, maze, tmp, planned=planned)
+    write_text(out / "graph.json", json.dumps(graph.to_dict()))
     stats = {k: v for k, v in graph.stats.items()}
-    (out / "metrics.json").write_text(
-        json.dumps({**metrics, "stats": stats}, indent=2, default=float) + "\n")
+    write_text(out / "metrics.json",
+               json.dumps({**metrics, "stats": stats}, indent=2, default=float) + "\n")
     log.info("%s on %s: %s", name, maze.name, json.dumps(metrics))
     return metrics
 

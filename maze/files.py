@@ -119,7 +119,7 @@ def _point(path: Path, phase: str, tmp: Path | None) -> None:
     if fault.mode == "crash":
         raise SimulatedKill(f"injected kill at write point {n} ({phase} {path})")
     raise OSError(errno.ENOSPC, f"No space left on device (injected at write point {n}, "
-                                f"{phase})", str(tmp or path))
+                                f"{phase})")
 
 
 def temp_path(path: str | Path) -> Path:
@@ -160,9 +160,9 @@ def atomic_file(path: str | Path, mode: str = "wb", *, by_name: bool = False,
     """
     path = Path(path)
     tmp = temp_path(path)
-    _point(path, "begin", None)
     f: IO | None = None
     try:
+        _point(path, "begin", None)
         if by_name:
             yield tmp
         else:
@@ -180,11 +180,18 @@ def atomic_file(path: str | Path, mode: str = "wb", *, by_name: bool = False,
             raise FileNotFoundError(f"{path}: the writer did not create its temporary file {tmp}")
         _point(path, "written", tmp)
         os.replace(tmp, path)
-    except Exception:
+    except Exception as err:
         if f is not None and not f.closed:
-            f.close()
+            with contextlib.suppress(OSError):
+                f.close()
         with contextlib.suppress(OSError):
             tmp.unlink()
+        if isinstance(err, OSError) and not getattr(err, "_names_target", False):
+            # A failed write() names no file; name the result that could not be written.
+            named = type(err)(err.errno, f"{err.strerror or err} (writing {path})") \
+                if err.errno is not None else OSError(f"{err} (writing {path})")
+            named._names_target = True
+            raise named from err
         raise
     _fsync_dir(path.parent)
     _point(path, "replaced", None)

@@ -27,7 +27,7 @@ def outcomes(tmp_path_factory) -> dict[str, dict]:
                            str(out)], cwd=REPO, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     rows = json.loads(out.read_text())
-    assert "overall" in proc.stdout and "cases >= 60" in proc.stdout
+    assert "overall" in proc.stdout and "PASS cases >= 170" in proc.stdout
     return {r["name"]: r for r in rows}
 
 
