@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 
@@ -203,3 +205,21 @@ def test_controllers_that_cannot_track_get_waypoints(classic):
         PlanFollower(maze=m, planner=graph, low=make_controller("pid", env=env,
                                                                 n_commands=N_COMMANDS),
                      speed_profile=True)
+
+
+def test_a_graph_of_another_maze_is_refused():
+    graph = planners.build("convex", "classic")
+    with pytest.raises(ValueError, match="built on 'classic'.*not on 'open'"):
+        PlanFollower(maze=Maze.named("open"), planner=graph, low=make_controller("direction"))
+
+
+@pytest.mark.parametrize(("option", "value", "named"), [
+    ("horizon", 0, "horizon must be an integer >= 1 (reference steps), got 0"),
+    ("lost_steps", -3, "lost_steps must be an integer >= 1, got -3"),
+    ("max_hits", 1.5, "max_hits must be an integer >= 1, got 1.5"),
+    ("early_speed", float("nan"), "early_speed must be a finite number >= 0, got nan"),
+    ("max_speed", np.float64(-0.001), "max_speed must be a positive number, got -0.001"),
+])
+def test_bad_follower_options_are_named_with_plain_numbers(option, value, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        PlanFollower(maze=Maze.named("open"), low=make_controller("direction"), **{option: value})

@@ -31,6 +31,7 @@ def test_plan_prints_where_it_wrote(tmp_path):
     ("seed=abc", "seed: must be an integer >= 0, got 'abc'"),
     ("clearance=0", "clearance: must be a finite number > 0.0, got 0"),
     ("maze=file", "maze=file needs maze.path=<file>"),
+    ("planner.clearance=-1", "planner.clearance: must be a finite number > 0.0, got -1"),
 ])
 def test_bad_plan_options_are_named(compose_cfg, tmp_path, override, named):
     cfg = compose_cfg("plan", ["+planner=convex", override])
@@ -42,3 +43,11 @@ def test_bad_plan_options_are_named(compose_cfg, tmp_path, override, named):
 def test_no_planner_is_refused_with_the_known_ones(compose_cfg, tmp_path):
     with pytest.raises(ConfigError, match=r"add one, e.g. \+planner=convex \(known: astar"):
         plan(compose_cfg("plan", []), tmp_path)
+
+
+def test_the_planner_clearance_needs_no_plus(compose_cfg, tmp_path):
+    """``planner.clearance=`` (as the docs write it) sets the planner's clearance."""
+    metrics = plan(compose_cfg("plan", ["+planner=convex", "planner.clearance=0.008",
+                                        "n_pairs=5", "maze=open"]), tmp_path)
+    graph = json.loads((tmp_path / "graph.json").read_text())
+    assert graph["cspace"]["clearance"] == 0.008 and metrics["pairs"] == 5

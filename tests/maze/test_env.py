@@ -359,3 +359,22 @@ def test_arrival_ends_an_episode_whatever_the_velocity():
     assert not free.goal_arrived(ach, np.array([0.03, 0.0, 0.0, 0.0])).any()
     env.close()
     free.close()
+
+
+def test_a_hop_longer_than_the_board_is_refused_by_name():
+    with pytest.raises(ValueError, match=r"min_goal_dist=0.5 m is longer than any hop on "
+                                         r"'wooden' \(0.276 x 0.231 m"):
+        gym.make("LabyrinthLocal-v0", maze="wooden", min_goal_dist=0.5, max_goal_dist=0.6)
+
+
+def test_numpy_sizes_are_accepted_and_bad_ones_printed_plainly():
+    env = gym.make("Labyrinth-v0", maze="open", render_mode="rgb_array",
+                   render_size=(np.float64(64), np.int64(48)))
+    env.reset(seed=0)
+    assert env.render().shape == (48, 64, 3)
+    env.close()
+    with pytest.raises(ValueError, match=r"goal_tolerance must be a finite number > 0, got "
+                                         r"-0.001$"):
+        gym.make("Labyrinth-v0", maze="open", goal_tolerance=np.float64(-0.001))
+    with pytest.raises(ValueError, match=r"max_steps must be a positive integer or None, got 0$"):
+        gym.make("Labyrinth-v0", maze="open", max_steps=np.int64(0))

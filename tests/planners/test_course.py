@@ -145,3 +145,13 @@ def test_the_hard_boards_courses_are_plans_as_they_stand():
         assert planners.check_course(cs) == [], m.name
         labels = cs.component(m.course)
         assert len(set(labels.tolist())) == 1 and labels[0] > 0, m.name  # one free region
+
+
+def test_check_course_takes_a_maze_at_its_default_clearances():
+    from maze import Maze
+
+    m = Maze.named("wooden")
+    assert [str(v) for v in planners.check_course(m)] == [
+        str(v) for v in planners.check_course(planners.CSpace(m))]
+    with pytest.raises(TypeError, match="CSpace or a maze.Maze, got int"):
+        planners.check_course(42)

@@ -86,3 +86,16 @@ def test_load_refuses_other_files(tmp_path):
     bad.write_text("not json")
     with pytest.raises(ValueError, match="unreadable"):
         WaypointGraph.load(bad)
+
+
+def test_a_graph_knows_the_maze_it_was_built_on(tmp_path, classic, convex):
+    convex.check_maze(classic)
+    convex.check_maze(classic.with_start_goal((1, 2), (1, 4)))  # other ends, same board
+    convex.save(tmp_path / "g.json")
+    WaypointGraph.load(tmp_path / "g.json").check_maze(classic)  # also after a round trip
+    with pytest.raises(ValueError, match=r"built on 'classic' \(0.28 x 0.3 m, geometry \w+\), "
+                                         r"not on 'open' \(0.28 x 0.28 m"):
+        convex.check_maze(Maze.named("open"))
+    moved = Maze(classic.walls[:, ::-1], None, None, None, classic.cell_size, "classic")
+    with pytest.raises(ValueError, match="its plans would cross this maze's walls"):
+        convex.check_maze(moved)  # same name and size, other walls

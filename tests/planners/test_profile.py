@@ -54,3 +54,11 @@ def test_bad_input_named():
         speed_profile([[0, 0], [1, 0]], 0.5, -1.0)
     with pytest.raises(ValueError, match="path"):
         speed_profile([[0, 0]], 0.5, 1.0)
+
+
+@pytest.mark.parametrize("room", [float("nan"), -0.01, float("inf"), np.float64(-0.001)])
+def test_a_corner_room_that_is_not_a_length_is_refused(room):
+    corner = np.array([[0.0, 0.0], [0.05, 0.0], [0.05, 0.05]])
+    with pytest.raises(ValueError, match="corner_room must be a non-negative finite number"):
+        speed_profile(corner, 0.5, 0.3, corner_room=room)
+    assert np.isfinite(speed_profile(corner, 0.5, 0.3, corner_room=0.0).v).all()

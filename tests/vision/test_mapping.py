@@ -174,3 +174,12 @@ def test_plans_with_a_fifth_of_a_millimetre_to_spare_hold_on_the_truth(wooden_se
     v = plan_validity(true, seen, np.random.default_rng(0), pairs=50, extra=2e-4)
     assert v.pairs == 50 and v.through_passages >= 10
     assert v.valid >= 49
+
+
+@pytest.mark.parametrize(("resolution", "why"), [(0.003, "coarser than the walls allow"),
+                                                 (1e-6, "would not fit in memory")])
+def test_a_map_resolution_the_walls_cannot_be_read_at_is_refused(strips, frames, resolution,
+                                                                 why):
+    img, _ = frames["from -y"]
+    with pytest.raises(ValueError, match=f"resolution={resolution:.4g} m is outside.*{why}"):
+        map_from_image(img, size=strips.size_m, resolution=resolution)
