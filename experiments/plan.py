@@ -2,7 +2,7 @@
 
 ``python -m experiments.plan +planner=convex maze=classic`` writes ``graph.png``,
 ``graph.json`` and ``metrics.json`` (the evaluation plus the planner's stats) into its run folder
-``outputs/plan/<time>/`` (beside ``outputs/run/`` and ``outputs/train/``), prints where, and
+``outputs/plan/<time>-<pid>/`` (beside ``outputs/run/`` and ``outputs/train/``), prints where, and
 returns the pair success.
 """
 

@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m experiments.report_training",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("run_dir", nargs="?", help="a training run directory "
-                        "(outputs/train/<task>/<time>)")
+                        "(outputs/train/<task>-<rl>-s<seed>/<time>-<pid>)")
     parser.add_argument("--out", default=None, help="where the PNGs go (default: run_dir)")
     parser.add_argument("--ablations", default=None, help="an ablation sweep directory")
     parser.add_argument("--readme", default=None, help="with --ablations: the file whose "

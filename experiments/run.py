@@ -11,6 +11,11 @@ follower and writes into the run directory:
 - ``episode.mp4`` with ``video=true``;
 - TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under ``tb/``.
 
+Every file appears complete or not at all (:mod:`experiments.io`), ``metrics.json`` last; its
+wall-clock figures (set-up, graph build, solver times) go to ``timings.json``, so that the same
+seed gives bitwise the same ``metrics.json`` on an idle or a busy machine. A run that fails while
+writing (a full disk) takes its files away again and leaves ``error.txt``.
+
 The config is checked before anything is built (:func:`check_config`): a bad value (``episodes=0``,
 ``seed=abc``, ``maze=file`` without ``maze.path``) fails in one line naming the key, and no
 ``metrics.json`` is written, so ``experiments.report`` lists the run as failed.

@@ -10,14 +10,22 @@ task of ``configs/task/``:
 - ``flat``: one policy for a whole maze, start to goal on ``Labyrinth-v0`` (the reference's flat
   baseline, which made no progress; section 5.1).
 
-Writes into the Hydra run directory (``outputs/train/<task>/<time>/``): TensorBoard events
-(``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with its replay buffer, and
-``checkpoints/best.pt``) and ``result.json`` (config, per-epoch success, a final evaluation of the
+Writes into the Hydra run directory (``outputs/train/<task>-<rl>-s<seed>/<time>-<pid>/``, a
+folder of its own per process): TensorBoard events
+(``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with the replay buffer it names, and
+``checkpoints/best.pt``; a kill at any moment leaves a resumable generation, :mod:`rl.train`) and
+``result.json`` (config, per-epoch success, a final evaluation of the
 best policy, wall time). Actions are held for ``task.action_repeat`` env steps (the agent's
 step; TensorBoard's x axis counts these agent steps). ``export=<file.pt>`` also writes a small,
 shippable copy of the best policy (networks and normalisers, no optimiser or replay state) with
 a ``.json`` beside it; ``resume=<run_dir>/checkpoints/last.pt`` continues a killed run. Curves:
 ``python -m experiments.report_training <run_dir>``.
+
+Before the training envs are built, their memory is estimated from the evaluation env's (built
+first) and a ``task.n_envs`` that does not fit the memory limits (``ulimit -v``, the memory cgroup,
+the machine's available memory) is refused with the estimate. ``export=`` is checked to be
+writable before training, and is written with ``final_eval_episodes=0`` too (its ``.json`` then
+has no final evaluation); ``result.json`` is written last, the mark of a finished run.
 
 A resumed run writes into its own folder and carries the earlier run's ``best.pt`` over, so its
 folder has ``best.pt``, the final evaluation and the export even when no later epoch beats the
