@@ -83,6 +83,22 @@ def in_child(fn: Callable[[], Any]) -> int:
     return os.waitpid(pid, 0)[1]
 
 
+def at_once(n: int, fn: Callable[[], int | None]) -> list[int]:
+    """Runs ``fn`` in ``n`` processes forked at once; their wait statuses (0: ``fn`` returned 0
+    or None)."""
+    pids = []
+    for _ in range(n):
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - the child
+            code = 3
+            try:
+                code = int(fn() or 0)
+            finally:
+                os._exit(code)
+        pids.append(pid)
+    return [os.waitpid(p, 0)[1] for p in pids]
+
+
 def _killed(status: int) -> bool:
     return os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGKILL
 
@@ -333,17 +349,8 @@ def concurrent(module: str, overrides: tuple[str, ...], n: int, multirun: bool =
     def run(tmp: Path):
         _at_next_second()
         started = time.time()
-        pids = []
-        for _ in range(n):
-            pid = os.fork()
-            if pid == 0:  # pragma: no cover - the child
-                code = 3
-                try:
-                    code = entry(module, *(["-m"] if multirun else []), *overrides, cwd=tmp)
-                finally:
-                    os._exit(code)
-            pids.append(pid)
-        codes = [os.waitpid(p, 0)[1] for p in pids]
+        codes = at_once(n, lambda: entry(module, *(["-m"] if multirun else []), *overrides,
+                                         cwd=tmp))
         if any(codes):
             raise RuntimeError(f"exit statuses {codes}")
         return {"codes": codes, "started": started, "tmp": str(tmp)}
@@ -409,18 +416,7 @@ def concurrent_heal(n: int) -> Callable[[Path], Any]:
             if not np.array_equal(got.pos, want.pos):
                 raise RuntimeError("other samples")
 
-        pids = []
-        for _ in range(n):
-            pid = os.fork()
-            if pid == 0:  # pragma: no cover - the child
-                code = 3
-                try:
-                    read()
-                    code = 0
-                finally:
-                    os._exit(code)
-            pids.append(pid)
-        codes = [os.waitpid(p, 0)[1] for p in pids]
+        codes = at_once(n, read)
         again = load_or_collect(Physics.default("steel"), plan, tmp / "cache")
         return OK if not any(codes) and np.array_equal(again.pos, want.pos) else codes
 
@@ -443,7 +439,7 @@ def damaged_cache(how: str) -> Callable[[Path], Any]:
         plan = SamplePlan(**CACHE_PLAN)
         want = load_or_collect(Physics.default("steel"), plan, tmp)
         (path,) = tmp.glob("dynamics-*.npz")
-        _damage(path, how)
+        damage(path, how)
         seen: list[str] = []
         handler = logging.Handler()
         handler.emit = lambda record: seen.append(record.getMessage())
@@ -460,7 +456,9 @@ def damaged_cache(how: str) -> Callable[[Path], Any]:
     return run
 
 
-def _damage(path: Path, how: str) -> None:
+def damage(path: Path, how: str) -> None:
+    """Damages a dynamics cache file: ``cut short``, ``empty``, ``text``, ``a folder``, ``wrong
+    shapes``, ``another key``, ``NaN samples`` or ``no meta``."""
     import numpy as np
 
     if how == "cut short":

@@ -701,29 +701,31 @@ def _saved_graph_elsewhere(tmp: Path):
     return _follower(low=_controller("direction"), planner=loaded)
 
 
-def _resume_damaged(tmp: Path, how: str):
+def _point_mass_training(epochs: int, **kwargs):
+    """A tiny point-mass training of ``epochs`` epochs (``train`` keyword arguments)."""
     from rl import TrainConfig, make_agent_and_buffer, train
     from rl.pointmass import PointMassGoalEnv
 
-    def setup():
-        env = PointMassGoalEnv(max_episode_steps=10)
-        return (env, *make_agent_and_buffer(env, 0, capacity=8,
-                                            agent_kwargs={"hidden_sizes": (8, 8)}))
+    env = PointMassGoalEnv(max_episode_steps=10)
+    agent, buffer = make_agent_and_buffer(env, 0, capacity=8,
+                                          agent_kwargs={"hidden_sizes": (8, 8)})
+    config = TrainConfig(n_epochs=epochs, n_cycles=1, n_episodes_per_cycle=1, n_batches=1,
+                         batch_size=4, n_eval_episodes=1, progress=False)
+    return train(env, agent, buffer, config, **kwargs)
 
-    config = dict(n_cycles=1, n_episodes_per_cycle=1, n_batches=1, batch_size=4,
-                  n_eval_episodes=1, progress=False)
-    train(*setup(), TrainConfig(n_epochs=1, **config), checkpoint_dir=tmp)
+
+def _resume_damaged(tmp: Path, how: str):
+    _point_mass_training(1, checkpoint_dir=tmp)
     replay = tmp / "replay-000001.npz"
     if how == "cut":
         replay.write_bytes(replay.read_bytes()[:200])
     elif how in ("stale", "swap"):
         (tmp / "last.pt").rename(tmp / "stale.pt")
-        train(*setup(), TrainConfig(n_epochs=2, **config), checkpoint_dir=tmp,
-              resume=tmp / "stale.pt")
+        _point_mass_training(2, checkpoint_dir=tmp, resume=tmp / "stale.pt")
         if how == "swap":
             (tmp / "replay-000002.npz").rename(replay)
-        return train(*setup(), TrainConfig(n_epochs=3, **config), resume=tmp / "stale.pt")
-    return train(*setup(), TrainConfig(n_epochs=2, **config), resume=tmp / "last.pt")
+        return _point_mass_training(3, resume=tmp / "stale.pt")
+    return _point_mass_training(2, resume=tmp / "last.pt")
 
 
 def _no_training(tmp: Path) -> str | None:
@@ -759,18 +761,8 @@ def _one_line(tmp: Path, override: str) -> bool:
 
 
 def _resume_from_best(tmp: Path):
-    from rl import TrainConfig, make_agent_and_buffer, train
-    from rl.pointmass import PointMassGoalEnv
-
-    def setup():
-        env = PointMassGoalEnv(max_episode_steps=10)
-        return (env, *make_agent_and_buffer(env, 0, capacity=8,
-                                            agent_kwargs={"hidden_sizes": (8, 8)}))
-
-    config = dict(n_cycles=1, n_episodes_per_cycle=1, n_batches=1, batch_size=4,
-                  n_eval_episodes=1, progress=False)
-    result = train(*setup(), TrainConfig(n_epochs=1, **config), checkpoint_dir=tmp)
-    return train(*setup(), TrainConfig(n_epochs=2, **config), resume=result.best_checkpoint)
+    result = _point_mass_training(1, checkpoint_dir=tmp)
+    return _point_mass_training(2, resume=result.best_checkpoint)
 
 
 # ------------------------------------------------------------------------------ running

@@ -3,7 +3,6 @@ aside and rebuilt, and a cache that cannot be written costs only the caching."""
 
 from __future__ import annotations
 
-import json
 import logging
 
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 from controllers import make_controller
 from controllers.base import Physics
 from controllers.dynamics import CACHE_ENV, SamplePlan, load_or_collect
+from experiments.bench_faults import damage
 
 PLAN = SamplePlan(n_commands=6, hold_steps=12, settle_steps=2)
 
@@ -22,42 +22,12 @@ def fresh():
     return load_or_collect(Physics.default("steel"), PLAN, directory=None)
 
 
-def _damage(path, how: str) -> None:
-    raw = path.read_bytes()
-    if how == "cut short":
-        path.write_bytes(raw[: len(raw) // 2])
-    elif how == "empty":
-        path.write_bytes(b"")
-    elif how == "text":
-        path.write_text("not a cache\n")
-    elif how == "a folder":
-        path.unlink()
-        path.mkdir()
-    elif how == "wrong shapes":
-        with np.load(path) as data:
-            arrays = {k: data[k] for k in data.files}
-        arrays["pos"] = arrays["pos"][:2]
-        np.savez_compressed(path, **arrays)
-    elif how == "another key":
-        with np.load(path) as data:
-            arrays = {k: data[k] for k in data.files}
-        meta = json.loads(str(arrays["meta"]))
-        arrays["meta"] = np.array(json.dumps({**meta, "key": "0" * 16}))
-        np.savez_compressed(path, **arrays)
-    elif how == "not finite":
-        with np.load(path) as data:
-            arrays = {k: data[k] for k in data.files}
-        arrays["pos"] = arrays["pos"].copy()
-        arrays["pos"][0, 0, 0] = np.nan
-        np.savez_compressed(path, **arrays)
-
-
 @pytest.mark.parametrize("how", ["cut short", "empty", "text", "a folder", "wrong shapes",
-                                 "another key", "not finite"])
+                                 "another key", "NaN samples", "no meta"])
 def test_a_damaged_cache_file_is_named_moved_aside_and_rebuilt(tmp_path, fresh, how, caplog):
     path = tmp_path / f"dynamics-{fresh.key}.npz"
     load_or_collect(Physics.default("steel"), PLAN, tmp_path)
-    _damage(path, how)
+    damage(path, how)
     with caplog.at_level(logging.WARNING, logger="controllers.dynamics"):
         got = load_or_collect(Physics.default("steel"), PLAN, tmp_path)
     np.testing.assert_array_equal(got.pos, fresh.pos)  # rebuilt: the same seeded samples
