@@ -423,6 +423,33 @@ def concurrent_heal(n: int) -> Callable[[Path], Any]:
     return run
 
 
+def concurrent_reports(n: int) -> Callable[[Path], Any]:
+    """``n`` reports written into one folder at once: every file complete."""
+
+    def run(tmp: Path):
+        import contextlib
+        import io
+
+        import pandas as pd
+
+        from experiments import report
+
+        shutil.copytree(references()["root"] / "run", tmp / "sweep" / "0")
+
+        def write():
+            with contextlib.redirect_stdout(io.StringIO()):
+                return report.main([str(tmp / "sweep")])
+
+        codes = at_once(n, write)
+        runs = pd.read_csv(tmp / "sweep" / "results.csv")
+        ok = (not any(codes) and list(runs["status"]) == ["ok"]
+              and "# Results" in (tmp / "sweep" / "results.md").read_text()
+              and not list((tmp / "sweep").glob(".*.tmp*")))
+        return OK if ok else codes
+
+    return run
+
+
 # ---------------------------------------------------------------------------- caches
 def damaged_cache(how: str) -> Callable[[Path], Any]:
     """A dynamics cache file damaged in one way: the next reader names it in a warning, moves it
@@ -538,6 +565,8 @@ def cases(Case, categories: dict[str, str]) -> list:
             "experiments.run", (*RUN, "seed=0,1"), 2, multirun=True),
              accept=separate_sweeps(2, 2), timeout=120.0),
         Case(N, "4 processes heal one damaged dynamics cache at once", concurrent_heal(4),
+             accept=ok),
+        Case(N, "2 experiments.report into one folder at once", concurrent_reports(2),
              accept=ok),
     ]
     for how in ("cut short", "empty", "text", "a folder", "wrong shapes", "another key",

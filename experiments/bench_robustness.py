@@ -1024,13 +1024,13 @@ def main(argv: list[str] | None = None) -> int:
                ("silent 0", overall["silent"] == 0),
                ("named 100 %", overall["named_pct"] == 100.0)]
     print("  ".join(f"{'PASS' if ok else 'MISS'} {name}" for name, ok in targets))
-    if args.markdown:
-        from experiments.io import write_text
+    from experiments.io import write_text
 
+    if args.markdown:
         write_text(args.markdown, markdown(outcomes))
         print(f"table: {args.markdown}")
     if args.json:
-        Path(args.json).write_text(json.dumps([
+        write_text(args.json, json.dumps([
             {"category": o.case.category, "name": o.case.name,
              "kind": o.kind, "ok": o.ok, "detail": o.detail, "seconds": round(o.seconds, 2)}
             for o in outcomes], indent=2) + "\n")
