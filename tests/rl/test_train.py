@@ -172,3 +172,22 @@ def test_a_kill_at_any_write_point_leaves_a_run_that_resumes_bitwise(tmp_path):
         assert _state(agent2, buffer2) == want, where
         resumed_best = DDPG.from_checkpoint(got.best_checkpoint).state_dict()
         assert content_digest(resumed_best) == content_digest(best), where
+
+
+def test_a_checkpoint_written_before_generations_still_resumes(tmp_path):
+    from rl.checkpoint import write_payload
+
+    config = TrainConfig(n_epochs=2, seed=5, **TINY)
+    full = train(*tiny_setup(seed=5), config)
+    train(*tiny_setup(seed=5), TrainConfig(n_epochs=1, seed=5, **TINY), checkpoint_dir=tmp_path)
+    payload = DDPG.read_checkpoint(tmp_path / "last.pt")
+    extra = {k: v for k, v in payload["extra"].items()
+             if k not in ("generation", "best_generation")}
+    (tmp_path / "replay-000001.npz").rename(tmp_path / "last.replay.npz")
+    extra["replay_file"] = "last.replay.npz"  # the layout of the earlier format
+    write_payload(tmp_path / "last.pt", {**{k: v for k, v in payload.items()
+                                            if k != "checksum"}, "extra": extra})
+    got = train(*tiny_setup(seed=77), config, checkpoint_dir=tmp_path / "next",
+                resume=tmp_path / "last.pt")
+    assert got.success_history == full.success_history
+    assert (tmp_path / "next" / "best.pt").is_file()
