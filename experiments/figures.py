@@ -78,6 +78,9 @@ def _planner_params(name: str) -> dict:
     file = CONFIGS / "planner" / f"{name}.yaml"
     params = dict(OmegaConf.to_container(OmegaConf.load(file))) if file.is_file() else {}
     params.pop("name", None)
+    for key in ("clearance", "hole_clearance"):  # (null in the configs: the pictures set them)
+        if params.get(key) is None:
+            params.pop(key, None)
     return params
 
 

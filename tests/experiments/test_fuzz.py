@@ -41,7 +41,7 @@ RUN_KEYS = {
     "follow.radius": lambda v: _num(v) and v >= 0,
 }
 TRAIN_KEYS = {
-    "seed": lambda v: v is None or _int(v),
+    "seed": lambda v: v is None or (_int(v) and v >= 0),
     "num_threads": lambda v: v is None or (_int(v) and v >= 1),
     "final_eval_episodes": lambda v: _int(v) and v >= 0,
     "task.budget.n_epochs": lambda v: _int(v) and v >= 1,
