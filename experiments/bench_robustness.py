@@ -25,6 +25,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import tempfile
@@ -913,6 +914,10 @@ MEANING = {
 }
 
 
+# The cases' temporary folders, shown as <tmp> (the page stays the same from run to run).
+_TEMP = re.compile(re.escape(tempfile.gettempdir().rstrip("/")) + r"/robustness-[^/\s'\"):]+")
+
+
 def markdown(outcomes: list[Outcome]) -> str:
     """The docs page: what each category tries, the table per category and every case."""
     rows = summarize(outcomes)
@@ -940,7 +945,7 @@ def markdown(outcomes: list[Outcome]) -> str:
             continue
         out += [f"### {cat}", "", "| case | outcome | message or result |", "|---|---|---|"]
         for o in sel:
-            detail = o.detail.replace("|", "\\|").replace("`", "'")
+            detail = _TEMP.sub("<tmp>", o.detail).replace("|", "\\|").replace("`", "'")
             out.append(f"| {o.case.name.replace('|', '/')} | {o.kind} | {detail} |")
         out.append("")
     return "\n".join(out)
