@@ -2,7 +2,7 @@
 
 ``python -m experiments.plan +planner=convex maze=classic`` writes ``graph.png``,
 ``graph.json`` and ``metrics.json`` (the evaluation plus the planner's stats) into its run folder
-``outputs/plan/<time>/`` (beside ``outputs/run/`` and ``outputs/train/``), prints where, and
+``outputs/plan/<time>-<pid>/`` (beside ``outputs/run/`` and ``outputs/train/``), prints where, and
 returns the pair success.
 """
 
@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 
 import planners
 from experiments.config import ConfigError, integer, number
+from experiments.io import atomic_file, write_text
 from experiments.run import layout_path
 from maze import Maze
 
@@ -52,6 +53,8 @@ def check_config(cfg: DictConfig) -> None:
     integer(cfg, "n_pairs", low=1)
     number(cfg, "clearance", low=0.0, strict_low=True, allow_none=True)
     number(cfg, "hole_clearance", low=0.0, allow_none=True)
+    number(cfg, "planner.clearance", low=0.0, strict_low=True, allow_none=True, default=None)
+    number(cfg, "planner.hole_clearance", low=0.0, allow_none=True, default=None)
 
 
 def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
@@ -64,8 +67,13 @@ def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
     maze = load_layout(cfg.maze)
     params = OmegaConf.to_container(cfg.planner, resolve=True)
     name = params.pop("name")
-    graph = planners.build(name, maze, clearance=cfg.get("clearance"),
-                           hole_clearance=cfg.get("hole_clearance"), seed=int(cfg.seed), **params)
+    # planner.clearance=... (the planner's own key) or the top-level clearance=...
+    clearance = params.pop("clearance", None)
+    hole_clearance = params.pop("hole_clearance", None)
+    graph = planners.build(name, maze,
+                           clearance=cfg.get("clearance") if clearance is None else clearance,
+                           hole_clearance=cfg.get("hole_clearance") if hole_clearance is None
+                           else hole_clearance, seed=int(cfg.seed), **params)
     metrics = planners.evaluate(graph, maze, n_pairs=int(cfg.n_pairs), seed=int(cfg.seed))
     planned = None
     if maze.start_xy is not None and maze.goal_xy is not None:
@@ -73,11 +81,13 @@ def plan(cfg: DictConfig, out_dir: str | Path) -> dict:
             planned = graph.plan(maze.start_xy, maze.goal_xy)
         except planners.NoPath as exc:
             log.warning("no plan from start to goal: %s", exc)
-    graph_png(graph, maze, out / "graph.png", planned=planned)
-    graph.save(out / "graph.json")
+    # Each file complete or not at all, metrics.json (the mark of a finished plan) last.
+    with atomic_file(out / "graph.png", by_name=True) as tmp:
+        graph_png(graph, maze, tmp, planned=planned)
+    write_text(out / "graph.json", json.dumps(graph.to_dict()))
     stats = {k: v for k, v in graph.stats.items()}
-    (out / "metrics.json").write_text(
-        json.dumps({**metrics, "stats": stats}, indent=2, default=float) + "\n")
+    write_text(out / "metrics.json",
+               json.dumps({**metrics, "stats": stats}, indent=2, default=float) + "\n")
     log.info("%s on %s: %s", name, maze.name, json.dumps(metrics))
     return metrics
 

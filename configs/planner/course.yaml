@@ -6,3 +6,6 @@ repair: true   # replace a segment that breaks a clearance by the shortest way r
 strict: false  # true: refuse a course that breaks any clearance (the error names every segment)
 join: 0.02     # m: a start this close to the course (in sight) joins it where it is; a start
                # farther off joins at the first waypoint. Every later waypoint is passed in order
+clearance: null       # m the ball centre keeps from walls and the frame (null: the ball radius
+                      # + the layout's margin); planner.clearance=0.00635 sets it
+hole_clearance: null  # m it keeps outside every hole's edge (null: the layout's hole margin)

@@ -164,3 +164,13 @@ def test_the_board_file_example_of_the_docs_is_a_course_as_it_stands():
     assert g.stats["violations"] == [] and g.stats["repairs"] == []
     path = g.plan(m.start_xy, m.goal_xy)
     assert _contains_in_order(path, m.course)
+
+
+def test_check_course_takes_a_maze_at_its_default_clearances():
+    from maze import Maze
+
+    m = Maze.named("wooden")
+    assert [str(v) for v in planners.check_course(m)] == [
+        str(v) for v in planners.check_course(planners.CSpace(m))]
+    with pytest.raises(TypeError, match="CSpace or a maze.Maze, got int"):
+        planners.check_course(42)
