@@ -60,10 +60,16 @@ class Reference:
     Attributes:
         pos: ``(H, 2)`` positions at ``t + dt, ..., t + H dt``, metres.
         vel: ``(H, 2)`` velocities there, m/s.
+        corridor: the safe corridor of the plan (a :class:`planners.corridor.Corridor`), or
+            None; a low level that can keeps every predicted position in the corridor.
+        regions: ``(H,)`` int, the corridor region of each reference point (None without a
+            corridor).
     """
 
     pos: np.ndarray
     vel: np.ndarray
+    corridor: object | None = None
+    regions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.pos, dtype=np.float64).reshape(-1, 2)
@@ -75,18 +81,33 @@ class Reference:
             raise ValueError("reference holds NaN or inf")
         object.__setattr__(self, "pos", pos)
         object.__setattr__(self, "vel", vel)
+        if self.corridor is not None:
+            regions = np.asarray(self.regions if self.regions is not None
+                                 else np.zeros(len(pos)), dtype=np.int64).reshape(-1)
+            if regions.shape != (len(pos),):
+                raise ValueError(f"reference regions must be (H,) = ({len(pos)},), got "
+                                 f"{regions.shape}")
+            if len(regions) and (regions.min() < 0 or regions.max() >= len(self.corridor)):
+                raise ValueError(f"reference regions must index the corridor's "
+                                 f"{len(self.corridor)} regions, got {regions.min()} .. "
+                                 f"{regions.max()}")
+            object.__setattr__(self, "regions", regions)
 
     def padded(self, h: int) -> Reference:
         """The first ``h`` steps; a shorter one is extended by holding its last point."""
         if len(self.pos) >= h:
-            return Reference(self.pos[:h], self.vel[:h])
+            regions = None if self.regions is None else self.regions[:h]
+            return Reference(self.pos[:h], self.vel[:h], self.corridor, regions)
         extra = h - len(self.pos)
         pos = np.vstack([self.pos, np.repeat(self.pos[-1:], extra, axis=0)])
         vel = np.vstack([self.vel, np.zeros((extra, 2))])
-        return Reference(pos, vel)
+        regions = None if self.regions is None else np.r_[self.regions,
+                                                          np.repeat(self.regions[-1:], extra)]
+        return Reference(pos, vel, self.corridor, regions)
 
 
 _INF = 1e30  # DAQP's infinite bound
+RECOVER_STEPS = 10  # steps over which a ball outside its corridor region is led back in
 CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
 CREEP_DISTANCE = 0.015  # m before the goal where the cap applies (beyond a 1 cm tolerance)
 
@@ -151,6 +172,8 @@ class ConstrainedMpcController(Controller):
         n_obstacles: nearest obstacles (walls and holes) constrained per predicted step.
         reach: obstacles farther than this from a predicted position are left out, m.
         slack_weight: linear and quadratic penalty of a violated obstacle constraint, per metre.
+        corridor_rows: rows of a reference's corridor region constrained per predicted step
+            (the region's sides nearest the predicted position; a rectangle has four).
         max_speed: cruise speed of the straight-line reference used when no reference is given
             (a plain target), m/s.
         max_accel: acceleration of that reference, m/s^2 (default 70 % of what the full tilt
@@ -189,6 +212,7 @@ class ConstrainedMpcController(Controller):
         n_obstacles: int = 3,
         reach: float = 0.03,
         slack_weight: float = 1e3,
+        corridor_rows: int = 6,
         max_speed: float = 0.4,
         max_accel: float | None = None,
         iter_limit: int = 2000,
@@ -230,6 +254,10 @@ class ConstrainedMpcController(Controller):
         self.lift_speed = DEFAULT_MAX_LIFT_SPEED if lift_speed is None else float(lift_speed)
         self.wall_margin, self.hole_margin = float(wall_margin), float(hole_margin)
         self.n_obs, self.reach = int(n_obstacles), float(reach)
+        if isinstance(corridor_rows, bool) or int(corridor_rows) != corridor_rows or \
+                corridor_rows < 3:
+            raise ValueError(f"corridor_rows must be an integer >= 3, got {corridor_rows!r}")
+        self.n_cor = int(corridor_rows)
         self.max_speed = float(max_speed)
         acc = model.acc_per_rad * self.u_max
         self.max_accel = 0.7 * acc if max_accel is None else float(max_accel)
@@ -237,6 +265,10 @@ class ConstrainedMpcController(Controller):
         self.geometry = geometry
         self.fallbacks = 0
         self.solves = 0
+        self.corridor_solves = 0  # solves with corridor rows
+        self.soft_solves = 0  # ... of which the hard rows were infeasible (some relaxed)
+        self.soft_rows = 0  # corridor rows relaxed in those solves, in all
+        self.iter_limit_hits = 0  # solves stopped by the iteration limit (then a fallback)
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
         self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
@@ -276,8 +308,9 @@ class ConstrainedMpcController(Controller):
         self._H = H
         self._q_slack = np.full(n_s, slack_weight)
         # Simple bounds (u and slack, DAQP's first n_var bounds), then the general rows:
-        # the rate of each axis (2h) and the obstacle slots (h * n_obs).
-        n_gen = n_u + h * self.n_obs
+        # the rate of each axis (2h), the obstacle slots (h * n_obs) and the corridor slots
+        # (h * n_cor).
+        n_gen = n_u + h * self.n_obs + h * self.n_cor
         A = np.zeros((n_gen, self.n_var))
         for axis in (0, 1):
             for k in range(h):
@@ -291,16 +324,27 @@ class ConstrainedMpcController(Controller):
         self._slot_rows = n_u + np.arange(h * self.n_obs)
         self._slot_gp = self._Gp[slot_k]  # (h * n_obs, h)
         A[self._slot_rows, n_u + slot_k] = 1.0
+        # Corridor slot (k, m): a_x * Gp[k] . u_x + a_y * Gp[k] . u_y <= b - a . p_free[k],
+        # hard while the problem is feasible; DAQP's soft rows (sense 8) are relaxed only when
+        # the hard ones cannot all hold (then counted).
+        cor_k = np.repeat(np.arange(h), self.n_cor)
+        self._cor_k = cor_k
+        self._cor_rows = n_u + h * self.n_obs + np.arange(h * self.n_cor)
+        self._cor_gp = self._Gp[cor_k]  # (h * n_cor, h)
         self.n_con = self.n_var + n_gen
         self._up = np.full(self.n_con, _INF)
         self._lo = np.full(self.n_con, -_INF)
         self._sense = np.zeros(self.n_con, dtype=np.intc)
+        self._sense[self.n_var + self._cor_rows] = 8
         self._iter_limit = int(iter_limit)
 
     # ------------------------------------------------------------------ control
     def reset(self, obs: dict | None) -> None:
         self._u_prev = np.zeros(2)
         self._pred: np.ndarray | None = None
+        self._corridor = None  # the corridor being followed, and the ball's region in it
+        self._region = 0
+        self._assigned: np.ndarray | None = None  # (h,) region of each predicted step
 
     def act(self, obs: dict, target_xy, reference: Reference | None = None) -> np.ndarray:
         """The action for this step.
@@ -369,29 +413,129 @@ class ConstrainedMpcController(Controller):
         for axis in (0, 1):
             up[self.n_var + axis * h] = self._u_prev[axis] + step
             lo[self.n_var + axis * h] = self._u_prev[axis] - step
-        normals, bounds = self._obstacles(ref, p0)
-        # n . (p_free + Gp u) + s >= b  ->  n_x Gp u_x + n_y Gp u_y + s >= b - n . p_free
-        nk = normals.reshape(h, self.n_obs, 2)
-        rhs = bounds.reshape(h, self.n_obs) - (nk[:, :, 0] * p0[0][:, None]
-                                               + nk[:, :, 1] * p0[1][:, None])
-        active = np.isfinite(bounds)
         A = self._A
-        rows = self._slot_rows
-        A[rows, :h] = normals[:, :1] * self._slot_gp
-        A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
-        obs_rows = slice(self.n_var + n_u, self.n_con)
-        lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
-        up[obs_rows] = _INF
-        x, _, exitflag, _ = daqp.solve(self._H, q, A, up, lo, self._sense,
-                                       iter_limit=self._iter_limit)
+        cor_rows = slice(self.n_var + self._cor_rows[0], self.n_var + self._cor_rows[-1] + 1)
+        obs_rows = slice(self.n_var + n_u, self.n_var + n_u + h * self.n_obs)
+        corridor = ref.corridor
+        if corridor is not None:
+            # The corridor replaces the nearest-obstacle rows: its regions are free, exactly.
+            lo[obs_rows], up[obs_rows] = -_INF, _INF
+            a_rows, b_rows, soft = self._corridor_rows(state, ref, p0)
+            A[self._cor_rows, :h] = a_rows[:, :1] * self._cor_gp
+            A[self._cor_rows, h:n_u] = a_rows[:, 1:] * self._cor_gp
+            A[self._cor_rows, n_u + self._cor_k] = np.where(soft, -1.0, 0.0)
+            k = self._cor_k
+            rhs = b_rows - (a_rows[:, 0] * p0[0][k] + a_rows[:, 1] * p0[1][k])
+            up[cor_rows] = np.where(np.isfinite(b_rows), rhs, _INF)
+            lo[cor_rows] = -_INF
+        else:
+            lo[cor_rows], up[cor_rows] = -_INF, _INF
+            normals, bounds = self._obstacles(ref, p0)
+            # n . (p_free + Gp u) + s >= b  ->  n_x Gp u_x + n_y Gp u_y + s >= b - n . p_free
+            nk = normals.reshape(h, self.n_obs, 2)
+            rhs = bounds.reshape(h, self.n_obs) - (nk[:, :, 0] * p0[0][:, None]
+                                                   + nk[:, :, 1] * p0[1][:, None])
+            active = np.isfinite(bounds)
+            rows = self._slot_rows
+            A[rows, :h] = normals[:, :1] * self._slot_gp
+            A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
+            lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
+            up[obs_rows] = _INF
+        x, _, exitflag, info = daqp.solve(self._H, q, A, up, lo, self._sense,
+                                          iter_limit=self._iter_limit)
         x = np.asarray(x)
+        if exitflag == -4:  # DAQP: iteration limit
+            self.iter_limit_hits += 1
         if exitflag < 1 or not np.isfinite(x[:n_u]).all():
             self._pred = None
             return None
+        if corridor is not None:
+            self.corridor_solves += 1
+            viol = A[self._cor_rows, :n_u] @ x[:n_u] - up[cor_rows]
+            n_viol = int((viol > 1e-7).sum())
+            if exitflag == 2 or n_viol:  # hard rows infeasible: some were relaxed
+                self.soft_solves += 1
+                self.soft_rows += n_viol
         ux, uy = x[:h], x[h:n_u]
         self._pred = np.stack([p0[0] + self._Gp @ ux, p0[1] + self._Gp @ uy], axis=1)
         u = np.array([ux[0], uy[0]])
         return np.clip(u, -self.u_max, self.u_max)
+
+    def _corridor_rows(self, state, ref: Reference, p_free: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``a . p_k <= b`` keeping each predicted position in its corridor region.
+
+        The region of step ``k`` is the farthest one along the corridor, between the region of
+        step ``k - 1`` (the ball's own region for the first) and the reference's region at
+        ``k``, that holds the position the previous solution predicted for that step (shifted
+        by a step; the reference where there is none). A prediction can thus pass into the
+        next region only through the overlap of the two, and is never asked to be where the
+        ball cannot yet be. Each region's sides nearest that position fill the ``n_cor``
+        slots of its step; wall sides keep the ball's radius plus ``wall_margin`` (the
+        corridor's own wall clearance relaxed to it), hole sides the corridor's hole clearance.
+        A ball already outside its own region by ``d`` (a side it violates now) gets that side
+        moved out by ``d`` at the first step and back to its place over ``RECOVER_STEPS``.
+
+        Sides facing a wall (or the frame) may give way with the step's slack (penalised like
+        the obstacle rows): the wall itself stops the ball there. Sides facing a hole, and the
+        region's own reach (beyond which a hole may lie), are hard; only when they cannot all
+        hold does the solver relax them (DAQP's soft rows), and the controller counts it.
+
+        Returns:
+            ``(h * n_cor, 2)`` normals, ``(h * n_cor,)`` bounds (``inf`` in unused slots) and
+            ``(h * n_cor,)`` bool: the rows that may give way (wall sides).
+        """
+        from planners.corridor import WALL
+
+        h, m = self.h, self.n_cor
+        cor = ref.corridor
+        if cor is not self._corridor:  # a new plan: find the ball in it
+            self._corridor = cor
+            j = cor.locate(state.pos, tol=1e-4)
+            self._region = max(j, 0)
+            self._pred = None
+        else:  # the ball moves on to a later region once it is inside it
+            j = cor.locate(state.pos, first=self._region, last=self._region + 3, tol=1e-6)
+            if j > self._region:
+                self._region = j
+        if self._pred is not None:
+            pts = np.vstack([self._pred[1:], self._pred[-1:]])
+        else:
+            pts = ref.pos
+        wall = cor.clearance - (self.radius + self.wall_margin)
+        a_out = np.zeros((h * m, 2))
+        b_out = np.full(h * m, np.inf)
+        soft = np.zeros(h * m, dtype=bool)
+        assigned = np.zeros(h, dtype=np.int64)
+        j_prev = self._region
+        for k in range(h):
+            hi = max(j_prev, int(ref.regions[k]))
+            j = j_prev
+            for cand in range(hi, j_prev, -1):
+                if cor.regions[cand].contains(pts[k], 1e-6):
+                    j = cand
+                    break
+            assigned[k] = j_prev = j
+        self._assigned = assigned
+        for j in np.unique(assigned):
+            ks = np.flatnonzero(assigned == j)
+            A_j, b_j = cor.regions[j].relaxed(wall=max(wall, 0.0))
+            kind = cor.regions[j].kind
+            if len(b_j) > m:  # the sides nearest the predicted positions
+                gap = (b_j[None, :] - pts[ks] @ A_j.T).min(axis=0)
+                keep = np.argsort(gap, kind="stable")[:m]
+                A_j, b_j, kind = A_j[keep], b_j[keep], kind[keep]
+            n = len(b_j)
+            out = np.maximum(A_j @ state.pos - b_j, 0.0) if j == self._region else None
+            for k in ks:
+                a_out[k * m:k * m + n] = A_j
+                b_out[k * m:k * m + n] = b_j
+                soft[k * m:k * m + n] = kind == WALL
+                if out is not None and k < RECOVER_STEPS:
+                    # a ball already outside its region by d (noise, a bump) is let back in
+                    # over a few steps instead of asking for the impossible at once
+                    b_out[k * m:k * m + n] += out * (1.0 - (k + 1) / RECOVER_STEPS)
+        return a_out, b_out, soft
 
     def _obstacles(self, ref: Reference, p_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Half-planes ``n . p >= b`` of the nearest obstacles at each predicted step.
@@ -476,10 +620,14 @@ class ConstrainedMpcController(Controller):
     @property
     def solve_time_stats(self) -> dict:
         """Median, p99 and max time per step (s; wall clock, and CPU of this thread, which a
-        busy machine does not inflate), solves and fallbacks so far."""
+        busy machine does not inflate), solves and fallbacks so far (``iter_limit_hits`` of
+        them stopped by the iteration limit); solves with corridor rows, those whose hard rows
+        were infeasible (``soft_solves``) and the rows relaxed in them (``soft_rows``)."""
         t = np.asarray(self.solve_times) if self.solve_times else np.zeros(1)
         c = np.asarray(self.solve_cpu) if self.solve_cpu else np.zeros(1)
         return {"median_s": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
                 "max_s": float(t.max()), "cpu_median_s": float(np.median(c)),
                 "cpu_p99_s": float(np.percentile(c, 99)), "solves": self.solves,
-                "fallbacks": self.fallbacks}
+                "fallbacks": self.fallbacks, "iter_limit_hits": self.iter_limit_hits,
+                "corridor_solves": self.corridor_solves, "soft_solves": self.soft_solves,
+                "soft_rows": self.soft_rows}

@@ -87,6 +87,9 @@ class PlanFollower:
         narrow_room: where the plan leaves the ball less than this much room (beyond its radius
             from walls, outside holes), the reference slows to ``narrow_speed``, m.
         narrow_speed: the speed through such passages, m/s (the walls guide a slow ball).
+        use_corridor: hand the low level the plan's safe corridor with each reference
+            (:mod:`planners.corridor`; a low level that can keeps every predicted position in
+            it).
     """
 
     def __init__(
@@ -121,6 +124,7 @@ class PlanFollower:
         lag: float | None = None,
         narrow_room: float = 0.001,
         narrow_speed: float = 0.05,
+        use_corridor: bool = True,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -179,6 +183,8 @@ class PlanFollower:
         self.lag = None if lag is None else float(lag)
         self.ball_radius = ball_r
         self.narrow_room, self.narrow_speed = float(narrow_room), float(narrow_speed)
+        self.use_corridor = bool(use_corridor)
+        self.corridor_failures = 0
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
         self.profiles: list = []
@@ -271,7 +277,27 @@ class PlanFollower:
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path))
             self.profiles.append(profile)
-            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path))
+            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path),
+                                      corridor=self._corridor(path))
+
+    def _corridor(self, path: np.ndarray):
+        """The plan's safe corridor (:mod:`planners.corridor`) for a low level that keeps the
+        ball in it, or None (counted in :attr:`corridor_failures`, logged by name) where the
+        plan cannot be held by one; a start in the clearance band is named in the log."""
+        if not self.use_corridor or self.graph is None:
+            return None
+        from planners.corridor import CorridorError, corridor_of
+
+        try:
+            cor = corridor_of(self.graph, path)
+        except CorridorError as exc:
+            self.corridor_failures += 1
+            logger.warning("no corridor for the plan (the low level keeps off the obstacles "
+                           "nearest to it instead): %s", exc)
+            return None
+        for problem in cor.problems:
+            logger.info("corridor: %s", problem)
+        return cor
 
     def _narrow_cap(self, path: np.ndarray):
         """``(s, v)`` a speed cap every 2 mm of the plan: ``narrow_speed`` where the ball has

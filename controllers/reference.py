@@ -29,11 +29,13 @@ class PathReference:
         creep_distance: metres before the goal where the creep cap applies.
         cap: optional ``(s, v)`` arrays: a further speed cap against arc length (e.g. slow
             through narrow passages), already braked into (see :func:`braked_cap`).
+        corridor: the path's safe corridor (:class:`planners.corridor.Corridor` of the same
+            path), handed on with each reference together with the region of every step.
     """
 
     def __init__(self, path, speed_at: Callable[[np.ndarray], np.ndarray], dt: float,
                  creep_speed: float = CREEP_SPEED, creep_distance: float = CREEP_DISTANCE,
-                 cap: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                 cap: tuple[np.ndarray, np.ndarray] | None = None, corridor=None) -> None:
         p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
         keep = np.r_[True, np.hypot(*np.diff(p, axis=0).T) > 1e-9]
         p = p[keep]
@@ -50,6 +52,7 @@ class PathReference:
         self.creep_speed, self.creep_distance = float(creep_speed), float(creep_distance)
         self.cap = None if cap is None else (np.asarray(cap[0], float), np.asarray(cap[1], float))
         self.progress = 0.0
+        self.corridor = corridor
 
     def point(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Positions ``(..., 2)`` and unit tangents at arc length(s) ``s``."""
@@ -103,14 +106,16 @@ class PathReference:
         s = self.progress
         a_dt = self._accel_step()
         v = float(self.speed(s)) if speed_now is None else float(speed_now)
-        pos, vel = np.zeros((h, 2)), np.zeros((h, 2))
+        pos, vel, arc = np.zeros((h, 2)), np.zeros((h, 2)), np.zeros(h)
         for k in range(h):
             v = min(v + a_dt, float(self.speed(min(s + (v + a_dt) * self.dt, self.length))))
             s = min(s + v * self.dt, self.length)
             p, t = self.point(s)
-            pos[k] = p
+            pos[k], arc[k] = p, s
             vel[k] = t * (v if s < self.length else 0.0)
-        return Reference(pos, vel)
+        if self.corridor is None:
+            return Reference(pos, vel)
+        return Reference(pos, vel, self.corridor, self.corridor.region_at(arc))
 
     def _accel_step(self) -> float:
         """Speed one step of the profile's steepest rise adds (from the profile itself)."""

@@ -42,7 +42,8 @@ from maze.geometry import EPS
 logger = logging.getLogger(__name__)
 
 DEFAULT_REACH = 0.04  # m a region may extend beyond its piece of the plan on every side
-WALL, HOLE, FRAME = 1, 2, 0  # what a region's row keeps the ball from
+DEFAULT_PIECE = 0.015  # m: longest piece of the plan one region holds (longer segments split)
+EXTENT, WALL, HOLE = 0, 1, 2  # what a region's side keeps the ball from (the frame is a wall)
 
 
 class CorridorError(ValueError):
@@ -56,8 +57,9 @@ class Region:
     Attributes:
         A: ``(m, 2)`` unit outward normals of its sides.
         b: ``(m,)`` offsets, metres.
-        kind: ``(m,)`` int: what each side keeps the ball from (:data:`FRAME` for the frame or
-            the region's own extent, :data:`WALL` a wall, :data:`HOLE` a hole).
+        kind: ``(m,)`` int: what each side keeps the ball from (:data:`WALL` a wall or the
+            frame, :data:`HOLE` a hole, :data:`EXTENT` nothing: the region's own reach, beyond
+            which other obstacles may lie).
         vertices: ``(V, 2)`` the polygon's corners, counter-clockwise, metres.
         piece: ``(i0, i1)`` the plan's vertices it holds (and the segments between them).
     """
@@ -130,6 +132,18 @@ class Corridor:
             i0, i1 = self.regions[j].piece
             out[i0:i1 + 1] = j
         return out
+
+    @property
+    def arc(self) -> np.ndarray:
+        """``(K,)`` arc length of each plan vertex, metres."""
+        return np.r_[0.0, np.cumsum(np.hypot(*np.diff(self.path, axis=0).T))]
+
+    def region_at(self, s) -> np.ndarray:
+        """The region whose piece of the plan holds arc length(s) ``s`` (metres along
+        :attr:`path`; before the first piece the first region, after the last the last)."""
+        starts = self.arc[[r.piece[0] for r in self.regions]]
+        j = np.searchsorted(starts, np.asarray(s, dtype=float), side="right") - 1
+        return np.clip(j, 0, len(self.regions) - 1)
 
     def locate(self, xy, first: int = 0, last: int | None = None, tol: float = EPS) -> int:
         """The last region in ``first .. last`` holding point ``xy`` (the farthest along the
@@ -258,7 +272,8 @@ def _region(geometry, hull_pts: np.ndarray, piece: tuple[int, int], clearance: f
     A = [np.array([1.0, 0.0]), np.array([-1.0, 0.0]), np.array([0.0, 1.0]),
          np.array([0.0, -1.0])]
     b = [hi[0], -lo[0], hi[1], -lo[1]]
-    kind = [FRAME] * 4
+    edge = (hw - clearance, hw - clearance, hh - clearance, hh - clearance)
+    kind = [WALL if abs(v - e) <= 1e-12 else EXTENT for v, e in zip(b, edge, strict=True)]
     poly = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
     if len(cores):
         near = np.flatnonzero((boxes[:, 0] - grow < hi[0]) & (boxes[:, 2] + grow > lo[0])
@@ -269,6 +284,7 @@ def _region(geometry, hull_pts: np.ndarray, piece: tuple[int, int], clearance: f
             order = near[np.argsort(dist - grow[near], kind="stable")]
             lines = shapely.get_coordinates(shapely.shortest_line(hull, cores[order])).reshape(
                 -1, 2, 2)
+            axis = _principal(hull_pts)
             for k, o in enumerate(order):
                 core_poly = shapely.Polygon(poly) if len(poly) >= 3 else None
                 if core_poly is None or shapely.distance(core_poly, cores[o]) >= grow[o] - EPS:
@@ -278,12 +294,11 @@ def _region(geometry, hull_pts: np.ndarray, piece: tuple[int, int], clearance: f
                 if d < grow[o] - 1e-9:
                     raise CorridorError(f"plan vertices {piece[0]}-{piece[1]} come "
                                         f"{(grow[o] - d) * 1000:.4f} mm inside a clearance")
-                n = (c - q) / d  # outward normal of the region's new side (towards the obstacle)
-                off = float(n @ c) - float(grow[o])
+                n, off, poly = _best_cut(poly, hull_pts, (c - q) / d, axis, boxes[o],
+                                         float(grow[o]))
                 A.append(n)
                 b.append(off)
                 kind.append(int(kinds[o]))
-                poly = _clip(poly, n, off)
     A, b, kind = np.array(A), np.array(b), np.array(kind, dtype=np.int64)
     # keep the sides that bound the polygon
     if len(poly) >= 3:
@@ -293,8 +308,66 @@ def _region(geometry, hull_pts: np.ndarray, piece: tuple[int, int], clearance: f
     return Region(A, b, kind, poly, piece)
 
 
+def _principal(pts: np.ndarray) -> np.ndarray:
+    """Unit direction of a piece of the plan (first to last point; x for a single point)."""
+    d = pts[-1] - pts[0]
+    n = float(np.hypot(*d))
+    return d / n if n > 1e-12 else np.array([1.0, 0.0])
+
+
+def _best_cut(poly: np.ndarray, piece: np.ndarray, nearest: np.ndarray, axis: np.ndarray,
+              box: np.ndarray, grow: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """The side that keeps an obstacle out of a region and leaves it the most area.
+
+    Any unit normal ``a`` gives an exact side ``a . x <= b`` with ``b`` the smallest ``a . x``
+    over the grown obstacle (its core's corners, less ``grow``): the grown obstacle lies on
+    the far side whatever ``a`` is. Candidates: the normal along the shortest line from the
+    piece to the obstacle (it always holds the piece), the axes, and the normals across and
+    along the piece, towards the obstacle, and halfway between those and the first; among
+    those that hold the whole piece, the one that cuts the least of the region is taken.
+
+    Args:
+        poly: ``(V, 2)`` the region so far.
+        piece: ``(P, 2)`` the points of the plan it must hold.
+        nearest: unit vector from the piece to the obstacle's core, along their shortest line.
+        axis: unit direction of the piece.
+        box: ``(4,)`` the obstacle's core as a box (a point: a degenerate box).
+        grow: the obstacle's clearance, metres.
+
+    Returns:
+        ``(normal, offset, clipped polygon)``.
+    """
+    corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
+    across = np.array([-axis[1], axis[0]])
+    cands = [nearest]
+    for base in (np.array([1.0, 0.0]), np.array([0.0, 1.0]), across, axis):
+        base = base if base @ nearest >= 0 else -base
+        cands.append(base)
+        mid = base + nearest
+        if np.hypot(*mid) > 1e-9:
+            cands.append(mid / np.hypot(*mid))
+    best = None
+    for a in cands:
+        off = float((corners @ a).min()) - grow
+        if float((piece @ a).max()) > off + 1e-12:
+            continue  # would cut the piece
+        clipped = _clip(poly, a, off)
+        area = _area(clipped)
+        if best is None or area > best[3] + 1e-15:
+            best = (a, off, clipped, area)
+    return best[0], best[1], best[2]
+
+
+def _area(poly: np.ndarray) -> float:
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
 def build_corridor(geometry, path, clearance: float, hole_clearance: float,
-                   reach: float = DEFAULT_REACH, merge: bool = True) -> Corridor:
+                   reach: float = DEFAULT_REACH, piece: float = DEFAULT_PIECE,
+                   merge: bool = True) -> Corridor:
     """The corridor of a plan (module docstring).
 
     Args:
@@ -303,8 +376,12 @@ def build_corridor(geometry, path, clearance: float, hole_clearance: float,
         clearance: metres the regions keep from walls and the frame.
         hole_clearance: metres they keep outside the holes.
         reach: metres a region may extend beyond its piece of the plan on every side.
+        piece: the longest piece of the plan one region holds, metres: longer segments are
+            split (the corridor's :attr:`Corridor.path` has the extra vertices), so that a
+            passage that is tight at one point narrows only the regions near it.
         merge: merge consecutive segments into one region while their hull keeps the
-            clearances (False: one region per segment).
+            clearances and their length stays within ``piece`` (False: one region per
+            segment).
 
     Returns:
         A :class:`Corridor`; a start (goal) in the clearance band, which no free region can
@@ -318,8 +395,9 @@ def build_corridor(geometry, path, clearance: float, hole_clearance: float,
     if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2 or not np.isfinite(p).all():
         raise CorridorError(f"a corridor needs a (K >= 2, 2) path of finite metres, got shape "
                             f"{p.shape}")
-    if not (np.isfinite(reach) and reach > 0):
-        raise CorridorError(f"reach must be a positive number of metres, got {reach!r}")
+    for what, v in (("reach", reach), ("piece", piece)):
+        if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+            raise CorridorError(f"{what} must be a positive number of metres, got {v!r}")
     keep = np.r_[True, np.hypot(*np.diff(p, axis=0).T) > 1e-12]
     p = p[keep] if keep.sum() >= 2 else p[[0, -1]]
     g, c, hc = geometry, float(clearance), float(hole_clearance)
@@ -348,18 +426,35 @@ def build_corridor(geometry, path, clearance: float, hole_clearance: float,
         raise CorridorError(f"plan segment {i} ({i} -> {i + 1}) breaks a clearance "
                             f"({c * 1000:.3f} mm from walls, {hc * 1000:.3f} mm outside holes): "
                             f"it passes through a wall or over a hole")
+    p, first, last = _split(p, first, last, float(piece))
+    arc = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
     obstacles = _obstacles(g, c, hc)
     regions = []
     i0 = first
     while i0 < last:
         i1 = i0 + 1
-        while merge and i1 < last and free_gap(g, p[i0:i1 + 2], c, hc) >= -EPS:
+        while (merge and i1 < last and arc[i1 + 1] - arc[i0] <= piece + 1e-12
+               and free_gap(g, p[i0:i1 + 2], c, hc) >= -EPS):
             i1 += 1
         regions.append(_region(g, p[i0:i1 + 1], (i0, i1), c, hc, reach, obstacles))
         i0 = i1
     if not regions:  # a single free point
         regions.append(_region(g, p[first:first + 1], (first, first), c, hc, reach, obstacles))
     return Corridor(p, regions, c, hc, first, last, problems)
+
+
+def _split(p: np.ndarray, first: int, last: int, piece: float
+           ) -> tuple[np.ndarray, int, int]:
+    """The path with the segments between vertices ``first`` and ``last`` split into equal
+    parts of at most ``piece`` metres; the new indices of ``first`` and ``last``."""
+    out = [p[:first + 1]]
+    for i in range(first, last):
+        n = max(int(np.ceil(np.hypot(*(p[i + 1] - p[i])) / piece - 1e-9)), 1)
+        t = np.arange(1, n + 1)[:, None] / n
+        out.append(p[i] + t * (p[i + 1] - p[i]))
+    new_last = sum(len(o) for o in out) - 1
+    out.append(p[last + 1:])
+    return np.vstack(out), first, new_last
 
 
 def corridor_of(graph, path, reach: float = DEFAULT_REACH) -> Corridor:
