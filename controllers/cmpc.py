@@ -174,6 +174,9 @@ class ConstrainedMpcController(Controller):
         slack_weight: linear and quadratic penalty of a violated obstacle constraint, per metre.
         corridor_rows: rows of a reference's corridor region constrained per predicted step
             (the region's sides nearest the predicted position; a rectangle has four).
+        wall_weight: weight of the squared give of a corridor's wall side, per m^2 (the
+            position error's is ``q_pos``): a wall stops the ball itself, so its sides guide
+            rather than bind; a large weight would push the ball off a wall towards a hole.
         max_speed: cruise speed of the straight-line reference used when no reference is given
             (a plain target), m/s.
         max_accel: acceleration of that reference, m/s^2 (default 70 % of what the full tilt
@@ -213,6 +216,7 @@ class ConstrainedMpcController(Controller):
         reach: float = 0.03,
         slack_weight: float = 1e3,
         corridor_rows: int = 6,
+        wall_weight: float = 5.0,
         max_speed: float = 0.4,
         max_accel: float | None = None,
         iter_limit: int = 2000,
@@ -258,6 +262,10 @@ class ConstrainedMpcController(Controller):
                 corridor_rows < 3:
             raise ValueError(f"corridor_rows must be an integer >= 3, got {corridor_rows!r}")
         self.n_cor = int(corridor_rows)
+        if not (math.isfinite(wall_weight) and wall_weight > 0):
+            raise ValueError(f"wall_weight must be a positive number, got {wall_weight!r}")
+        self.wall_weight = float(wall_weight)
+        self.assign = "reference"
         self.max_speed = float(max_speed)
         acc = model.acc_per_rad * self.u_max
         self.max_accel = 0.7 * acc if max_accel is None else float(max_accel)
@@ -266,7 +274,8 @@ class ConstrainedMpcController(Controller):
         self.fallbacks = 0
         self.solves = 0
         self.corridor_solves = 0  # solves with corridor rows
-        self.soft_solves = 0  # ... of which the hard rows were infeasible (some relaxed)
+        self.holds = 0  # ... whose assignment was infeasible: held in the ball's region instead
+        self.soft_solves = 0  # ... whose hard rows were infeasible even so (some relaxed)
         self.soft_rows = 0  # corridor rows relaxed in those solves, in all
         self.iter_limit_hits = 0  # solves stopped by the iteration limit (then a fallback)
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
@@ -307,6 +316,11 @@ class ConstrainedMpcController(Controller):
         H[n_u:, n_u:] = np.eye(n_s) * slack_weight * 10.0
         self._H = H
         self._q_slack = np.full(n_s, slack_weight)
+        # With a corridor, the slack is the give of its wall sides: priced like a few mm of
+        # tracking error (a large price would let a side's slight slant steer the ball along it)
+        self._H_cor = H.copy()
+        self._H_cor[n_u:, n_u:] = np.eye(n_s) * self.wall_weight
+        self._q_slack_cor = np.zeros(n_s)
         # Simple bounds (u and slack, DAQP's first n_var bounds), then the general rows:
         # the rate of each axis (2h), the obstacle slots (h * n_obs) and the corridor slots
         # (h * n_cor).
@@ -384,6 +398,17 @@ class ConstrainedMpcController(Controller):
             rate = np.minimum(rate, self.lift_speed / lever)
         return 2.0 * self.u_max / rate + 0.03
 
+    def jerk_at(self, xy) -> np.ndarray:
+        """The fastest change of the ball's acceleration per axis at board point(s) ``(..., 2)``,
+        m/s^3: the tilt's rate limit there (the lift limit lowers it away from the axes) times
+        the acceleration per radian of tilt. A trajectory for this controller keeps to it."""
+        xy = np.asarray(xy, dtype=float)
+        lever = np.maximum(np.abs(xy[..., 0]) + np.abs(xy[..., 1]), 1e-3)
+        rate = np.full(lever.shape, self.rate_max)
+        if self.lift_speed is not None:
+            rate = np.minimum(rate, self.lift_speed / lever)
+        return self.model.acc_per_rad * rate
+
     def _rate_limit(self, pos: np.ndarray) -> float:
         lever = max(abs(pos[0]) + abs(pos[1]), 1e-3)
         rate = self.rate_max if self.lift_speed is None else min(self.rate_max,
@@ -402,7 +427,8 @@ class ConstrainedMpcController(Controller):
             lin = self._Gp.T @ (self._wp * ep) + self._Gv.T @ (self._wv * ev)
             lin[0] -= self._r_rate * self._u_prev[axis]  # the change from the last command
             q[axis * h:(axis + 1) * h] = lin
-        q[2 * h:] = self._q_slack
+        corridor = ref.corridor
+        q[2 * h:] = self._q_slack if corridor is None else self._q_slack_cor
         up, lo = self._up, self._lo
         n_u = 2 * h
         up[:n_u], lo[:n_u] = self.u_max, -self.u_max
@@ -416,18 +442,19 @@ class ConstrainedMpcController(Controller):
         A = self._A
         cor_rows = slice(self.n_var + self._cor_rows[0], self.n_var + self._cor_rows[-1] + 1)
         obs_rows = slice(self.n_var + n_u, self.n_var + n_u + h * self.n_obs)
-        corridor = ref.corridor
+        H = self._H if corridor is None else self._H_cor
         if corridor is not None:
             # The corridor replaces the nearest-obstacle rows: its regions are free, exactly.
             lo[obs_rows], up[obs_rows] = -_INF, _INF
-            a_rows, b_rows, soft = self._corridor_rows(state, ref, p0)
-            A[self._cor_rows, :h] = a_rows[:, :1] * self._cor_gp
-            A[self._cor_rows, h:n_u] = a_rows[:, 1:] * self._cor_gp
-            A[self._cor_rows, n_u + self._cor_k] = np.where(soft, -1.0, 0.0)
-            k = self._cor_k
-            rhs = b_rows - (a_rows[:, 0] * p0[0][k] + a_rows[:, 1] * p0[1][k])
-            up[cor_rows] = np.where(np.isfinite(b_rows), rhs, _INF)
-            lo[cor_rows] = -_INF
+            hard = self._fill_corridor(state, ref, p0, hold=False)
+            x, exitflag = self._daqp(H, q, A, up, lo)
+            if exitflag == 2:
+                # Infeasible: the ball cannot be where the assignment asks in time. Ask it to
+                # stay in its own region over the whole horizon instead (it slows down there)
+                # before any hard side gives way.
+                self.holds += 1
+                hard = self._fill_corridor(state, ref, p0, hold=True)
+                x, exitflag = self._daqp(H, q, A, up, lo)
         else:
             lo[cor_rows], up[cor_rows] = -_INF, _INF
             normals, bounds = self._obstacles(ref, p0)
@@ -441,18 +468,14 @@ class ConstrainedMpcController(Controller):
             A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
             lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
             up[obs_rows] = _INF
-        x, _, exitflag, info = daqp.solve(self._H, q, A, up, lo, self._sense,
-                                          iter_limit=self._iter_limit)
-        x = np.asarray(x)
-        if exitflag == -4:  # DAQP: iteration limit
-            self.iter_limit_hits += 1
+            x, exitflag = self._daqp(H, q, A, up, lo)
         if exitflag < 1 or not np.isfinite(x[:n_u]).all():
             self._pred = None
             return None
         if corridor is not None:
             self.corridor_solves += 1
             viol = A[self._cor_rows, :n_u] @ x[:n_u] - up[cor_rows]
-            n_viol = int((viol > 1e-7).sum())
+            n_viol = int(((viol > 1e-7) & hard).sum())
             if exitflag == 2 or n_viol:  # hard rows infeasible: some were relaxed
                 self.soft_solves += 1
                 self.soft_rows += n_viol
@@ -461,16 +484,38 @@ class ConstrainedMpcController(Controller):
         u = np.array([ux[0], uy[0]])
         return np.clip(u, -self.u_max, self.u_max)
 
-    def _corridor_rows(self, state, ref: Reference, p_free: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def _daqp(self, H, q, A, up, lo) -> tuple[np.ndarray, int]:
+        x, _, exitflag, _ = daqp.solve(H, q, A, up, lo, self._sense, iter_limit=self._iter_limit)
+        if exitflag == -4:  # DAQP: iteration limit
+            self.iter_limit_hits += 1
+        return np.asarray(x), int(exitflag)
+
+    def _fill_corridor(self, state, ref: Reference, p0: np.ndarray, hold: bool) -> np.ndarray:
+        """Write the corridor rows of this step into the QP; returns which rows are hard."""
+        h, n_u = self.h, 2 * self.h
+        A, up, lo = self._A, self._up, self._lo
+        cor_rows = slice(self.n_var + self._cor_rows[0], self.n_var + self._cor_rows[-1] + 1)
+        a_rows, b_rows, soft = self._corridor_rows(state, ref, p0, hold)
+        A[self._cor_rows, :h] = a_rows[:, :1] * self._cor_gp
+        A[self._cor_rows, h:n_u] = a_rows[:, 1:] * self._cor_gp
+        A[self._cor_rows, n_u + self._cor_k] = np.where(soft, -1.0, 0.0)
+        k = self._cor_k
+        rhs = b_rows - (a_rows[:, 0] * p0[0][k] + a_rows[:, 1] * p0[1][k])
+        used = np.isfinite(b_rows)
+        up[cor_rows] = np.where(used, rhs, _INF)
+        lo[cor_rows] = -_INF
+        return used & ~soft
+
+    def _corridor_rows(self, state, ref: Reference, p_free: np.ndarray, hold: bool = False
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows ``a . p_k <= b`` keeping each predicted position in its corridor region.
 
-        The region of step ``k`` is the farthest one along the corridor, between the region of
-        step ``k - 1`` (the ball's own region for the first) and the reference's region at
-        ``k``, that holds the position the previous solution predicted for that step (shifted
-        by a step; the reference where there is none). A prediction can thus pass into the
-        next region only through the overlap of the two, and is never asked to be where the
-        ball cannot yet be. Each region's sides nearest that position fill the ``n_cor``
+        The ball's own region is the reference's at its first step (or the latest region before
+        that one which holds the ball: regions overlap, and a ball is never put ahead of its
+        reference). Step ``k`` keeps to the reference's region at ``k``, but moves on by at
+        most one region per step from the ball's (so the prediction passes from region to
+        region through their overlaps). When that cannot hold (the ball is late), the whole
+        prediction is held in the ball's region instead (``hold``: it slows down there). Each region's sides nearest that position fill the ``n_cor``
         slots of its step; wall sides keep the ball's radius plus ``wall_margin`` (the
         corridor's own wall clearance relaxed to it), hole sides the corridor's hole clearance.
         A ball already outside its own region by ``d`` (a side it violates now) gets that side
@@ -489,33 +534,37 @@ class ConstrainedMpcController(Controller):
 
         h, m = self.h, self.n_cor
         cor = ref.corridor
-        if cor is not self._corridor:  # a new plan: find the ball in it
+        if cor is not self._corridor:  # a new plan
             self._corridor = cor
-            j = cor.locate(state.pos, tol=1e-4)
-            self._region = max(j, 0)
             self._pred = None
-        else:  # the ball moves on to a later region once it is inside it
-            j = cor.locate(state.pos, first=self._region, last=self._region + 3, tol=1e-6)
-            if j > self._region:
-                self._region = j
+        # The ball's region: the reference's at its first step, or the latest region before it
+        # that holds the ball (regions overlap; a ball is never put ahead of its reference).
+        j_ref = int(ref.regions[0])
+        j = cor.locate(state.pos, first=j_ref - 3, last=j_ref, tol=1e-6)
+        self._region = j if j >= 0 else j_ref
         if self._pred is not None:
             pts = np.vstack([self._pred[1:], self._pred[-1:]])
         else:
             pts = ref.pos
-        wall = cor.clearance - (self.radius + self.wall_margin)
+        wall = cor.clearance - self.radius  # the ball may touch a wall (not fall)
         a_out = np.zeros((h * m, 2))
         b_out = np.full(h * m, np.inf)
         soft = np.zeros(h * m, dtype=bool)
         assigned = np.zeros(h, dtype=np.int64)
         j_prev = self._region
-        for k in range(h):
-            hi = max(j_prev, int(ref.regions[k]))
-            j = j_prev
-            for cand in range(hi, j_prev, -1):
-                if cor.regions[cand].contains(pts[k], 1e-6):
-                    j = cand
-                    break
+        for k in range(h if not hold else 0):
+            if self.assign == "prediction":
+                hi = max(j_prev, int(ref.regions[k]))
+                j = j_prev
+                for cand in range(hi, j_prev, -1):
+                    if cor.regions[cand].contains(pts[k], 1e-6):
+                        j = cand
+                        break
+            else:  # the reference's region, at most one region further per step
+                j = min(max(j_prev, int(ref.regions[k])), j_prev + 1)
             assigned[k] = j_prev = j
+        if hold:  # every step in the ball's own region
+            assigned[:] = self._region
         self._assigned = assigned
         for j in np.unique(assigned):
             ks = np.flatnonzero(assigned == j)
@@ -629,5 +678,6 @@ class ConstrainedMpcController(Controller):
                 "max_s": float(t.max()), "cpu_median_s": float(np.median(c)),
                 "cpu_p99_s": float(np.percentile(c, 99)), "solves": self.solves,
                 "fallbacks": self.fallbacks, "iter_limit_hits": self.iter_limit_hits,
-                "corridor_solves": self.corridor_solves, "soft_solves": self.soft_solves,
+                "corridor_solves": self.corridor_solves, "holds": self.holds,
+                "soft_solves": self.soft_solves,
                 "soft_rows": self.soft_rows}

@@ -90,6 +90,11 @@ class PlanFollower:
         use_corridor: hand the low level the plan's safe corridor with each reference
             (:mod:`planners.corridor`; a low level that can keeps every predicted position in
             it).
+        racing_line: follow the minimum-time line through the corridor and its speeds
+            (:mod:`planners.trajectory`) instead of the taut plan and its speed profile.
+        jerk_share: the share of the low level's fastest change of acceleration (``jerk_at``:
+            its tilt-rate limit) the line's speeds plan with; the rest covers the actuator's
+            settling, which that limit does not hold.
     """
 
     def __init__(
@@ -125,6 +130,8 @@ class PlanFollower:
         narrow_room: float = 0.001,
         narrow_speed: float = 0.05,
         use_corridor: bool = True,
+        racing_line: bool = True,
+        jerk_share: float = 0.5,
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -181,7 +188,11 @@ class PlanFollower:
         self.ball_radius = ball_r
         self.narrow_room, self.narrow_speed = float(narrow_room), float(narrow_speed)
         self.use_corridor = bool(use_corridor)
+        self.racing_line = bool(racing_line)
+        self.jerk_share = float(jerk_share)
         self.corridor_failures = 0
+        self.trajectory_failures = 0
+        self.trajectories: list = []
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
         self.profiles: list = []
@@ -243,6 +254,7 @@ class PlanFollower:
         """
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64).copy()
         self.paths, self.profiles, self.replan_reasons, self._executed = [], [], [], []
+        self.trajectories = []
         self.low.reset(obs)
         self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64), self._speed(obs))
 
@@ -274,8 +286,16 @@ class PlanFollower:
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path))
             self.profiles.append(profile)
-            self._ref = PathReference(path, profile.speed_at, self.dt, cap=self._narrow_cap(path),
-                                      corridor=self._corridor(path))
+            corridor = self._corridor(path)
+            traj = self._trajectory(corridor, speed) if corridor is not None else None
+            if traj is None:
+                self._ref = PathReference(path, profile.speed_at, self.dt,
+                                          cap=self._narrow_cap(path), corridor=corridor)
+            else:
+                self.trajectories.append(traj)
+                self._ref = PathReference(traj.points, traj.speed_at, self.dt,
+                                          cap=self._narrow_cap(traj.points), corridor=corridor,
+                                          regions_of=traj.region_at)
 
     def _corridor(self, path: np.ndarray):
         """The plan's safe corridor (:mod:`planners.corridor`) for a low level that keeps the
@@ -295,6 +315,30 @@ class PlanFollower:
         for problem in cor.problems:
             logger.info("corridor: %s", problem)
         return cor
+
+    def _trajectory(self, corridor, speed: float):
+        """The minimum-time line through the corridor (:func:`planners.trajectory.racing_line`)
+        from the ball's speed, or None (the taut plan and its speed profile are followed
+        instead; counted in :attr:`trajectory_failures`, logged by name)."""
+        if not self.racing_line:
+            return None
+        from planners.trajectory import Limits, TrajectoryError, racing_line
+
+        jerk_at = getattr(self.low, "jerk_at", None)
+        share = self.jerk_share
+
+        def jerk(xy):
+            return share * jerk_at(xy)
+
+        limits = Limits(accel=self.max_accel, max_speed=self.max_speed,
+                        jerk=jerk if callable(jerk_at) else math.inf)
+        try:
+            return racing_line(corridor, limits, start_speed=min(speed, self.max_speed),
+                               tracking_error=getattr(self.low, "tracking_error", None))
+        except TrajectoryError as exc:
+            self.trajectory_failures += 1
+            logger.warning("no racing line (the taut plan is followed): %s", exc)
+            return None
 
     def _narrow_cap(self, path: np.ndarray):
         """``(s, v)`` a speed cap every 2 mm of the plan: ``narrow_speed`` where the ball has

@@ -29,13 +29,16 @@ class PathReference:
         creep_distance: metres before the goal where the creep cap applies.
         cap: optional ``(s, v)`` arrays: a further speed cap against arc length (e.g. slow
             through narrow passages), already braked into (see :func:`braked_cap`).
-        corridor: the path's safe corridor (:class:`planners.corridor.Corridor` of the same
-            path), handed on with each reference together with the region of every step.
+        corridor: the path's safe corridor (:class:`planners.corridor.Corridor`), handed on
+            with each reference together with the region of every step.
+        regions_of: arc length along ``path`` (m, ``(H,)``) -> the corridor region there;
+            None: the corridor's own (``Corridor.region_at``: the path is the corridor's).
     """
 
     def __init__(self, path, speed_at: Callable[[np.ndarray], np.ndarray], dt: float,
                  creep_speed: float = CREEP_SPEED, creep_distance: float = CREEP_DISTANCE,
-                 cap: tuple[np.ndarray, np.ndarray] | None = None, corridor=None) -> None:
+                 cap: tuple[np.ndarray, np.ndarray] | None = None, corridor=None,
+                 regions_of: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
         keep = np.r_[True, np.hypot(*np.diff(p, axis=0).T) > 1e-9]
         p = p[keep]
@@ -53,6 +56,8 @@ class PathReference:
         self.cap = None if cap is None else (np.asarray(cap[0], float), np.asarray(cap[1], float))
         self.progress = 0.0
         self.corridor = corridor
+        self.regions_of = regions_of if regions_of is not None else (
+            corridor.region_at if corridor is not None else None)
 
     def point(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Positions ``(..., 2)`` and unit tangents at arc length(s) ``s``."""
@@ -115,7 +120,7 @@ class PathReference:
             vel[k] = t * (v if s < self.length else 0.0)
         if self.corridor is None:
             return Reference(pos, vel)
-        return Reference(pos, vel, self.corridor, self.corridor.region_at(arc))
+        return Reference(pos, vel, self.corridor, self.regions_of(arc))
 
     def _accel_step(self) -> float:
         """Speed one step of the profile's steepest rise adds (from the profile itself)."""

@@ -43,6 +43,8 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_REACH = 0.04  # m a region may extend beyond its piece of the plan on every side
 DEFAULT_PIECE = 0.015  # m: longest piece of the plan one region holds (longer segments split)
+NARROW = 0.002  # m: a region narrower than this across its piece is split around the tight spot
+MIN_PIECE = 0.002  # m: ... down to pieces this long
 EXTENT, WALL, HOLE = 0, 1, 2  # what a region's side keeps the ball from (the frame is a wall)
 
 
@@ -429,18 +431,70 @@ def build_corridor(geometry, path, clearance: float, hole_clearance: float,
     p, first, last = _split(p, first, last, float(piece))
     arc = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
     obstacles = _obstacles(g, c, hc)
-    regions = []
+    pieces: list[tuple[np.ndarray, Region]] = []  # each piece's points and region
     i0 = first
     while i0 < last:
         i1 = i0 + 1
         while (merge and i1 < last and arc[i1 + 1] - arc[i0] <= piece + 1e-12
                and free_gap(g, p[i0:i1 + 2], c, hc) >= -EPS):
             i1 += 1
-        regions.append(_region(g, p[i0:i1 + 1], (i0, i1), c, hc, reach, obstacles))
+        pieces += _narrow_split(g, p[i0:i1 + 1], c, hc, reach, obstacles)
         i0 = i1
-    if not regions:  # a single free point
-        regions.append(_region(g, p[first:first + 1], (first, first), c, hc, reach, obstacles))
-    return Corridor(p, regions, c, hc, first, last, problems)
+    if not pieces:  # a single free point
+        pieces.append((p[first:first + 1], _region(g, p[first:first + 1], (0, 0), c, hc, reach,
+                                                   obstacles)))
+    # the corridor's path: the start outside it, the pieces (sharing their ends), the goal
+    out = [p[:first]]
+    regions = []
+    k = first
+    for n, (pts, reg) in enumerate(pieces):
+        out.append(pts if n == 0 else pts[1:])
+        regions.append(Region(reg.A, reg.b, reg.kind, reg.vertices, (k, k + len(pts) - 1)))
+        k += len(pts) - 1
+    new_last = k
+    out.append(p[last + 1:])
+    return Corridor(np.vstack(out), regions, c, hc, first, new_last, problems)
+
+
+def _width(reg: Region, pts: np.ndarray, samples: int = 5) -> float:
+    """The region's narrowest chord across its piece (normal to the piece's direction,
+    through points along it), metres."""
+    axis = _principal(pts)
+    w = np.array([-axis[1], axis[0]])
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    cum = np.r_[0.0, np.cumsum(seg)]
+    t = np.linspace(0.0, cum[-1], samples)
+    q = np.stack([np.interp(t, cum, pts[:, 0]), np.interp(t, cum, pts[:, 1])], axis=1)
+    aw = reg.A @ w
+    room = reg.b[None, :] - q @ reg.A.T  # (samples, m) >= 0 inside
+    with np.errstate(divide="ignore"):
+        up = np.where(aw > 1e-12, room / np.where(aw > 1e-12, aw, 1.0), np.inf).min(axis=1)
+        down = np.where(aw < -1e-12, room / np.where(aw < -1e-12, -aw, 1.0), np.inf).min(axis=1)
+    return float((up + down).min())
+
+
+def _narrow_split(geometry, pts: np.ndarray, clearance: float, hole_clearance: float,
+                  reach: float, obstacles, depth: int = 0) -> list[tuple[np.ndarray, Region]]:
+    """The region of a piece, or, where it comes out narrower than :data:`NARROW` across (a
+    passage that is tight at one point makes the whole region containing the piece that
+    thin), the regions of its two halves, recursively down to :data:`MIN_PIECE`: the thin
+    region then covers only the tight spot."""
+    reg = _region(geometry, pts, (0, len(pts) - 1), clearance, hole_clearance, reach, obstacles)
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    length = float(seg.sum())
+    if length < 2 * MIN_PIECE or depth > 8 or _width(reg, pts) >= NARROW:
+        return [(pts, reg)]
+    cum = np.r_[0.0, np.cumsum(seg)]
+    half = 0.5 * length
+    i = int(np.searchsorted(cum, half))  # first vertex at or beyond the middle
+    if abs(cum[i] - half) < 1e-9 and 0 < i < len(pts) - 1:
+        a, b = pts[:i + 1], pts[i:]
+    else:
+        t = (half - cum[i - 1]) / max(seg[i - 1], 1e-15)
+        mid = pts[i - 1] + t * (pts[i] - pts[i - 1])
+        a, b = np.vstack([pts[:i], mid]), np.vstack([mid, pts[i:]])
+    return (_narrow_split(geometry, a, clearance, hole_clearance, reach, obstacles, depth + 1)
+            + _narrow_split(geometry, b, clearance, hole_clearance, reach, obstacles, depth + 1))
 
 
 def _split(p: np.ndarray, first: int, last: int, piece: float

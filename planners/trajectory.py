@@ -54,6 +54,8 @@ logger = logging.getLogger(__name__)
 
 SOLVERS = ("clarabel", "osqp")
 MM = 1000.0  # the QP works in millimetres (better scaled than metres)
+MIN_STEP = 0.3  # each step of the line advances at least this share of the initial step
+MAX_STEP = 2.0  # ... and moves at most this many initial steps on either axis
 
 
 class TrajectoryError(RuntimeError):
@@ -153,6 +155,9 @@ def _frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     seg = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)
     u = d / seg[:, None]
     tan = np.vstack([u[:1], u[:-1] + u[1:], u[-1:]])
+    norm = np.hypot(tan[:, 0], tan[:, 1])
+    back = norm < 1e-6  # the line doubles back: take the outgoing direction
+    tan[back] = np.vstack([u, u[-1:]])[back]
     tan /= np.maximum(np.hypot(tan[:, 0], tan[:, 1]), 1e-12)[:, None]
     kap = np.zeros_like(points)
     if len(points) > 2:
@@ -289,20 +294,33 @@ def _samples(cor: Corridor, ds: float) -> tuple[np.ndarray, list[list[int]], np.
 def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.ndarray,
              margin_hole: np.ndarray, margin_wall: float, w_curv: float, w_len: float,
              w_margin: float, solver: str, max_iter: int) -> tuple[np.ndarray, dict]:
-    """Solve the line's QP (module docstring, step 1); returns ``(N, 2)`` points and stats."""
+    """Solve the line's QP (module docstring, step 1); returns ``(N, 2)`` points and stats.
+
+    Variables: the points' x (``n``), their y (``n``), then one slack per soft margin row;
+    millimetres. The spacing ``h`` of the initial samples enters the curvature (second
+    differences for uneven spacing) and bounds each step of the line: it advances along the
+    initial step's direction by at least ``MIN_STEP h`` and moves at most ``MAX_STEP h`` on
+    either axis (no point bunches or doubles back, so the curvature stays meaningful).
+    """
     import scipy.sparse as sp
 
     n = len(init)
-    ds = float(np.mean(np.hypot(*np.diff(init, axis=0).T)))
-    ds_mm = ds * MM
-    # second differences (interior points) and first differences, per axis
-    d2 = sp.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(n - 2, n))
+    d = np.diff(init, axis=0) * MM
+    h = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-6)  # mm
+    u = d / h[:, None]
+    h0, h1 = h[:-1], h[1:]
+    # curvature of interior point k: 2 / (h0 + h1) * ((x_{k+1} - x_k) / h1 - (x_k - x_{k-1}) / h0)
+    c0, c2 = 2.0 / (h0 * (h0 + h1)), 2.0 / (h1 * (h0 + h1))
+    ii = np.repeat(np.arange(n - 2), 3)
+    jj = (np.arange(n - 2)[:, None] + np.arange(3)[None, :]).ravel()
+    vv = np.stack([c0, -(c0 + c2), c2], axis=1).ravel()
+    d2 = sp.csr_matrix((vv, (ii, jj)), shape=(n - 2, n))
     d1 = sp.diags([-1.0, 1.0], [0, 1], shape=(n - 1, n))
-    wc = sp.diags(w_curv * weight / ds_mm**4)
-    wl = w_len / ds_mm**2
-    P1 = (d2.T @ wc @ d2 + wl * (d1.T @ d1)).tocsc()
-    rows, cols, vals, ub = [], [], [], []
-    soft_rows, soft_cols, soft_ub, soft_w = [], [], [], []
+    wc = sp.diags(w_curv * weight * 0.5 * (h0 + h1))
+    wl = sp.diags(w_len / h)
+    P1 = (d2.T @ wc @ d2 + d1.T @ wl @ d1).tocsc()
+    rows, cols, vals, ub, lb = [], [], [], [], []
+    soft = []
     r = 0
     for k, js in enumerate(regs):
         for j in js:
@@ -312,43 +330,57 @@ def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.
                 cols += [k, n + k]
                 vals += [a[0], a[1]]
                 ub.append(b * MM)
+                lb.append(-np.inf)
                 r += 1
                 m = margin_hole[k] if kind == HOLE else margin_wall if kind == WALL else 0.0
                 if m > 0 and 0 < k < n - 1:
-                    soft_rows.append((k, a, b * MM - m * MM))
-    n_hard = r
-    n_s = len(soft_rows)
-    for i, (k, a, bound) in enumerate(soft_rows):
+                    soft.append((k, a, (b - m) * MM))
+    # the steps: progress along the initial direction, bounded moves
+    for k in range(n - 1):
+        rows += [r, r, r, r]
+        cols += [k, k + 1, n + k, n + k + 1]
+        vals += [-u[k, 0], u[k, 0], -u[k, 1], u[k, 1]]
+        lb.append(MIN_STEP * h[k])
+        ub.append(np.inf)
+        r += 1
+        for axis in (0, 1):
+            rows += [r, r]
+            cols += [axis * n + k, axis * n + k + 1]
+            vals += [-1.0, 1.0]
+            lb.append(-MAX_STEP * h[k])
+            ub.append(MAX_STEP * h[k])
+            r += 1
+    n_s = len(soft)
+    for i, (k, a, bound) in enumerate(soft):
         rows += [r, r, r]
         cols += [k, n + k, 2 * n + i]
         vals += [a[0], a[1], -1.0]
         ub.append(bound)
+        lb.append(-np.inf)
         r += 1
-        soft_cols.append(2 * n + i)
-        soft_ub.append(bound)
-        soft_w.append(1.0)
-    del soft_cols, soft_ub, soft_w
-    nv = 2 * n + n_s
-    # fixed ends and non-negative slacks
-    fix = [0, n - 1, n, 2 * n - 1]
+    # fixed ends, non-negative slacks
+    ends = init[[0, -1]] * MM
     eq_rows = list(range(r, r + 4))
-    for e, c in enumerate(fix):
-        rows.append(r + e)
+    for c, v in zip((0, n - 1, n, 2 * n - 1), (ends[0, 0], ends[1, 0], ends[0, 1], ends[1, 1]),
+                    strict=True):
+        rows.append(r)
         cols.append(c)
         vals.append(1.0)
-    ends = init[[0, -1]] * MM
-    eq_val = [ends[0, 0], ends[1, 0], ends[0, 1], ends[1, 1]]
-    r += 4
+        ub.append(v)
+        lb.append(v)
+        r += 1
     for i in range(n_s):
-        rows.append(r + i)
+        rows.append(r)
         cols.append(2 * n + i)
-        vals.append(-1.0)
-    r += n_s
+        vals.append(1.0)
+        lb.append(0.0)
+        ub.append(np.inf)
+        r += 1
+    nv = 2 * n + n_s
     Acon = sp.csc_matrix((vals, (rows, cols)), shape=(r, nv))
     P = sp.block_diag([P1, P1, sp.identity(n_s) * w_margin], format="csc")
     q = np.zeros(nv)
-    upper = np.r_[np.asarray(ub), eq_val, np.zeros(n_s)]
-    lower = np.r_[np.full(n_hard + n_s, -np.inf), eq_val, np.full(n_s, -np.inf)]
+    upper, lower = np.asarray(ub, dtype=float), np.asarray(lb, dtype=float)
     t0 = time.process_time()
     if solver == "clarabel":
         z, info = _clarabel(P, q, Acon, lower, upper, eq_rows, max_iter)
@@ -358,9 +390,7 @@ def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.
         raise ValueError(f"unknown trajectory solver {solver!r}; known: {', '.join(SOLVERS)}")
     info["cpu_s"] = time.process_time() - t0
     info.update(variables=nv, constraints=r, soft_rows=n_s)
-    pts = np.stack([z[:n], z[n:2 * n]], axis=1) / MM
-    # hard rows as solved (an interior-point iterate may sit a hair outside): back inside
-    return pts, info
+    return np.stack([z[:n], z[n:2 * n]], axis=1) / MM, info
 
 
 def _clarabel(P, q, A, lower, upper, eq_rows, max_iter):
@@ -369,12 +399,10 @@ def _clarabel(P, q, A, lower, upper, eq_rows, max_iter):
 
     eq = np.zeros(A.shape[0], dtype=bool)
     eq[eq_rows] = True
-    ineq = ~eq
-    up_rows = ineq & np.isfinite(upper)
-    lo_rows = ineq & np.isfinite(lower) & ~np.isfinite(upper)
-    blocks = [A[eq], A[up_rows], -A[lo_rows]]
+    up_rows = ~eq & np.isfinite(upper)
+    lo_rows = ~eq & np.isfinite(lower)
+    M = sp.vstack([A[eq], A[up_rows], -A[lo_rows]], format="csc")
     b = np.r_[upper[eq], upper[up_rows], -lower[lo_rows]]
-    M = sp.vstack(blocks, format="csc")
     cones = [clarabel.ZeroConeT(int(eq.sum())),
              clarabel.NonnegativeConeT(int(up_rows.sum() + lo_rows.sum()))]
     settings = clarabel.DefaultSettings()
