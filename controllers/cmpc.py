@@ -108,6 +108,11 @@ class Reference:
 
 _INF = 1e30  # DAQP's infinite bound
 RECOVER_STEPS = 10  # steps over which a ball outside its corridor region is led back in
+# p99 of the ball's distance from its reference's line (cross-track), per speed bin (upper edge,
+# m/s), measured with the racing line on the suite's boards and the wooden boards
+# (`python -m experiments.bench control --tracking`, docs/control.md): a trajectory keeps this
+# much more room from holes on the outer side of its turns.
+TRACKING_P99 = ((0.05, 0.0010), (0.10, 0.0015), (0.15, 0.0020), (0.20, 0.0025), (np.inf, 0.0030))
 CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
 CREEP_DISTANCE = 0.015  # m before the goal where the cap applies (beyond a 1 cm tolerance)
 
@@ -150,6 +155,17 @@ def straight_reference(start, goal, speed0: float, max_speed: float, max_accel: 
         v = min(v, cap(s))  # the speed at the new point, never above what still stops in time
         pos[k], vel[k] = start + s * u, v * u
     return Reference(pos, vel)
+
+
+def _cross_track(p: np.ndarray, ref_pos: np.ndarray) -> float:
+    """Distance from ``p`` to the line through the reference's first two points (the ball's
+    sideways error), metres; to the first point where they coincide."""
+    a = ref_pos[0]
+    d = ref_pos[min(1, len(ref_pos) - 1)] - a
+    n = float(np.hypot(*d))
+    if n < 1e-9:
+        return float(np.hypot(*(p - a)))
+    return float(abs(d[0] * (p[1] - a[1]) - d[1] * (p[0] - a[0])) / n)
 
 
 class ConstrainedMpcController(Controller):
@@ -280,6 +296,7 @@ class ConstrainedMpcController(Controller):
         self.iter_limit_hits = 0  # solves stopped by the iteration limit (then a fallback)
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
         self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
+        self.deviations: list[tuple[float, float]] = []  # (speed m/s, cross-track error m)
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
         self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, int(iter_limit))
         self.reset(None)
@@ -374,6 +391,9 @@ class ConstrainedMpcController(Controller):
         if reference is None:
             reference = straight_reference(state.pos, target, float(np.hypot(*state.vel)),
                                            self.max_speed, self.max_accel, self.dt, self.h)
+        else:
+            self.deviations.append((float(np.hypot(*state.vel)), _cross_track(state.pos,
+                                                                               reference.pos)))
         ref = reference.padded(self.h)
         t0, c0 = time.perf_counter(), time.thread_time()
         u = self._solve(state, ref)
@@ -385,6 +405,32 @@ class ConstrainedMpcController(Controller):
             u = self._fallback(state, ref)
         self._u_prev = u
         return self.tilt_to_action(u)
+
+    @staticmethod
+    def tracking_error(speed) -> np.ndarray:
+        """How far the ball strays from its reference's line at speed(s) ``speed`` (m/s): the
+        measured p99 (:data:`TRACKING_P99`), metres. A trajectory for this controller keeps that
+        much more room from holes on the outer side of its turns."""
+        v = np.asarray(speed, dtype=float)
+        edges = np.array([e for e, _ in TRACKING_P99])
+        errs = np.array([e for _, e in TRACKING_P99])
+        return errs[np.minimum(np.searchsorted(edges, v), len(errs) - 1)]
+
+    def tracking_stats(self, bins=(0.05, 0.10, 0.15, 0.20, np.inf)) -> list[dict]:
+        """The cross-track error measured so far per speed bin: ``[{"upto": m/s, "n",
+        "p50_m", "p99_m"}]`` (bins without samples left out)."""
+        if not self.deviations:
+            return []
+        v, e = np.asarray(self.deviations).T
+        out, lo = [], 0.0
+        for hi in bins:
+            sel = (v >= lo) & (v < hi)
+            if sel.any():
+                out.append({"upto": float(hi), "n": int(sel.sum()),
+                            "p50_m": float(np.median(e[sel])),
+                            "p99_m": float(np.percentile(e[sel], 99))})
+            lo = hi
+        return out
 
     def lag_at(self, xy) -> np.ndarray:
         """Seconds this controller needs to swing the tilt across its whole range at board

@@ -36,6 +36,7 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from maze.geometry import EPS
 
@@ -246,20 +247,38 @@ def _shape(pts: np.ndarray):
     return shapely.MultiPoint(pts).convex_hull
 
 
+@njit(cache=True)
 def _clip(poly: np.ndarray, n: np.ndarray, d: float) -> np.ndarray:
-    """A convex polygon ``(V, 2)`` (counter-clockwise) cut to ``n . x <= d``."""
-    if not len(poly):
-        return poly
-    s = poly @ n - d
-    out = []
-    for k in range(len(poly)):
-        p, q = poly[k], poly[(k + 1) % len(poly)]
-        sp, sq = s[k], s[(k + 1) % len(poly)]
+    """A convex polygon ``(V, 2)`` (counter-clockwise) cut to ``n . x <= d`` (compiled)."""
+    m = len(poly)
+    out = np.empty((2 * m + 1, 2))
+    k = 0
+    for i in range(m):
+        j = (i + 1) % m
+        sp = poly[i, 0] * n[0] + poly[i, 1] * n[1] - d
+        sq = poly[j, 0] * n[0] + poly[j, 1] * n[1] - d
         if sp <= 0:
-            out.append(p)
+            out[k] = poly[i]
+            k += 1
         if (sp < 0 < sq) or (sq < 0 < sp):
-            out.append(p + (sp / (sp - sq)) * (q - p))
-    return np.array(out).reshape(-1, 2)
+            t = sp / (sp - sq)
+            out[k, 0] = poly[i, 0] + t * (poly[j, 0] - poly[i, 0])
+            out[k, 1] = poly[i, 1] + t * (poly[j, 1] - poly[i, 1])
+            k += 1
+    return out[:k].copy()
+
+
+@njit(cache=True)
+def _area(poly: np.ndarray) -> float:
+    """Area of a polygon ``(V, 2)`` (counter-clockwise positive), compiled."""
+    m = len(poly)
+    if m < 3:
+        return 0.0
+    acc = 0.0
+    for i in range(m):
+        j = (i + 1) % m
+        acc += poly[i, 0] * poly[j, 1] - poly[j, 0] * poly[i, 1]
+    return 0.5 * acc
 
 
 def _region(geometry, hull_pts: np.ndarray, piece: tuple[int, int], clearance: float,
@@ -353,18 +372,11 @@ def _best_cut(poly: np.ndarray, piece: np.ndarray, nearest: np.ndarray, axis: np
         off = float((corners @ a).min()) - grow
         if float((piece @ a).max()) > off + 1e-12:
             continue  # would cut the piece
-        clipped = _clip(poly, a, off)
+        clipped = _clip(poly, np.ascontiguousarray(a), off)
         area = _area(clipped)
         if best is None or area > best[3] + 1e-15:
             best = (a, off, clipped, area)
     return best[0], best[1], best[2]
-
-
-def _area(poly: np.ndarray) -> float:
-    if len(poly) < 3:
-        return 0.0
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def build_corridor(geometry, path, clearance: float, hole_clearance: float,

@@ -47,6 +47,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from planners.corridor import HOLE, WALL, Corridor
 
@@ -112,6 +113,7 @@ class Trajectory:
         regions: ``(N - 1,)`` the corridor region each segment of the line lies in.
         corridor: the corridor.
         stats: solver, CPU seconds of each stage, iterations, margins kept.
+        limits: the limits its speeds keep.
     """
 
     points: np.ndarray
@@ -121,6 +123,57 @@ class Trajectory:
     regions: np.ndarray
     corridor: Corridor
     stats: dict = field(default_factory=dict)
+    limits: Limits | None = None
+
+    def point_regions(self, k: int) -> list[int]:
+        """The regions point ``k`` keeps to: those of the segments on either side."""
+        out = []
+        if k > 0:
+            out.append(int(self.regions[k - 1]))
+        if k < len(self.regions) and int(self.regions[k]) not in out:
+            out.append(int(self.regions[k]))
+        return out
+
+    def reoptimize(self, xy, speed: float, window: float = 0.3, hole_margin: float = 0.003,
+                   wall_margin: float = 0.001, w_margin: float = 20.0,
+                   solver: str = "clarabel", max_iter: int = 200) -> Trajectory:
+        """The line re-made from the ball's position over the next ``window`` metres and the
+        speeds from the ball's speed (the rest of the line is kept).
+
+        The ball's point replaces the line's nearest point; the line's points up to
+        ``window`` further are optimised again (same regions, same cost as
+        :func:`racing_line`), joined to the old line there, and the speeds of the whole rest
+        are recomputed from ``speed``.
+
+        Raises:
+            TrajectoryError: the ball is outside the regions there (a full re-plan is
+                needed), or the solve failed.
+        """
+        p = np.asarray(xy, dtype=float).reshape(2)
+        d = np.hypot(*(self.points - p).T)
+        k0 = int(np.argmin(d))
+        if k0 >= len(self.points) - 2:
+            raise TrajectoryError("the ball is at the end of the line: nothing to re-optimise")
+        js = self.point_regions(k0)
+        if not any(self.corridor.regions[j].contains(p, 1e-9) for j in js):
+            raise TrajectoryError(f"the ball ({p[0]:.4f}, {p[1]:.4f}) m is outside the corridor "
+                                  f"regions of the line there: re-plan")
+        k1 = int(min(np.searchsorted(self.s, self.s[k0] + window), len(self.points) - 1))
+        k1 = max(k1, k0 + 2)
+        init = np.vstack([p, self.points[k0 + 1:k1 + 1]])
+        regs = [[j for j in js if self.corridor.regions[j].contains(p, 1e-9)][:1]]
+        regs += [self.point_regions(k) for k in range(k0 + 1, k1 + 1)]
+        c0 = time.process_time()
+        line, info = _line_qp(self.corridor, init, regs, np.ones(len(init) - 2),
+                              np.full(len(init), hole_margin), wall_margin, 1.0, 0.001,
+                              w_margin, solver, max_iter)
+        line = _inside(self.corridor, line, regs)
+        pts = np.vstack([line, self.points[k1 + 1:]])
+        regions = np.r_[self.regions[k0:k1], self.regions[k1:]]
+        limits = self.limits or Limits(accel=1.0)
+        s, v, t = speeds(pts, limits, speed)
+        stats = {**info, "cpu_s": time.process_time() - c0, "reoptimized": True}
+        return Trajectory(pts, s, v, t, regions.astype(np.int64), self.corridor, stats, limits)
 
     @property
     def length(self) -> float:
@@ -250,19 +303,39 @@ def speeds(points: np.ndarray, limits: Limits, start_speed: float = 0.0,
     return s, v, t
 
 
-def _passes(s, tan, kap, cap, a) -> np.ndarray:
+@njit(cache=True)
+def _range_at(t0, t1, k0, k1, x, a):
+    """:func:`_tangential_range` at one point (compiled)."""
+    lo, hi = -np.inf, np.inf
+    for ti, ki in ((t0, k0), (t1, k1)):
+        a_lo, a_hi = -a - x * ki, a - x * ki
+        if abs(ti) > 1e-9:
+            if ti > 0:
+                lo, hi = max(lo, a_lo / ti), min(hi, a_hi / ti)
+            else:
+                lo, hi = max(lo, a_hi / ti), min(hi, a_lo / ti)
+        elif abs(x * ki) > a:
+            return np.inf, -np.inf
+    return lo, hi
+
+
+@njit(cache=True)
+def _passes(s, tan, kap, cap, a):
     """Forward (accelerate) and backward (brake) passes under ``cap`` (squared speeds)."""
     x = cap.copy()
-    ds = np.diff(s)
-    for k in range(len(x) - 1):
-        _, hi = _tangential_range(tan[k:k + 1], kap[k:k + 1], x[k:k + 1], a)
-        up = x[k] + 2.0 * ds[k] * max(float(hi[0]), 0.0)
+    n = len(x)
+    for k in range(n - 1):
+        _, hi = _range_at(tan[k, 0], tan[k, 1], kap[k, 0], kap[k, 1], x[k], a)
+        up = x[k] + 2.0 * (s[k + 1] - s[k]) * max(hi, 0.0)
         x[k + 1] = min(x[k + 1], up)
-    for k in range(len(x) - 2, -1, -1):
-        lo, _ = _tangential_range(tan[k + 1:k + 2], kap[k + 1:k + 2], x[k + 1:k + 2], a)
-        down = x[k + 1] + 2.0 * ds[k] * max(-float(lo[0]), 0.0)
+    for k in range(n - 2, -1, -1):
+        lo, _ = _range_at(tan[k + 1, 0], tan[k + 1, 1], kap[k + 1, 0], kap[k + 1, 1], x[k + 1],
+                          a)
+        down = x[k + 1] + 2.0 * (s[k + 1] - s[k]) * max(-lo, 0.0)
         x[k] = min(x[k], down)
-    return np.maximum(x, 0.0)
+    for k in range(n):
+        x[k] = max(x[k], 0.0)
+    return x
 
 
 # ---------------------------------------------------------------------- the line
@@ -293,11 +366,14 @@ def _samples(cor: Corridor, ds: float) -> tuple[np.ndarray, list[list[int]], np.
 
 def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.ndarray,
              margin_hole: np.ndarray, margin_wall: float, w_curv: float, w_len: float,
-             w_margin: float, solver: str, max_iter: int) -> tuple[np.ndarray, dict]:
+             w_margin: float, solver: str, max_iter: int, risk: np.ndarray | None = None,
+             bend: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Solve the line's QP (module docstring, step 1); returns ``(N, 2)`` points and stats.
 
     Variables: the points' x (``n``), their y (``n``), then one slack per soft margin row;
-    millimetres. The spacing ``h`` of the initial samples enters the curvature (second
+    millimetres. A side facing a hole keeps ``margin_hole`` (per point) more room, and, on the
+    outer side of a turn (its normal against the curvature ``bend`` of the previous line
+    there, ``(n, 2)``), ``risk`` (per point) more again. The spacing ``h`` of the initial samples enters the curvature (second
     differences for uneven spacing) and bounds each step of the line: it advances along the
     initial step's direction by at least ``MIN_STEP h`` and moves at most ``MAX_STEP h`` on
     either axis (no point bunches or doubles back, so the curvature stays meaningful).
@@ -333,6 +409,9 @@ def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.
                 lb.append(-np.inf)
                 r += 1
                 m = margin_hole[k] if kind == HOLE else margin_wall if kind == WALL else 0.0
+                if kind == HOLE and risk is not None and bend is not None and \
+                        float(a @ bend[k]) < -1e-9:
+                    m += risk[k]  # a hole on the outer side of the turn
                 if m > 0 and 0 < k < n - 1:
                     soft.append((k, a, (b - m) * MM))
     # the steps: progress along the initial direction, bounded moves
@@ -452,7 +531,8 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
             the corridor has it (soft), metres.
         wall_margin: the same for sides facing walls, metres.
         tracking_error: speed (m/s, ``(N,)``) -> how far the low level strays from its
-            reference at that speed (p99, metres, ``(N,)``); added to ``hole_margin``.
+            reference at that speed (p99, metres, ``(N,)``); added to ``hole_margin`` where a
+            hole is on the outer side of a turn (the speeds of the previous round).
         w_curv: weight of the squared curvature.
         w_len: weight of the squared segment lengths (keeps the points evenly spread).
         w_margin: weight of a margin's squared shortfall, per mm^2.
@@ -488,8 +568,10 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
         weight = np.ones(n - 2) if weighting is None else weighting(v)[1:-1]
         risk = np.zeros(n) if tracking_error is None else np.asarray(
             tracking_error(v), dtype=float).reshape(n)
-        line, info = _line_qp(corridor, init, regs, weight, hole_margin + risk,
-                              float(wall_margin), w_curv, w_len, w_margin, solver, max_iter)
+        _, bend = _frame(_smooth(pts))
+        line, info = _line_qp(corridor, init, regs, weight, np.full(n, float(hole_margin)),
+                              float(wall_margin), w_curv, w_len, w_margin, solver, max_iter,
+                              risk=risk, bend=bend)
         infos.append(info)
         pts = _inside(corridor, line, regs)
         s, v, t = speeds(pts, limits, start_speed)
@@ -497,7 +579,16 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
              "iterations": [i["iterations"] for i in infos], "points": n,
              "variables": infos[-1]["variables"], "constraints": infos[-1]["constraints"],
              "cpu_s": time.process_time() - c0}
-    return Trajectory(pts, s, v, t, seg_reg, corridor, stats)
+    return Trajectory(pts, s, v, t, seg_reg, corridor, stats, limits)
+
+
+def _smooth(pts: np.ndarray, passes: int = 3) -> np.ndarray:
+    """A polyline with its inner points averaged with their neighbours (for the direction of
+    a turn at a corner of the taut path, not for its size)."""
+    out = pts.copy()
+    for _ in range(passes):
+        out[1:-1] = 0.25 * out[:-2] + 0.5 * out[1:-1] + 0.25 * out[2:]
+    return out
 
 
 def _inside(cor: Corridor, pts: np.ndarray, regs: list[list[int]]) -> np.ndarray:
@@ -517,3 +608,90 @@ def _inside(cor: Corridor, pts: np.ndarray, regs: list[list[int]]) -> np.ndarray
             if worst == 0.0:
                 break
     return out
+
+
+# ---------------------------------------------------------------------- the NLP alternative
+def min_time_nlp(traj: Trajectory, limits: Limits, start_speed: float = 0.0, dt: float = 0.05,
+                 hole_margin: float = 0.003, w_margin: float = 20.0, max_iter: int = 500
+                 ) -> Trajectory:
+    """The same problem as one nonlinear program (CasADi + IPOPT), warm-started from ``traj``.
+
+    Direct transcription in time: knots every ``h = T / N`` seconds (``N`` from ``traj``'s
+    duration and ``dt``), position and velocity per knot, the acceleration per step as the
+    control (a box per axis, its change per step at most ``jerk h``), both ends of each step in
+    the corridor region ``traj`` has there, and ``T`` free: minimise ``T`` plus the margins'
+    squared shortfall (``w_margin`` per mm^2, as in the line's QP). It drops the two-stage
+    split (line, then speeds) for the price of a nonconvex solve; the benchmark in
+    docs/control.md compares both.
+
+    Raises:
+        ImportError: CasADi is not installed (``pip install casadi``).
+        TrajectoryError: IPOPT did not converge within ``max_iter`` iterations.
+    """
+    try:
+        import casadi as ca
+    except ImportError as exc:  # pragma: no cover - the optional solver
+        raise ImportError("min_time_nlp needs CasADi: pip install casadi") from exc
+    cor = traj.corridor
+    t0 = time.process_time()
+    n = max(int(round(traj.duration / dt)), 4)
+    times = np.linspace(0.0, traj.duration, n + 1)
+    s_k = np.interp(times, traj.t, traj.s)
+    px = np.interp(s_k, traj.s, traj.points[:, 0])
+    py = np.interp(s_k, traj.s, traj.points[:, 1])
+    # each step's region: the line's region halfway through it
+    seg = traj.region_at(0.5 * (s_k[:-1] + s_k[1:]))
+    vel = np.gradient(np.stack([px, py], axis=1), times, axis=0)
+    opti = ca.Opti()
+    P = opti.variable(2, n + 1)
+    V = opti.variable(2, n + 1)
+    U = opti.variable(2, n)
+    T = opti.variable()
+    h = T / n
+    opti.subject_to(P[:, 1:] == P[:, :-1] + h * V[:, :-1] + 0.5 * h**2 * U)
+    opti.subject_to(V[:, 1:] == V[:, :-1] + h * U)
+    a = float(limits.accel)
+    opti.subject_to(opti.bounded(-a, ca.vec(U), a))
+    jerk = float(np.min(limits.jerk_at(traj.points)))
+    if np.isfinite(jerk):
+        opti.subject_to(opti.bounded(-jerk * h, ca.vec(U[:, 1:] - U[:, :-1]), jerk * h))
+    opti.subject_to(opti.bounded(-limits.max_speed, ca.vec(V), limits.max_speed))
+    opti.subject_to(P[:, 0] == traj.points[0])
+    opti.subject_to(P[:, -1] == traj.points[-1])
+    v0 = vel[0] / max(np.hypot(*vel[0]), 1e-9) * float(start_speed)
+    opti.subject_to(V[:, 0] == v0)
+    opti.subject_to(V[:, -1] == 0)
+    opti.subject_to(opti.bounded(0.2 * traj.duration, T, 5.0 * traj.duration))
+    cost = T
+    slacks = []
+    for k in range(n):
+        reg = cor.regions[int(seg[k])]
+        for c in (k, k + 1):
+            opti.subject_to(ca.mtimes(reg.A, P[:, c]) <= reg.b)
+        holes = reg.kind == HOLE
+        if holes.any() and 0 < k:
+            sl = opti.variable(int(holes.sum()))
+            opti.subject_to(sl >= 0)
+            opti.subject_to(ca.mtimes(reg.A[holes], P[:, k]) <= reg.b[holes] - hole_margin + sl)
+            slacks.append(sl)
+            cost = cost + w_margin * MM**2 * ca.sumsqr(sl) * 1e-3
+    opti.minimize(cost)
+    opti.set_initial(P, np.stack([px, py]))
+    opti.set_initial(V, vel.T)
+    opti.set_initial(U, np.diff(vel, axis=0).T / np.diff(times))
+    opti.set_initial(T, traj.duration)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "max_iter": int(max_iter),
+                                                 "sb": "yes", "max_cpu_time": 1e6})
+    try:
+        sol = opti.solve()
+    except RuntimeError as exc:
+        raise TrajectoryError(f"the min-time NLP was not solved by IPOPT within {max_iter} "
+                              f"iterations: {opti.return_status()}") from exc
+    pts = np.asarray(sol.value(P)).T
+    vv = np.asarray(sol.value(V)).T
+    tt = float(sol.value(T))
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(pts, axis=0).T))]
+    stats = {"solver": "ipopt", "knots": n + 1, "iterations": int(sol.stats()["iter_count"]),
+             "cpu_s": time.process_time() - t0}
+    return Trajectory(pts, s, np.hypot(vv[:, 0], vv[:, 1]), np.linspace(0.0, tt, n + 1),
+                      seg.astype(np.int64), cor, stats)

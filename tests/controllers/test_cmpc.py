@@ -145,3 +145,76 @@ def test_straight_reference_brakes_to_rest():
     assert (v**2 <= 2 * 1.0 * (0.1 - s) + 1e-9).all()
     assert (v[0.1 - s < 0.015] <= 0.012 + 1e-12).all()
     assert math.isclose(float(ref.pos[0, 0]), 0.01 * 0.01 * 1.0, rel_tol=0.01)
+
+
+# ---------------------------------------------------------------------- the corridor
+def _corridor_run(use_corridor: bool, speed: float = 0.4, steps: int = 260):
+    """The L board's corridor, a reference that speeds up at 0.6 m/s^2 to ``speed`` and takes
+    the turn without slowing, and the controller with (or without) the corridor's rows;
+    returns the ball's positions,
+    the env's last info, the controller, the corridor and the per-step checks of the QP's
+    prediction."""
+    import planners
+    from controllers.reference import PathReference
+    from planners.corridor import WALL, corridor_of
+    from tests.planners.test_corridor import l_board
+
+    m = l_board()
+    g = planners.build("convex", m, clearance=R + 1e-3, hole_clearance=1e-3, seed=0)
+    path = g.plan(m.start_xy, m.goal_xy)
+    cor = corridor_of(g, path)
+    env = gym.make("Labyrinth-v0", maze=m, max_episode_steps=steps)
+    c = ConstrainedMpcController(Physics.of_env(env), geometry=m.geometry)
+    ref_path = PathReference(cor.path, lambda s: np.minimum(speed, np.sqrt(1.2 * np.asarray(s))),
+                             c.dt, corridor=cor if use_corridor else None)
+    obs, info = env.reset(seed=0, options={"start": m.start_xy, "goal": m.goal_xy})
+    c.reset(obs)
+    xs, checks = [], []
+    for _ in range(steps):
+        ball = obs["achieved_goal"].astype(float)
+        ref_path.project(ball, max_advance=0.01)
+        ref = ref_path.reference(c.h, speed_now=float(np.hypot(*read_vel(obs, c.dt))))
+        soft0 = c.soft_solves
+        a = c.act(obs, m.goal_xy, reference=ref)
+        if use_corridor and c._pred is not None and c.soft_solves == soft0:
+            worst = -np.inf
+            for k, j in enumerate(c._assigned):
+                r = cor.regions[j]
+                hard = r.kind != WALL
+                worst = max(worst, float((r.A[hard] @ c._pred[k] - r.b[hard]).max(initial=-1)))
+            checks.append(worst)
+        obs, _, term, trunc, info = env.step(a)
+        xs.append(obs["achieved_goal"].astype(float))
+        if term or trunc:
+            break
+    env.close()
+    return np.array(xs), info, c, cor, np.array(checks)
+
+
+def read_vel(obs, dt):
+    from controllers.base import read_state
+
+    return read_state(obs["observation"], dt).vel
+
+
+@pytest.mark.slow
+def test_a_ball_driven_at_a_corner_at_speed_stays_in_the_corridor():
+    """The reference takes the L's turn at full speed, faster than the ball can turn there;
+    beyond the turn's outer corner lies a hole. With the corridor's hard rows the controller
+    brakes before the turn: no fall, and the ball stays in the corridor (its wall sides at the
+    ball's radius: it may touch a wall) up to a fraction of a millimetre."""
+    xs, info, c, cor, checks = _corridor_run(True)
+    assert not info["hole"] and not info["fell"]
+    hole = np.array([0.016, 0.0, 0.0072])
+    assert (np.hypot(*(xs[:, :2] - hole[:2]).T) > hole[2] + 5e-4).all()
+    slack = np.full(len(xs), -np.inf)
+    for r in cor.regions:
+        A, b = r.relaxed(wall=cor.clearance - R)
+        slack = np.maximum(slack, (b[None, :] - xs @ A.T).min(axis=1))
+    assert slack.min() > -5e-4  # never more than 0.5 mm outside the corridor
+    assert xs[-1, 1] > 0.03  # it did take the turn and went on up the second leg
+    # the hard rows held in every prediction the solver found feasible
+    assert len(checks) > 0.9 * len(xs)
+    assert checks.max() <= 1e-7
+    st = c.solve_time_stats
+    assert st["corridor_solves"] == st["solves"] and st["fallbacks"] == 0
