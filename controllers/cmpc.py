@@ -561,14 +561,17 @@ class ConstrainedMpcController(Controller):
         reference). Step ``k`` keeps to the reference's region at ``k``, but moves on by at
         most one region per step from the ball's (so the prediction passes from region to
         region through their overlaps). When that cannot hold (the ball is late), the whole
-        prediction is held in the ball's region instead (``hold``: it slows down there). Each region's sides nearest that position fill the ``n_cor``
-        slots of its step; wall sides keep the ball's radius plus ``wall_margin`` (the
-        corridor's own wall clearance relaxed to it), hole sides the corridor's hole clearance.
-        A ball already outside its own region by ``d`` (a side it violates now) gets that side
-        moved out by ``d`` at the first step and back to its place over ``RECOVER_STEPS``.
+        prediction is held in the ball's region instead (``hold``: it slows down there).
+        Each region's sides nearest the predicted position (the previous solution's, shifted by
+        a step; the reference where there is none) fill the ``n_cor`` slots of its step; wall
+        sides are moved out to the ball's radius (it may touch a wall), hole sides keep the
+        corridor's hole clearance. A ball already outside its own region by ``d`` (a side it
+        violates now) gets that side moved out by ``d`` at the first step and back to its place
+        over ``RECOVER_STEPS``.
 
-        Sides facing a wall (or the frame) may give way with the step's slack (penalised like
-        the obstacle rows): the wall itself stops the ball there. Sides facing a hole, and the
+        Sides facing a wall (or the frame) may give way with the step's slack (priced like a
+        few mm of tracking error, ``wall_weight``): the wall itself stops the ball there. Sides
+        facing a hole, and the
         region's own reach (beyond which a hole may lie), are hard; only when they cannot all
         hold does the solver relax them (DAQP's soft rows), and the controller counts it.
 

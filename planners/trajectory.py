@@ -373,10 +373,11 @@ def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.
     Variables: the points' x (``n``), their y (``n``), then one slack per soft margin row;
     millimetres. A side facing a hole keeps ``margin_hole`` (per point) more room, and, on the
     outer side of a turn (its normal against the curvature ``bend`` of the previous line
-    there, ``(n, 2)``), ``risk`` (per point) more again. The spacing ``h`` of the initial samples enters the curvature (second
-    differences for uneven spacing) and bounds each step of the line: it advances along the
-    initial step's direction by at least ``MIN_STEP h`` and moves at most ``MAX_STEP h`` on
-    either axis (no point bunches or doubles back, so the curvature stays meaningful).
+    there, ``(n, 2)``), ``risk`` (per point) more again. The spacing ``h`` of the initial
+    samples enters the curvature (second differences for uneven spacing) and bounds each step
+    of the line: it advances along the initial step's direction by at least ``MIN_STEP h`` and
+    moves at most ``MAX_STEP h`` on either axis (no point bunches or doubles back, so the
+    curvature stays meaningful).
     """
     import scipy.sparse as sp
 
