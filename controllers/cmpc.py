@@ -16,6 +16,16 @@ This controller tracks it with a quadratic program solved every step:
   (rectangles) and holes (discs) give ``n . p >= n . q + clearance``. These are linear, exact for
   the geometry at the linearisation point, and keep the problem a QP; a slack per step with a
   large penalty keeps it feasible when the ball is already too close (it then pushes away).
+- **Corridor constraints.** When the reference carries the plan's safe corridor
+  (:mod:`planners.corridor`: convex free regions, exact at the plan's clearances), they replace
+  the nearest-obstacle rows: every predicted position keeps to the corridor region of its step,
+  a few linear rows per step (a rectangle's four sides, a fifth where a region is cut by a
+  rounded corner). Sides facing a hole, and a region's reach, are hard: a ball that would
+  overshoot a turn into a hole outside the corridor is braked before the turn. Only when they
+  cannot all hold does DAQP relax them (its soft rows), and the controller counts it
+  (``soft_solves``, ``soft_rows``); before that, a prediction that cannot reach the region its
+  reference is in is held in the ball's own region (``holds``). Sides facing a wall give way
+  with a slack priced like a few millimetres of tracking error: the wall itself stops the ball.
 - **Solver.** DAQP, a dual active-set solver for small dense QPs, chosen by measurement: on 1200
   QPs recorded from episodes on ``classic`` and ``large`` (90 variables, 150 constraints) it took
   1.2 ms median / 3.2 ms p99 per solve with an objective within 1e-8 of an interior-point
@@ -28,8 +38,9 @@ If a solve fails (numerical trouble, or the iteration limit reached) the control
 back to the LQR law of :class:`controllers.mpc.MpcController` towards the reference and counts
 the fallback (:attr:`fallbacks`); it never raises in the middle of an episode.
 
-This is the fast tracking layer of a two-layer scheme; the slow obstacle-aware layer is the
-planner with its speed profile (:func:`planners.speed_profile`).
+This is the fast tracking layer of a two-layer scheme (as in Gaber, Bi & D'Andrea 2024); the
+slow obstacle-aware layer is the planner with its corridor and racing line
+(:mod:`planners.trajectory`), or its speed profile (:func:`planners.speed_profile`).
 """
 
 from __future__ import annotations

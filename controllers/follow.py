@@ -101,6 +101,8 @@ class PlanFollower:
         jerk_share: the share of the low level's fastest change of acceleration (its
             ``jerk_at``: the tilt-rate limit) the line's speeds plan with; the rest covers the
             actuator's settling, which that limit does not hold.
+        line_solver: ``"qp"`` (the racing line's QP and its speeds) or ``"nlp"`` (refined by
+            the minimum-time NLP; needs CasADi).
     """
 
     def __init__(
@@ -138,6 +140,7 @@ class PlanFollower:
         use_corridor: bool = True,
         racing_line: bool = True,
         jerk_share: float = 0.5,
+        line_solver: str = "qp",
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -197,6 +200,10 @@ class PlanFollower:
         if not (isinstance(jerk_share, int | float) and 0 < jerk_share <= 1):
             raise ValueError(f"PlanFollower: jerk_share must be in (0, 1], got {jerk_share!r}")
         self.jerk_share = float(jerk_share)
+        if line_solver not in ("qp", "nlp"):
+            raise ValueError(f"PlanFollower: line_solver must be 'qp' or 'nlp', got "
+                             f"{line_solver!r}")
+        self.line_solver = line_solver
         self.corridor_failures = self.trajectory_failures = 0
         self.trajectories: list = []
         self.path = np.zeros((0, 2))
@@ -294,7 +301,8 @@ class PlanFollower:
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path), graph=self.graph, use_corridor=self.use_corridor,
                 racing_line=self.racing_line, jerk=self._jerk(),
-                tracking_error=getattr(self.low, "tracking_error", None))
+                tracking_error=getattr(self.low, "tracking_error", None),
+                line_solver=self.line_solver)
             self.profiles.append(self._tracker.profile)
             self.corridor_failures += self._tracker.corridor_error is not None
             self.trajectory_failures += self._tracker.trajectory_error is not None

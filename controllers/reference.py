@@ -311,13 +311,17 @@ class PlanTracker:
             board points) for the racing line's speeds.
         tracking_error: the low level's error per speed (m/s -> m), kept as extra room from
             holes on the outer side of the line's turns.
+        line_solver: ``"qp"`` (the line's QP, then its speeds) or ``"nlp"`` (that line refined
+            by the minimum-time NLP, :func:`planners.trajectory.min_time_nlp`; the QP's line
+            where the NLP fails).
     """
 
     def __init__(self, path: np.ndarray, maze, dt: float, max_accel: float, max_speed: float,
                  start_speed: float, ball_radius: float, narrow_room: float,
                  narrow_speed: float, progress: float, cspace=None, lag=0.1, graph=None,
                  use_corridor: bool = False, racing_line: bool = False,
-                 jerk=math.inf, tracking_error: Callable | None = None) -> None:
+                 jerk=math.inf, tracking_error: Callable | None = None,
+                 line_solver: str = "qp") -> None:
         import planners
 
         self.path = np.asarray(path, dtype=np.float64)
@@ -332,13 +336,19 @@ class PlanTracker:
             self.corridor = self._corridor(graph)
         if racing_line and self.corridor is not None:
             self.trajectory = self._trajectory(max_accel, max_speed, start_speed, jerk,
-                                               tracking_error)
+                                               tracking_error, line_solver)
         line = self.trajectory
-        follow = self.path if line is None else line.points
-        self.ref = PathReference(follow, self.profile.speed_at if line is None else line.speed_at,
-                                 self.dt, cap=narrow_cap(follow, maze, ball_radius, narrow_room,
-                                                         narrow_speed, max_accel),
-                                 corridor=self.corridor,
+        if line is None:
+            follow, speed_at = self.path, self.profile.speed_at
+            cap = narrow_cap(follow, maze, ball_radius, narrow_room, narrow_speed, max_accel)
+        else:  # narrow where the corridor is, not where the line passes a wall by choice
+            from planners.trajectory import band_width
+
+            follow, speed_at = line.points, line.speed_at
+            slow = band_width(line) < 2.0 * narrow_room
+            cap = None if not slow.any() else (line.s, braked_cap(
+                line.s, np.where(slow, narrow_speed, 1e3), max_accel))
+        self.ref = PathReference(follow, speed_at, self.dt, cap=cap, corridor=self.corridor,
                                  regions_of=None if line is None else line.region_at)
         self.best_s = -np.inf
 
@@ -356,19 +366,27 @@ class PlanTracker:
             logger.info("corridor: %s", problem)
         return cor
 
-    def _trajectory(self, max_accel, max_speed, start_speed, jerk, tracking_error):
-        from planners.trajectory import Limits, TrajectoryError, racing_line
+    def _trajectory(self, max_accel, max_speed, start_speed, jerk, tracking_error, solver):
+        from planners.trajectory import Limits, TrajectoryError, min_time_nlp, racing_line
 
+        limits = Limits(accel=max_accel, max_speed=max_speed, jerk=jerk)
+        v0 = min(start_speed, max_speed)
         try:
-            return racing_line(self.corridor, Limits(accel=max_accel, max_speed=max_speed,
-                                                     jerk=jerk),
-                               start_speed=min(start_speed, max_speed),
+            line = racing_line(self.corridor, limits, start_speed=v0,
                                tracking_error=tracking_error)
         except TrajectoryError as exc:
             self.trajectory_error = str(exc)
             logger.warning("no racing line (the plan and its speed profile are followed): %s",
                            exc)
             return None
+        if solver == "nlp":
+            try:
+                return min_time_nlp(line, limits, start_speed=v0)
+            except TrajectoryError as exc:
+                self.trajectory_error = str(exc)
+                logger.warning("the minimum-time NLP failed (the QP's line is followed): %s",
+                               exc)
+        return line
 
     def project(self, ball: np.ndarray, speed: float) -> tuple[int, bool]:
         """Moves the progress along the plan (at most a few steps of travel ahead).

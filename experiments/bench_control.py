@@ -1,5 +1,7 @@
 """Benchmark of the low level: ``python -m experiments.bench control [--quick] [--families ...]
-[--controllers cmpc,mpc,pid] [--seeds 5] [--course-boards wooden] [--course-episodes 20]``.
+[--controllers cmpc,mpc,pid] [--seeds 5] [--course-boards wooden] [--course-episodes 20]
+[--before] [--hard-episodes 10] [--before-episodes 10] [--wooden-episodes 20] [--trajectory]
+[--no-suite]``.
 
 On the generalisation suite (:mod:`maze.suite`, never tuned on), each layout from its start to its
 goal (the start placed by hand: moved by up to 1 mm), with the env's default time limit, for each
@@ -18,6 +20,21 @@ cmpc + convex >= 98 % success within the budget, 0 falls, p99 CPU time per step 
 wooden course >= 95 % finished with 0 holes; with ``--controllers ddpg`` the learned low level
 against the MPC of the same run (>= 95 % success, 0 falls, median arrival <= 2 cm/s, wall hits
 no more than the MPC's).
+
+The safe corridor and the racing line (docs/control.md, "Inside the corridor"), against the
+low level as it was before them (``cmpc before``: the taut plan at its speed profile, the
+nearest-obstacle rows; ``--before`` adds it to the suite too), in the same run:
+
+- the hard boards (``hard`` family): ``--hard-episodes`` course runs of each board and as many
+  runs from start to goal behind ``convex``; the tuning boards and the three held-out ones
+  (``meta["holdout"]``, never tuned on) reported apart. Targets: >= 95 % finished, 0 falls,
+  median pace >= 0.13 m/s (the real-board record's; stretch 0.16), both ways;
+- ``wooden`` and ``wooden_easy`` behind ``convex``, ``--wooden-episodes`` each: 0 falls;
+- the suite (with ``--before``): every family >= 98 % within 3 s per metre + 10 s, mean pace
+  >= 0.2 m/s on paths > 1 m, wall hits per metre <= half of ``cmpc before``'s;
+- ``--trajectory``: the racing line's formulations and solvers on the hard tuning boards' courses
+  (CPU seconds, the line's time, re-optimisation from a displaced ball), the low level's
+  cross-track error per speed; targets: a whole course <= 2 s, re-optimisation <= 50 ms CPU.
 """
 
 from __future__ import annotations
@@ -40,6 +57,8 @@ from experiments.evaluation import (
 
 RECORD_S, RECORD_M = 14.48, 1.9  # the best learned player on the real board: time, course length
 BASELINES = ("cmpc", "mpc", "pid")
+BEFORE = {"use_corridor": False, "racing_line": False}  # the follower before corridors
+PACE, STRETCH = 0.13, 0.16  # m/s: the hard boards' pace target (the record's) and its stretch
 
 COURSE_COLUMNS = (("episodes", "n", "d"), ("course_finished", "finished", ".0%"),
                   ("falls", "holes", "d"), ("hits_per_m", "hits/m", ".1f"),
@@ -90,6 +109,33 @@ def suite_targets(results: dict, planner: str) -> list[Target]:
     return out
 
 
+def corridor_suite_targets(results: dict, planner: str, families: list[str]) -> list[Target]:
+    """Per family: success within the budget >= 98 %; mean pace on long paths >= 0.2 m/s;
+    wall hits per metre <= half of ``cmpc before``'s (when it ran)."""
+    cm, before = results.get(f"cmpc + {planner}"), results.get("cmpc before")
+    if cm is None:
+        return []
+    out = []
+    for fam in families:
+        s = cm.where(family=fam).summary
+        out.append(Target(f"cmpc {fam}: success within 3 s/m + 10 s >= 98 %",
+                          s["success_in_budget"] >= 0.98, f"{s['success_in_budget']:.1%}"))
+    s = cm.summary
+    if s["mean_speed_long_mps"] is not None:
+        out.append(Target("cmpc: mean pace >= 0.2 m/s on paths > 1 m (all families)",
+                          s["mean_speed_long_mps"] >= 0.2,
+                          f"{s['mean_speed_long_mps']:.3f} m/s over {s['long_episodes']}"))
+    if before is not None:
+        b = before.summary
+        out.append(Target("cmpc: wall hits per metre <= half of cmpc before's",
+                          s["hits_per_m"] <= 0.5 * b["hits_per_m"],
+                          f"{s['hits_per_m']:.2f} vs {b['hits_per_m']:.2f} /m"))
+        ratio, n = paired_time_ratio(cm.records, before.records)
+        out.append(Target("cmpc against cmpc before: median time ratio (both finish)", None,
+                          "-" if ratio is None else f"{ratio:.2f} on {n} episodes"))
+    return out
+
+
 def print_suite(results: dict, families: list[str], seeds: int) -> None:
     """Per family and overall: one row per setup; the headline intervals."""
     for fam in families:
@@ -136,6 +182,194 @@ def course_runs(controllers, boards: list[str], episodes: int) -> tuple[dict, li
     return results, checks
 
 
+def _holdout(results: dict) -> dict[str, bool]:
+    from maze import suite
+
+    names = {r["layout"] for res in results.values() for r in res.records}
+    return {n: bool(suite.layout(n).meta.get("holdout", False)) for n in names
+            if "/" in n}
+
+
+def hard_runs(episodes: int, before: int, progress=None) -> tuple[dict, list[Target]]:
+    """The hard boards, course runs and start to goal behind ``convex``: the corridor's cmpc
+    (``episodes`` each) against ``cmpc before`` (``before`` each); tuning and held-out boards
+    apart (module docstring)."""
+    new = Setup(controller="cmpc", planner="convex", label="cmpc + corridor")
+    old = Setup(controller="cmpc", planner="convex", follow=BEFORE, label="cmpc before")
+    runs = {}
+    for mode, course in (("course", True), ("convex", False)):
+        res = compare([new], layouts="hard", seeds=range(episodes), course=course,
+                      progress=progress)
+        if before > 0:
+            res.update(compare([old], layouts="hard", seeds=range(before), course=course,
+                               progress=progress))
+        runs[mode] = res
+    checks: list[Target] = []
+    for mode, res in runs.items():
+        held = _holdout(res)
+        how = "course runs (+planner=course)" if mode == "course" else \
+            "start to goal behind convex"
+        print(f"\nhard boards, {how}: {episodes} episodes each (cmpc before: {before})")
+        columns = COURSE_COLUMNS if mode == "course" else None
+        for board in sorted(held, key=lambda n: (held[n], n)):
+            rows = {name: r.where(layout=board).summary for name, r in res.items()}
+            tag = " (held out)" if held[board] else ""
+            print(table(rows, columns or COURSE_COLUMNS, title=f"{board}{tag}"))
+        for part, flag in (("tuning boards", False), ("held-out boards", True)):
+            rows = {}
+            for name, r in res.items():
+                recs = [x for x in r.records if held.get(x["layout"]) == flag]
+                rows[name] = summarize(recs)
+            print(table(rows, COURSE_COLUMNS if mode == "course" else
+                        (("episodes", "n", "d"), ("success_rate", "finished", ".0%"),
+                         ("falls", "holes", "d"), ("hits_per_m", "hits/m", ".1f"),
+                         ("median_time_to_goal_s", "med_t_s", ".2f"),
+                         ("median_pace_mps", "pace", ".3f")), title=f"{mode}: {part}"))
+            s = rows["cmpc + corridor"]
+            done = s["course_finished"] if mode == "course" else s["success_rate"]
+            pace = s["median_pace_mps"]
+            what = f"hard {mode} ({part})"
+            checks += [Target(f"{what}: >= 95 % finished", (done or 0) >= 0.95,
+                              fmt(done, ".0%")),
+                       Target(f"{what}: 0 falls", s["falls"] == 0, str(s["falls"])),
+                       Target(f"{what}: median pace >= {PACE} m/s (stretch {STRETCH})",
+                              pace is not None and pace >= PACE,
+                              "-" if pace is None else f"{pace:.3f} m/s"
+                              + (" (stretch met)" if pace >= STRETCH else ""))]
+            if "cmpc before" in rows:
+                b = rows["cmpc before"]
+                ratio = (pace / b["median_pace_mps"]) if pace and b["median_pace_mps"] else None
+                b_done = b["course_finished"] if mode == "course" else b["success_rate"]
+                checks.append(Target(f"{what}: against cmpc before", None,
+                                     f"finished {fmt(done, '.0%')} vs {fmt(b_done, '.0%')}, "
+                                     f"falls {s['falls']} vs {b['falls']}, pace ratio "
+                                     f"{fmt(ratio, '.2f')}"))
+    return runs, checks
+
+
+def wooden_runs(episodes: int, before: int) -> tuple[dict, list[Target]]:
+    """``wooden`` and ``wooden_easy`` behind ``convex`` from start to goal."""
+    new = Setup(controller="cmpc", planner="convex", label="cmpc + corridor")
+    old = Setup(controller="cmpc", planner="convex", follow=BEFORE, label="cmpc before")
+    res = compare([new], layouts=["wooden", "wooden_easy"], seeds=range(episodes))
+    if before > 0:
+        res.update(compare([old], layouts=["wooden", "wooden_easy"], seeds=range(before)))
+    print(f"\nwooden and wooden_easy behind convex, start to goal: {episodes} episodes each "
+          f"(cmpc before: {before})")
+    checks = []
+    for board in ("wooden", "wooden_easy"):
+        rows = {name: r.where(layout=board).summary for name, r in res.items()}
+        print(table(rows, title=f"board {board}"))
+        s = rows["cmpc + corridor"]
+        checks.append(Target(f"{board} + convex: 0 falls in {episodes}", s["falls"] == 0,
+                             f"{s['falls']} (cmpc before: "
+                             f"{rows['cmpc before']['falls'] if 'cmpc before' in rows else '-'})"))
+    return res, checks
+
+
+def trajectory_section(boards) -> list[Target]:
+    """The racing line's formulations and solvers on the hard tuning boards' courses: the line's
+    QP by Clarabel and OSQP and the minimum-time NLP by IPOPT over the whole course (CPU s and
+    the line's time at its speeds); re-optimisation over 0.3 m from a displaced ball by
+    Clarabel, OSQP and DAQP (dense; a whole course is too large for it)."""
+    import gymnasium as gym
+    import numpy as np
+
+    import maze as _maze  # noqa: F401
+    from controllers import make_controller
+    from experiments.evaluation import build_graph
+    from planners.corridor import corridor_of
+    from planners.profile import max_accel_for_tilt, speed_profile
+    from planners.trajectory import Limits, TrajectoryError, min_time_nlp, racing_line
+
+    print(f"\nthe racing line on the hard tuning boards' courses ({load()}; CPU seconds, the "
+          f"follower's limits: 60 % of the tilt's acceleration per axis, half the tilt-rate "
+          f"jerk)")
+    rows, cpu_line, reopt = [], [], {"clarabel": [], "osqp": [], "daqp": []}
+    for m in boards:
+        env = gym.make("Labyrinth-v0", maze=m)
+        low = make_controller("cmpc", env=env)
+        env.close()
+        g = build_graph("course", m, low.radius)
+        path = g.plan(m.course[0], m.course[-1])
+        a = 0.6 * max_accel_for_tilt(low.u_max)
+        lim = Limits(accel=a, max_speed=0.5, jerk=lambda xy, low=low: 0.5 * low.jerk_at(xy))
+        c0 = time.process_time()
+        cor = corridor_of(g, path)
+        t_cor = time.process_time() - c0
+        prof = speed_profile(path, a, 0.5, cspace=g.cspace, lag=low.lag_at(path))
+        row = {"board": m.name, "length": float(cor.arc[-1]), "taut": prof.duration(),
+               "corridor": t_cor, "regions": len(cor)}
+        line = None
+        for solver, it in (("clarabel", 200), ("osqp", 20000)):
+            c0 = time.process_time()
+            try:
+                tr = racing_line(cor, lim, solver=solver, max_iter=it,
+                                 tracking_error=low.tracking_error)
+                row[solver] = (time.process_time() - c0, tr.duration)
+                if solver == "clarabel":
+                    line = tr
+                    cpu_line.append(time.process_time() - c0 + t_cor)
+            except TrajectoryError as exc:
+                row[solver] = (time.process_time() - c0, None)
+                print(f"  {m.name} {solver}: {exc}")
+        try:
+            c0 = time.process_time()
+            row["ipopt"] = (time.process_time() - c0, min_time_nlp(line, lim).duration)
+            row["ipopt"] = (time.process_time() - c0, row["ipopt"][1])
+        except (ImportError, TrajectoryError) as exc:
+            row["ipopt"] = None
+            print(f"  {m.name} ipopt: {exc}")
+        rng = np.random.default_rng(0)
+        for _ in range(4):
+            k = int(rng.integers(5, len(line.points) - 80))
+            p = line.points[k] + rng.normal(0.0, 3e-4, 2)
+            for solver in reopt:
+                c0 = time.process_time()
+                try:
+                    line.reoptimize(p, float(line.v[k]), solver=solver,
+                                    max_iter=20000 if solver == "osqp" else 200)
+                    reopt[solver].append(time.process_time() - c0)
+                except TrajectoryError:
+                    pass
+        rows.append(row)
+
+    def cell(v):
+        return "-" if v is None or v[1] is None else f"{v[0]:.2f} / {v[1]:.1f}"
+
+    print(f"  {'board':<24} {'m':>5} {'regions':>7} {'corridor s':>10} {'taut plan s':>11} "
+          f"{'clarabel':>13} {'osqp':>13} {'ipopt (NLP)':>13}")
+    for r in rows:
+        print(f"  {r['board']:<24} {r['length']:5.2f} {r['regions']:7d} {r['corridor']:10.2f} "
+              f"{r['taut']:11.1f} {cell(r['clarabel']):>13} {cell(r['osqp']):>13} "
+              f"{cell(r['ipopt']):>13}")
+    print("  (solver cells: CPU s to make the line / the line's time at its speeds, s; taut "
+          "plan: the plan's own speed profile, the follower before corridors)")
+    for solver, v in reopt.items():
+        if v:
+            print(f"  re-optimisation over 0.3 m by {solver}: median {np.median(v) * 1e3:.1f} ms,"
+                  f" max {max(v) * 1e3:.1f} ms CPU ({len(v)} solves)")
+    v = reopt["clarabel"]
+    return [Target("racing line of a whole ~2 m course <= 2 s CPU (corridor + line)",
+                   bool(cpu_line) and max(cpu_line) <= 2.0,
+                   f"max {max(cpu_line):.2f} s over {len(cpu_line)} boards" if cpu_line else "-"),
+            Target("re-optimisation from the ball <= 50 ms CPU", bool(v) and max(v) <= 0.05,
+                   f"median {np.median(v) * 1e3:.1f} ms, max {max(v) * 1e3:.1f} ms over "
+                   f"{len(v)}" if v else "-")]
+
+
+def tracking_section(low) -> None:
+    """The low level's cross-track error per speed (what the line keeps as extra room)."""
+    stats_ = low.tracking_stats()
+    print("\ncmpc's cross-track error per speed bin (the racing line keeps the p99 as extra "
+          "room from holes on the outer side of its turns; controllers.cmpc.TRACKING_P99):")
+    print(f"  {'speed up to m/s':>16} {'steps':>7} {'p50 mm':>7} {'p99 mm':>7} {'table mm':>8}")
+    for b in stats_:
+        ref = float(low.tracking_error(min(b["upto"], 0.5) - 1e-6))
+        print(f"  {b['upto']:>16.2f} {b['n']:>7d} {b['p50_m'] * 1e3:>7.2f} "
+              f"{b['p99_m'] * 1e3:>7.2f} {ref * 1e3:>8.2f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     from controllers import available
     from maze import suite
@@ -153,6 +387,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--course-episodes", type=int, default=20,
                         help="episodes per course board (0: skip)")
     parser.add_argument("--quiet", action="store_true", help="no per-layout progress lines")
+    parser.add_argument("--before", action="store_true",
+                        help="the suite also for 'cmpc before' (no corridor, no racing line)")
+    parser.add_argument("--no-suite", action="store_true", help="skip the suite")
+    parser.add_argument("--hard-episodes", type=int, default=10,
+                        help="hard boards: episodes per board and mode (0: skip)")
+    parser.add_argument("--before-episodes", type=int, default=10,
+                        help="hard and wooden boards: episodes of 'cmpc before' (0: none)")
+    parser.add_argument("--wooden-episodes", type=int, default=20,
+                        help="wooden / wooden_easy behind convex: episodes each (0: skip)")
+    parser.add_argument("--trajectory", action="store_true",
+                        help="the racing line's formulations and solvers, and the tracking error")
     args = parser.parse_args(argv)
     chosen = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
     unknown = [c for c in chosen if c not in available()]
@@ -165,11 +410,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"control benchmark ({load()}): suite {suite.VERSION} families "
           f"{', '.join(families)}{' (quick)' if args.quick else ''}, start to goal, {args.seeds} "
           f"seed(s), the env's default time limits, planner {args.planner}")
-    results = compare(_setups(chosen, args.planner), layouts=families, quick=args.quick,
-                      seeds=range(args.seeds), progress=None if args.quiet else print)
+    setups = _setups(chosen, args.planner)
+    if args.before and "cmpc" in chosen:
+        setups.append(Setup(controller="cmpc", planner=args.planner, follow=BEFORE,
+                            label="cmpc before"))
+    results = {} if args.no_suite else compare(
+        setups, layouts=families, quick=args.quick, seeds=range(args.seeds),
+        progress=None if args.quiet else print)
     print()
-    print_suite(results, families, args.seeds)
-    checks = suite_targets(results, args.planner)
+    checks: list[Target] = []
+    if results:
+        print_suite(results, families, args.seeds)
+        checks = suite_targets(results, args.planner)
+        checks += corridor_suite_targets(results, args.planner, families)
     cm = results.get(f"cmpc + {args.planner}")
     if cm is not None and cm.controllers.get("low") is not None:
         st = cm.controllers["low"].solve_time_stats
@@ -180,6 +433,31 @@ def main(argv: list[str] | None = None) -> int:
         boards = [b.strip() for b in args.course_boards.split(",") if b.strip()]
         _, course_checks = course_runs(chosen, boards, args.course_episodes)
         checks += course_checks
+    progress = None if args.quiet else print
+    hard = {}
+    if args.hard_episodes > 0:
+        hard, more = hard_runs(args.hard_episodes, args.before_episodes, progress)
+        checks += more
+    if args.wooden_episodes > 0:
+        _, more = wooden_runs(args.wooden_episodes, args.before_episodes)
+        checks += more
+    if args.trajectory:
+        from experiments.evaluation import resolve_layouts
+
+        checks += trajectory_section(resolve_layouts("hard", holdout=False))
+        low = hard.get("course", {}).get("cmpc + corridor")
+        if low is not None and low.controllers.get("low") is not None:
+            tracking_section(low.controllers["low"])
+    for res in hard.values():
+        low = res.get("cmpc + corridor")
+        if low is not None and low.controllers.get("low") is not None:
+            st = low.controllers["low"].solve_time_stats
+            checks.append(Target("cmpc with corridor rows (hard boards): p99 CPU per step < 5 ms",
+                                 st["cpu_p99_s"] < 0.005,
+                                 f"{st['cpu_p99_s'] * 1e3:.2f} ms (median "
+                                 f"{st['cpu_median_s'] * 1e3:.2f}); {st['solves']} solves, "
+                                 f"{st['fallbacks']} fallbacks, {st['holds']} held, "
+                                 f"{st['soft_solves']} with soft rows ({st['soft_rows']} rows)"))
     print()
     report(checks)
     every = summarize([r for res in results.values() for r in res.records])

@@ -53,7 +53,7 @@ from planners.corridor import HOLE, WALL, Corridor
 
 logger = logging.getLogger(__name__)
 
-SOLVERS = ("clarabel", "osqp")
+SOLVERS = ("clarabel", "osqp", "daqp")
 MM = 1000.0  # the QP works in millimetres (better scaled than metres)
 MIN_STEP = 0.3  # each step of the line advances at least this share of the initial step
 MAX_STEP = 2.0  # ... and moves at most this many initial steps on either axis
@@ -249,7 +249,8 @@ def _tangential_range(tan: np.ndarray, kap: np.ndarray, x: np.ndarray, accel: fl
 
 
 def speeds(points: np.ndarray, limits: Limits, start_speed: float = 0.0,
-           jerk_passes: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           jerk_passes: int = 4, cap: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The fastest speeds along a polyline under per-axis acceleration and lag limits.
 
     Args:
@@ -257,6 +258,7 @@ def speeds(points: np.ndarray, limits: Limits, start_speed: float = 0.0,
         limits: the board's limits.
         start_speed: speed at the first point, m/s.
         jerk_passes: repetitions of the lag cap (0: acceleration limits only).
+        cap: ``(N,)`` a further speed cap at each point, m/s (braked into), or None.
 
     Returns:
         ``(s, v, t)``: arc length (m), speed (m/s) and time (s) at each point, ``(N,)`` each.
@@ -273,6 +275,8 @@ def speeds(points: np.ndarray, limits: Limits, start_speed: float = 0.0,
         ok = lo_a <= hi_a
         lo_x, hi_x = np.where(ok, mid, lo_x), np.where(ok, hi_x, mid)
     mvc = lo_x
+    if cap is not None:
+        mvc = np.minimum(mvc, np.asarray(cap, dtype=float) ** 2)
     mvc[0] = min(mvc[0], float(start_speed) ** 2)
     mvc[-1] = min(mvc[-1], limits.end_speed**2)
     jerk = limits.jerk_at(pts)
@@ -466,6 +470,8 @@ def _line_qp(cor: Corridor, init: np.ndarray, regs: list[list[int]], weight: np.
         z, info = _clarabel(P, q, Acon, lower, upper, eq_rows, max_iter)
     elif solver == "osqp":
         z, info = _osqp(P, q, Acon, lower, upper, max_iter)
+    elif solver == "daqp":
+        z, info = _daqp_dense(P, q, Acon, lower, upper, eq_rows, max_iter)
     else:
         raise ValueError(f"unknown trajectory solver {solver!r}; known: {', '.join(SOLVERS)}")
     info["cpu_s"] = time.process_time() - t0
@@ -497,6 +503,24 @@ def _clarabel(P, q, A, lower, upper, eq_rows, max_iter):
                               f"{sol.iterations} iterations")
     return np.asarray(sol.x), {"solver": "clarabel", "status": status,
                                "iterations": int(sol.iterations)}
+
+
+def _daqp_dense(P, q, A, lower, upper, eq_rows, max_iter):
+    """The same QP through DAQP (dense: it is the controller's solver; here for comparison)."""
+    import daqp
+
+    Ad = A.toarray()
+    up = np.where(np.isfinite(upper), upper, 1e30)
+    lo = np.where(np.isfinite(lower), lower, -1e30)
+    sense = np.zeros(len(up), dtype=np.intc)
+    sense[eq_rows] = 5
+    x, _, flag, info = daqp.solve(P.toarray(), q, Ad, up, lo, sense,
+                                  iter_limit=int(max_iter) * 100)
+    if flag < 1:
+        raise TrajectoryError(f"the line's QP was not solved by daqp: exit flag {flag} after "
+                              f"{info.get('iterations')} iterations")
+    return np.asarray(x), {"solver": "daqp", "status": str(flag),
+                           "iterations": int(info.get("iterations", 0))}
 
 
 def _osqp(P, q, A, lower, upper, max_iter):
@@ -533,12 +557,15 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
         wall_margin: the same for sides facing walls, metres.
         tracking_error: speed (m/s, ``(N,)``) -> how far the low level strays from its
             reference at that speed (p99, metres, ``(N,)``); added to ``hole_margin`` where a
-            hole is on the outer side of a turn (the speeds of the previous round).
+            hole is on the outer side of a turn (the speeds of the previous round), and, where
+            the corridor leaves less room to a hole than that, the speed is capped to the one
+            whose error fits (:func:`hole_room`).
         w_curv: weight of the squared curvature.
         w_len: weight of the squared segment lengths (keeps the points evenly spread).
         w_margin: weight of a margin's squared shortfall, per mm^2.
         rounds: line-then-speeds rounds (the second weighs the curvature by the speeds).
-        solver: ``"clarabel"`` or ``"osqp"``.
+        solver: ``"clarabel"``, ``"osqp"`` or ``"daqp"`` (the measured comparison is in
+            docs/control.md).
         max_iter: the solver's iteration limit (never a time limit).
 
     Returns:
@@ -575,12 +602,65 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
                               risk=risk, bend=bend)
         infos.append(info)
         pts = _inside(corridor, line, regs)
-        s, v, t = speeds(pts, limits, start_speed)
+        room_cap = None if tracking_error is None else _room_cap(
+            corridor, pts, seg_reg, tracking_error, limits.max_speed)
+        s, v, t = speeds(pts, limits, start_speed, cap=room_cap)
     stats = {"solver": solver, "qp_cpu_s": sum(i["cpu_s"] for i in infos),
              "iterations": [i["iterations"] for i in infos], "points": n,
              "variables": infos[-1]["variables"], "constraints": infos[-1]["constraints"],
              "cpu_s": time.process_time() - c0}
     return Trajectory(pts, s, v, t, seg_reg, corridor, stats, limits)
+
+
+def hole_room(cor: Corridor, pts: np.ndarray, seg_reg: np.ndarray) -> np.ndarray:
+    """``(N,)`` how far each point of a line may stray before it comes over a hole, metres: its
+    distance to the nearest side of its regions that faces a hole (or bounds the region's reach,
+    beyond which a hole may lie), plus the corridor's hole clearance."""
+    n = len(pts)
+    room = np.full(n, np.inf)
+    for k in range(n):
+        for j in {int(seg_reg[max(k - 1, 0)]), int(seg_reg[min(k, len(seg_reg) - 1)])}:
+            r = cor.regions[j]
+            sel = r.kind != WALL
+            if sel.any():
+                room[k] = min(room[k], float((r.b[sel] - r.A[sel] @ pts[k]).min()))
+    return room + cor.hole_clearance
+
+
+def band_width(traj: Trajectory) -> np.ndarray:
+    """``(N,)`` how wide the corridor is across the line at each of its points, metres: the
+    chord of the point's regions normal to the line there (the wider of a piece end's two).
+    A passage barely wider than the ball is narrow here; a line that passes close to a wall by
+    choice (at a turn's apex) is not."""
+    tan, _ = _frame(traj.points)
+    nrm = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+    out = np.zeros(len(traj.points))
+    for k, p in enumerate(traj.points):
+        best = 0.0
+        for j in traj.point_regions(k):
+            r = traj.corridor.regions[j]
+            an = r.A @ nrm[k]
+            room = r.b - r.A @ p
+            with np.errstate(divide="ignore", invalid="ignore"):
+                up = np.min(np.where(an > 1e-12, room / an, np.inf))
+                down = np.min(np.where(an < -1e-12, room / -an, np.inf))
+            best = max(best, float(up + down))
+        out[k] = best
+    return out
+
+
+def _room_cap(cor: Corridor, pts: np.ndarray, seg_reg: np.ndarray, tracking_error: Callable,
+              max_speed: float, floor: float = 0.02) -> np.ndarray:
+    """``(N,)`` the fastest speed at each point whose tracking error (p99) still fits the room
+    to the nearest hole there (:func:`hole_room`); ``floor`` m/s where even the slowest does
+    not."""
+    grid = np.linspace(floor, max_speed, 64)
+    err = np.asarray(tracking_error(grid), dtype=float)
+    room = hole_room(cor, pts, seg_reg)
+    ok = err[None, :] <= room[:, None]  # (N, 64)
+    # the fastest grid speed below which every speed fits (errors grow with speed)
+    last = np.where(ok.all(axis=1), len(grid) - 1, np.argmin(ok, axis=1) - 1)
+    return np.where(last >= 0, grid[np.maximum(last, 0)], floor)
 
 
 def _smooth(pts: np.ndarray, passes: int = 3) -> np.ndarray:
