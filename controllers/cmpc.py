@@ -73,10 +73,11 @@ except ImportError:  # pragma: no cover - exercised by a test that hides the mod
 _INF = 1e30  # DAQP's infinite bound
 RECOVER_STEPS = 10  # steps over which a ball outside its corridor region is led back in
 # p99 of the ball's distance from its reference's line (cross-track), per speed bin (upper edge,
-# m/s), measured with the racing line on the suite's boards and the wooden boards
-# (`python -m experiments.bench control --tracking`, docs/control.md): a trajectory keeps this
-# much more room from holes on the outer side of its turns.
-TRACKING_P99 = ((0.05, 0.0010), (0.10, 0.0015), (0.15, 0.0020), (0.20, 0.0025), (np.inf, 0.0030))
+# m/s; made non-decreasing), measured on the hard boards' tuning courses with the racing line
+# (`python -m experiments.bench control --trajectory` prints it again, docs/control.md): a
+# trajectory keeps this much more room from holes on the outer side of its turns, and is no
+# faster than the bin whose error fits the room it has to a hole.
+TRACKING_P99 = ((0.05, 0.0020), (0.10, 0.0026), (0.15, 0.0034), (0.20, 0.0037), (np.inf, 0.0040))
 
 
 def _cross_track(p: np.ndarray, ref_pos: np.ndarray) -> float:
@@ -483,9 +484,11 @@ class ConstrainedMpcController(Controller):
         reference). Step ``k`` keeps to the reference's region at ``k``, but moves on by at
         most one region per step from the ball's (so the prediction passes from region to
         region through their overlaps). When that cannot hold (the ball is late), the whole
-        prediction is held in the ball's region instead (``hold``: it slows down there).
-        Each region's sides nearest the predicted position (the previous solution's, shifted by
-        a step; the reference where there is none) fill the ``n_cor`` slots of its step; wall
+        prediction is held in the ball's region instead (``hold``: it slows down there), by the
+        region's sides facing holes and walls only (its reach is no danger, and a ball that
+        cannot stop in time may leave through it into the next region). Each region's sides
+        nearest the predicted position (the previous solution's, shifted by a step; the
+        reference where there is none) fill the ``n_cor`` slots of its step; wall
         sides are moved out to the ball's radius (it may touch a wall), hole sides keep the
         corridor's hole clearance. A ball already outside its own region by ``d`` (a side it
         violates now) gets that side moved out by ``d`` at the first step and back to its place
@@ -501,7 +504,7 @@ class ConstrainedMpcController(Controller):
             ``(h * n_cor, 2)`` normals, ``(h * n_cor,)`` bounds (``inf`` in unused slots) and
             ``(h * n_cor,)`` bool: the rows that may give way (wall sides).
         """
-        from planners.corridor import WALL
+        from planners.corridor import EXTENT, WALL
 
         h, m = self.h, self.n_cor
         cor = ref.corridor
@@ -541,6 +544,9 @@ class ConstrainedMpcController(Controller):
             ks = np.flatnonzero(assigned == j)
             A_j, b_j = cor.regions[j].relaxed(wall=max(wall, 0.0))
             kind = cor.regions[j].kind
+            if hold:  # held in its region: only the sides that keep it from holes, and walls
+                side = kind != EXTENT
+                A_j, b_j, kind = A_j[side], b_j[side], kind[side]
             if len(b_j) > m:  # the sides nearest the predicted positions
                 gap = (b_j[None, :] - pts[ks] @ A_j.T).min(axis=0)
                 keep = np.argsort(gap, kind="stable")[:m]

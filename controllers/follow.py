@@ -101,6 +101,10 @@ class PlanFollower:
         jerk_share: the share of the low level's fastest change of acceleration (its
             ``jerk_at``: the tilt-rate limit) the line's speeds plan with; the rest covers the
             actuator's settling, which that limit does not hold.
+        line_accel_share: the share of the full tilt's acceleration, per axis, the racing
+            line's speeds plan with (``accel_share`` stays the taut plan's profile's): the line
+            keeps away from holes where it can and slows where it cannot, so it needs less
+            margin for corrections.
         line_solver: ``"qp"`` (the racing line's QP and its speeds) or ``"nlp"`` (refined by
             the minimum-time NLP; needs CasADi).
     """
@@ -139,7 +143,8 @@ class PlanFollower:
         narrow_speed: float = 0.05,
         use_corridor: bool = True,
         racing_line: bool = True,
-        jerk_share: float = 0.5,
+        jerk_share: float = 1.0,
+        line_accel_share: float = 0.8,
         line_solver: str = "qp",
     ) -> None:
         if low is None:
@@ -200,6 +205,16 @@ class PlanFollower:
         if not (isinstance(jerk_share, int | float) and 0 < jerk_share <= 1):
             raise ValueError(f"PlanFollower: jerk_share must be in (0, 1], got {jerk_share!r}")
         self.jerk_share = float(jerk_share)
+        if not (isinstance(line_accel_share, int | float) and 0 < line_accel_share <= 1):
+            raise ValueError(f"PlanFollower: line_accel_share must be in (0, 1], got "
+                             f"{line_accel_share!r}")
+        tilt = getattr(low, "max_tilt", None)
+        if tilt is None and env is not None:
+            tilt = env.unwrapped.max_tilt
+        from planners.profile import max_accel_for_tilt
+
+        self.line_accel = float(line_accel_share) * max_accel_for_tilt(
+            float(tilt) if tilt is not None else math.radians(5.0))
         if line_solver not in ("qp", "nlp"):
             raise ValueError(f"PlanFollower: line_solver must be 'qp' or 'nlp', got "
                              f"{line_solver!r}")
@@ -300,7 +315,7 @@ class PlanFollower:
                 self.ball_radius, self.narrow_room, self.narrow_speed, self.progress,
                 cspace=self.graph.cspace if self.graph is not None else None,
                 lag=self._lag(path), graph=self.graph, use_corridor=self.use_corridor,
-                racing_line=self.racing_line, jerk=self._jerk(),
+                racing_line=self.racing_line, jerk=self._jerk(), line_accel=self.line_accel,
                 tracking_error=getattr(self.low, "tracking_error", None),
                 line_solver=self.line_solver)
             self.profiles.append(self._tracker.profile)

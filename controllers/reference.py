@@ -311,6 +311,7 @@ class PlanTracker:
             board points) for the racing line's speeds.
         tracking_error: the low level's error per speed (m/s -> m), kept as extra room from
             holes on the outer side of the line's turns.
+        line_accel: the racing line's acceleration per axis, m/s^2 (None: ``max_accel``).
         line_solver: ``"qp"`` (the line's QP, then its speeds) or ``"nlp"`` (that line refined
             by the minimum-time NLP, :func:`planners.trajectory.min_time_nlp`; the QP's line
             where the NLP fails).
@@ -321,7 +322,7 @@ class PlanTracker:
                  narrow_speed: float, progress: float, cspace=None, lag=0.1, graph=None,
                  use_corridor: bool = False, racing_line: bool = False,
                  jerk=math.inf, tracking_error: Callable | None = None,
-                 line_solver: str = "qp") -> None:
+                 line_solver: str = "qp", line_accel: float | None = None) -> None:
         import planners
 
         self.path = np.asarray(path, dtype=np.float64)
@@ -335,8 +336,9 @@ class PlanTracker:
         if use_corridor and graph is not None:
             self.corridor = self._corridor(graph)
         if racing_line and self.corridor is not None:
-            self.trajectory = self._trajectory(max_accel, max_speed, start_speed, jerk,
-                                               tracking_error, line_solver)
+            self.trajectory = self._trajectory(
+                max_accel if line_accel is None else float(line_accel), max_speed, start_speed,
+                jerk, tracking_error, line_solver)
         line = self.trajectory
         if line is None:
             follow, speed_at = self.path, self.profile.speed_at

@@ -283,8 +283,7 @@ def trajectory_section(boards) -> list[Target]:
     from planners.trajectory import Limits, TrajectoryError, min_time_nlp, racing_line
 
     print(f"\nthe racing line on the hard tuning boards' courses ({load()}; CPU seconds, the "
-          f"follower's limits: 60 % of the tilt's acceleration per axis, half the tilt-rate "
-          f"jerk)")
+          f"follower's limits: 80 % of the tilt's acceleration per axis, the tilt-rate jerk)")
     rows, cpu_line, reopt = [], [], {"clarabel": [], "osqp": [], "daqp": []}
     for m in boards:
         env = gym.make("Labyrinth-v0", maze=m)
@@ -292,12 +291,13 @@ def trajectory_section(boards) -> list[Target]:
         env.close()
         g = build_graph("course", m, low.radius)
         path = g.plan(m.course[0], m.course[-1])
-        a = 0.6 * max_accel_for_tilt(low.u_max)
-        lim = Limits(accel=a, max_speed=0.5, jerk=lambda xy, low=low: 0.5 * low.jerk_at(xy))
+        a = 0.8 * max_accel_for_tilt(low.u_max)  # the follower's line_accel_share and jerk_share
+        lim = Limits(accel=a, max_speed=0.5, jerk=lambda xy, low=low: low.jerk_at(xy))
         c0 = time.process_time()
         cor = corridor_of(g, path)
         t_cor = time.process_time() - c0
-        prof = speed_profile(path, a, 0.5, cspace=g.cspace, lag=low.lag_at(path))
+        prof = speed_profile(path, 0.6 * max_accel_for_tilt(low.u_max), 0.5, cspace=g.cspace,
+                             lag=low.lag_at(path))
         row = {"board": m.name, "length": float(cor.arc[-1]), "taut": prof.duration(),
                "corridor": t_cor, "regions": len(cor)}
         line = None

@@ -614,14 +614,14 @@ def racing_line(corridor: Corridor, limits: Limits, start_speed: float = 0.0,
 
 def hole_room(cor: Corridor, pts: np.ndarray, seg_reg: np.ndarray) -> np.ndarray:
     """``(N,)`` how far each point of a line may stray before it comes over a hole, metres: its
-    distance to the nearest side of its regions that faces a hole (or bounds the region's reach,
-    beyond which a hole may lie), plus the corridor's hole clearance."""
+    distance to the nearest side of its regions that faces a hole, plus the corridor's hole
+    clearance (``inf`` where no side faces one)."""
     n = len(pts)
     room = np.full(n, np.inf)
     for k in range(n):
         for j in {int(seg_reg[max(k - 1, 0)]), int(seg_reg[min(k, len(seg_reg) - 1)])}:
             r = cor.regions[j]
-            sel = r.kind != WALL
+            sel = r.kind == HOLE
             if sel.any():
                 room[k] = min(room[k], float((r.b[sel] - r.A[sel] @ pts[k]).min()))
     return room + cor.hole_clearance

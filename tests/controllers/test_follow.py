@@ -203,3 +203,80 @@ def test_controllers_that_cannot_track_get_waypoints(classic):
         PlanFollower(maze=m, planner=graph, low=make_controller("pid", env=env,
                                                                 n_commands=N_COMMANDS),
                      speed_profile=True)
+
+
+# ---------------------------------------------------------------------- corridor and racing line
+@pytest.fixture(scope="module")
+def l_setup():
+    from tests.planners.test_corridor import R, l_board
+
+    m = l_board()
+    env = LabyrinthEnv(m, max_steps=600)
+    graph = planners.build("convex", m, clearance=R + 1e-3, hole_clearance=1e-3, seed=0)
+    low = make_controller("cmpc", env=env, n_commands=N_COMMANDS)
+    yield m, env, graph, low
+    env.close()
+
+
+def test_the_follower_hands_over_the_corridor_and_the_racing_line(l_setup):
+    m, env, graph, low = l_setup
+    f = PlanFollower(maze=m, planner=graph, low=low, env=env)
+    obs, _ = env.reset(seed=0, options={"start": m.start_xy, "goal": m.goal_xy})
+    f.reset(obs)
+    tracker = f._tracker
+    assert tracker.corridor is not None and tracker.trajectory is not None
+    assert f.trajectories == [tracker.trajectory] and f.corridor_failures == 0
+    seen = []
+    orig = low.act
+
+    def spy(obs, target, reference=None):
+        seen.append(reference)
+        return orig(obs, target, reference=reference)
+
+    low.act = spy
+    try:
+        run(env, f, 5, obs)
+    finally:
+        del low.act
+    ref = seen[-1]
+    assert ref.corridor is tracker.corridor
+    # each reference point lies in the corridor region handed with it
+    for p, j in zip(ref.pos, ref.regions, strict=True):
+        assert tracker.corridor.regions[j].contains(p, 1e-9)
+
+
+def test_a_plan_the_corridor_cannot_hold_falls_back_by_name(l_setup, monkeypatch, caplog):
+    """A plan through a wall (a graph that returns one) gets no corridor: named in the log,
+    counted, followed as before; a racing line that cannot be solved likewise."""
+    from planners.trajectory import TrajectoryError
+
+    m, env, graph, low = l_setup
+    bad = np.array([m.start_xy, (-0.045, 0.006), m.goal_xy])  # cuts the inner corner
+    monkeypatch.setattr(graph, "plan", lambda a, b, shortcut=False: bad)
+    f = PlanFollower(maze=m, planner=graph, low=low, env=env)
+    obs, _ = env.reset(seed=0, options={"start": m.start_xy, "goal": m.goal_xy})
+    with caplog.at_level("WARNING"):
+        f.reset(obs)
+    assert f.corridor_failures == 1 and f._tracker.corridor is None
+    assert "no corridor for the plan" in caplog.text and "segment 1" in caplog.text
+    run(env, f, 5, obs)  # nothing raises in the episode
+    monkeypatch.undo()
+
+    def failing(*args, **kwargs):
+        raise TrajectoryError("the line's QP was not solved by clarabel: MaxIterations")
+
+    monkeypatch.setattr("planners.trajectory.racing_line", failing)
+    f = PlanFollower(maze=m, planner=graph, low=low, env=env)
+    f.reset(obs)
+    assert f.trajectory_failures == 1 and f._tracker.trajectory is None
+    assert f._tracker.corridor is not None  # the corridor still goes with the plan
+    run(env, f, 5, obs)
+
+
+def test_bad_corridor_options_are_named(l_setup):
+    m, env, graph, low = l_setup
+    for key, value, match in (("jerk_share", 0.0, "jerk_share"),
+                              ("line_accel_share", 1.5, "line_accel_share"),
+                              ("line_solver", "cplex", "line_solver must be 'qp' or 'nlp'")):
+        with pytest.raises(ValueError, match=match):
+            PlanFollower(maze=m, planner=graph, low=low, env=env, **{key: value})
