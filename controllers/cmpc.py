@@ -16,6 +16,16 @@ This controller tracks it with a quadratic program solved every step:
   (rectangles) and holes (discs) give ``n . p >= n . q + clearance``. These are linear, exact for
   the geometry at the linearisation point, and keep the problem a QP; a slack per step with a
   large penalty keeps it feasible when the ball is already too close (it then pushes away).
+- **Corridor constraints.** When the reference carries the plan's safe corridor
+  (:mod:`planners.corridor`: convex free regions, exact at the plan's clearances), they replace
+  the nearest-obstacle rows: every predicted position keeps to the corridor region of its step,
+  a few linear rows per step (a rectangle's four sides, a fifth where a region is cut by a
+  rounded corner). Sides facing a hole, and a region's reach, are hard: a ball that would
+  overshoot a turn into a hole outside the corridor is braked before the turn. Only when they
+  cannot all hold does DAQP relax them (its soft rows), and the controller counts it
+  (``soft_solves``, ``soft_rows``); before that, a prediction that cannot reach the region its
+  reference is in is held in the ball's own region (``holds``). Sides facing a wall give way
+  with a slack priced like a few millimetres of tracking error: the wall itself stops the ball.
 - **Solver.** DAQP, a dual active-set solver for small dense QPs, chosen by measurement: on 1200
   QPs recorded from episodes on ``classic`` and ``large`` (90 variables, 150 constraints) it took
   1.2 ms median / 3.2 ms p99 per solve with an objective within 1e-8 of an interior-point
@@ -28,8 +38,9 @@ If a solve fails (numerical trouble, or the iteration limit reached) the control
 back to the LQR law of :class:`controllers.mpc.MpcController` towards the reference and counts
 the fallback (:attr:`fallbacks`); it never raises in the middle of an episode.
 
-This is the fast tracking layer of a two-layer scheme; the slow obstacle-aware layer is the
-planner with its speed profile (:func:`planners.speed_profile`).
+This is the fast tracking layer of a two-layer scheme (as in Gaber, Bi & D'Andrea 2024); the
+slow obstacle-aware layer is the planner with its corridor and racing line
+(:mod:`planners.trajectory`), or its speed profile (:func:`planners.speed_profile`).
 """
 
 from __future__ import annotations
@@ -60,6 +71,24 @@ except ImportError:  # pragma: no cover - exercised by a test that hides the mod
 
 
 _INF = 1e30  # DAQP's infinite bound
+RECOVER_STEPS = 10  # steps over which a ball outside its corridor region is led back in
+# p99 of the ball's distance from its reference's line (cross-track), per speed bin (upper edge,
+# m/s; made non-decreasing), measured on the hard boards' tuning courses with the racing line
+# (`python -m experiments.bench control --trajectory` prints it again, docs/control.md): a
+# trajectory keeps this much more room from holes on the outer side of its turns, and is no
+# faster than the bin whose error fits the room it has to a hole.
+TRACKING_P99 = ((0.05, 0.0020), (0.10, 0.0026), (0.15, 0.0034), (0.20, 0.0037), (np.inf, 0.0040))
+
+
+def _cross_track(p: np.ndarray, ref_pos: np.ndarray) -> float:
+    """Distance from ``p`` to the line through the reference's first two points (the ball's
+    sideways error), metres; to the first point where they coincide."""
+    a = ref_pos[0]
+    d = ref_pos[min(1, len(ref_pos) - 1)] - a
+    n = float(np.hypot(*d))
+    if n < 1e-9:
+        return float(np.hypot(*(p - a)))
+    return float(abs(d[0] * (p[1] - a[1]) - d[1] * (p[0] - a[0])) / n)
 
 
 class ConstrainedMpcController(Controller):
@@ -82,6 +111,11 @@ class ConstrainedMpcController(Controller):
         n_obstacles: nearest obstacles (walls and holes) constrained per predicted step.
         reach: obstacles farther than this from a predicted position are left out, m.
         slack_weight: linear and quadratic penalty of a violated obstacle constraint, per metre.
+        corridor_rows: rows of a reference's corridor region constrained per predicted step
+            (the region's sides nearest the predicted position; a rectangle has four).
+        wall_weight: weight of the squared give of a corridor's wall side, per m^2 (the
+            position error's is ``q_pos``): a wall stops the ball itself, so its sides guide
+            rather than bind; a large weight would push the ball off a wall towards a hole.
         max_speed: cruise speed of the straight-line reference used when no reference is given
             (a plain target), m/s.
         max_accel: acceleration of that reference, m/s^2 (default 70 % of what the full tilt
@@ -120,6 +154,8 @@ class ConstrainedMpcController(Controller):
         n_obstacles: int = 3,
         reach: float = 0.03,
         slack_weight: float = 1e3,
+        corridor_rows: int = 6,
+        wall_weight: float = 5.0,
         max_speed: float = 0.4,
         max_accel: float | None = None,
         iter_limit: int = 2000,
@@ -161,6 +197,14 @@ class ConstrainedMpcController(Controller):
         self.lift_speed = DEFAULT_MAX_LIFT_SPEED if lift_speed is None else float(lift_speed)
         self.wall_margin, self.hole_margin = float(wall_margin), float(hole_margin)
         self.n_obs, self.reach = int(n_obstacles), float(reach)
+        if isinstance(corridor_rows, bool) or int(corridor_rows) != corridor_rows or \
+                corridor_rows < 3:
+            raise ValueError(f"corridor_rows must be an integer >= 3, got {corridor_rows!r}")
+        self.n_cor = int(corridor_rows)
+        if not (math.isfinite(wall_weight) and wall_weight > 0):
+            raise ValueError(f"wall_weight must be a positive number, got {wall_weight!r}")
+        self.wall_weight = float(wall_weight)
+        self.assign = "reference"
         self.max_speed = float(max_speed)
         acc = model.acc_per_rad * self.u_max
         self.max_accel = 0.7 * acc if max_accel is None else float(max_accel)
@@ -168,8 +212,14 @@ class ConstrainedMpcController(Controller):
         self.geometry = geometry
         self.fallbacks = 0
         self.solves = 0
+        self.corridor_solves = 0  # solves with corridor rows
+        self.holds = 0  # ... whose assignment was infeasible: held in the ball's region instead
+        self.soft_solves = 0  # ... whose hard rows were infeasible even so (some relaxed)
+        self.soft_rows = 0  # corridor rows relaxed in those solves, in all
+        self.iter_limit_hits = 0  # solves stopped by the iteration limit (then a fallback)
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
         self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
+        self.deviations: list[tuple[float, float]] = []  # (speed m/s, cross-track error m)
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
         self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, int(iter_limit))
         self.reset(None)
@@ -206,9 +256,15 @@ class ConstrainedMpcController(Controller):
         H[n_u:, n_u:] = np.eye(n_s) * slack_weight * 10.0
         self._H = H
         self._q_slack = np.full(n_s, slack_weight)
+        # With a corridor, the slack is the give of its wall sides: priced like a few mm of
+        # tracking error (a large price would let a side's slight slant steer the ball along it)
+        self._H_cor = H.copy()
+        self._H_cor[n_u:, n_u:] = np.eye(n_s) * self.wall_weight
+        self._q_slack_cor = np.zeros(n_s)
         # Simple bounds (u and slack, DAQP's first n_var bounds), then the general rows:
-        # the rate of each axis (2h) and the obstacle slots (h * n_obs).
-        n_gen = n_u + h * self.n_obs
+        # the rate of each axis (2h), the obstacle slots (h * n_obs) and the corridor slots
+        # (h * n_cor).
+        n_gen = n_u + h * self.n_obs + h * self.n_cor
         A = np.zeros((n_gen, self.n_var))
         for axis in (0, 1):
             for k in range(h):
@@ -222,16 +278,27 @@ class ConstrainedMpcController(Controller):
         self._slot_rows = n_u + np.arange(h * self.n_obs)
         self._slot_gp = self._Gp[slot_k]  # (h * n_obs, h)
         A[self._slot_rows, n_u + slot_k] = 1.0
+        # Corridor slot (k, m): a_x * Gp[k] . u_x + a_y * Gp[k] . u_y <= b - a . p_free[k],
+        # hard while the problem is feasible; DAQP's soft rows (sense 8) are relaxed only when
+        # the hard ones cannot all hold (then counted).
+        cor_k = np.repeat(np.arange(h), self.n_cor)
+        self._cor_k = cor_k
+        self._cor_rows = n_u + h * self.n_obs + np.arange(h * self.n_cor)
+        self._cor_gp = self._Gp[cor_k]  # (h * n_cor, h)
         self.n_con = self.n_var + n_gen
         self._up = np.full(self.n_con, _INF)
         self._lo = np.full(self.n_con, -_INF)
         self._sense = np.zeros(self.n_con, dtype=np.intc)
+        self._sense[self.n_var + self._cor_rows] = 8
         self._iter_limit = int(iter_limit)
 
     # ------------------------------------------------------------------ control
     def reset(self, obs: dict | None) -> None:
         self._u_prev = np.zeros(2)
         self._pred: np.ndarray | None = None
+        self._corridor = None  # the corridor being followed, and the ball's region in it
+        self._region = 0
+        self._assigned: np.ndarray | None = None  # (h,) region of each predicted step
 
     def act(self, obs: dict, target_xy, reference: Reference | None = None) -> np.ndarray:
         """The action for this step.
@@ -247,6 +314,9 @@ class ConstrainedMpcController(Controller):
         if reference is None:
             reference = straight_reference(state.pos, target, float(np.hypot(*state.vel)),
                                            self.max_speed, self.max_accel, self.dt, self.h)
+        else:
+            self.deviations.append((float(np.hypot(*state.vel)), _cross_track(state.pos,
+                                                                               reference.pos)))
         ref = reference.padded(self.h)
         t0, c0 = time.perf_counter(), time.thread_time()
         u = self._solve(state, ref)
@@ -259,6 +329,32 @@ class ConstrainedMpcController(Controller):
         self._u_prev = u
         return self.tilt_to_action(u)
 
+    @staticmethod
+    def tracking_error(speed) -> np.ndarray:
+        """How far the ball strays from its reference's line at speed(s) ``speed`` (m/s): the
+        measured p99 (:data:`TRACKING_P99`), metres. A trajectory for this controller keeps that
+        much more room from holes on the outer side of its turns."""
+        v = np.asarray(speed, dtype=float)
+        edges = np.array([e for e, _ in TRACKING_P99])
+        errs = np.array([e for _, e in TRACKING_P99])
+        return errs[np.minimum(np.searchsorted(edges, v), len(errs) - 1)]
+
+    def tracking_stats(self, bins=(0.05, 0.10, 0.15, 0.20, np.inf)) -> list[dict]:
+        """The cross-track error measured so far per speed bin: ``[{"upto": m/s, "n",
+        "p50_m", "p99_m"}]`` (bins without samples left out)."""
+        if not self.deviations:
+            return []
+        v, e = np.asarray(self.deviations).T
+        out, lo = [], 0.0
+        for hi in bins:
+            sel = (v >= lo) & (v < hi)
+            if sel.any():
+                out.append({"upto": float(hi), "n": int(sel.sum()),
+                            "p50_m": float(np.median(e[sel])),
+                            "p99_m": float(np.percentile(e[sel], 99))})
+            lo = hi
+        return out
+
     def lag_at(self, xy) -> np.ndarray:
         """Seconds this controller needs to swing the tilt across its whole range at board
         point(s) ``(..., 2)``: the rate limit there (which the lift limit lowers away from the
@@ -270,6 +366,17 @@ class ConstrainedMpcController(Controller):
         if self.lift_speed is not None:
             rate = np.minimum(rate, self.lift_speed / lever)
         return 2.0 * self.u_max / rate + 0.03
+
+    def jerk_at(self, xy) -> np.ndarray:
+        """The fastest change of the ball's acceleration per axis at board point(s) ``(..., 2)``,
+        m/s^3: the tilt's rate limit there (the lift limit lowers it away from the axes) times
+        the acceleration per radian of tilt. A trajectory for this controller keeps to it."""
+        xy = np.asarray(xy, dtype=float)
+        lever = np.maximum(np.abs(xy[..., 0]) + np.abs(xy[..., 1]), 1e-3)
+        rate = np.full(lever.shape, self.rate_max)
+        if self.lift_speed is not None:
+            rate = np.minimum(rate, self.lift_speed / lever)
+        return self.model.acc_per_rad * rate
 
     def _rate_limit(self, pos: np.ndarray) -> float:
         lever = max(abs(pos[0]) + abs(pos[1]), 1e-3)
@@ -289,7 +396,8 @@ class ConstrainedMpcController(Controller):
             lin = self._Gp.T @ (self._wp * ep) + self._Gv.T @ (self._wv * ev)
             lin[0] -= self._r_rate * self._u_prev[axis]  # the change from the last command
             q[axis * h:(axis + 1) * h] = lin
-        q[2 * h:] = self._q_slack
+        corridor = ref.corridor
+        q[2 * h:] = self._q_slack if corridor is None else self._q_slack_cor
         up, lo = self._up, self._lo
         n_u = 2 * h
         up[:n_u], lo[:n_u] = self.u_max, -self.u_max
@@ -300,29 +408,160 @@ class ConstrainedMpcController(Controller):
         for axis in (0, 1):
             up[self.n_var + axis * h] = self._u_prev[axis] + step
             lo[self.n_var + axis * h] = self._u_prev[axis] - step
-        normals, bounds = self._obstacles(ref, p0)
-        # n . (p_free + Gp u) + s >= b  ->  n_x Gp u_x + n_y Gp u_y + s >= b - n . p_free
-        nk = normals.reshape(h, self.n_obs, 2)
-        rhs = bounds.reshape(h, self.n_obs) - (nk[:, :, 0] * p0[0][:, None]
-                                               + nk[:, :, 1] * p0[1][:, None])
-        active = np.isfinite(bounds)
         A = self._A
-        rows = self._slot_rows
-        A[rows, :h] = normals[:, :1] * self._slot_gp
-        A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
-        obs_rows = slice(self.n_var + n_u, self.n_con)
-        lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
-        up[obs_rows] = _INF
-        x, _, exitflag, _ = daqp.solve(self._H, q, A, up, lo, self._sense,
-                                       iter_limit=self._iter_limit)
-        x = np.asarray(x)
+        cor_rows = slice(self.n_var + self._cor_rows[0], self.n_var + self._cor_rows[-1] + 1)
+        obs_rows = slice(self.n_var + n_u, self.n_var + n_u + h * self.n_obs)
+        H = self._H if corridor is None else self._H_cor
+        if corridor is not None:
+            # The corridor replaces the nearest-obstacle rows: its regions are free, exactly.
+            lo[obs_rows], up[obs_rows] = -_INF, _INF
+            hard = self._fill_corridor(state, ref, p0, hold=False)
+            x, exitflag = self._daqp(H, q, A, up, lo)
+            if exitflag == 2:
+                # Infeasible: the ball cannot be where the assignment asks in time. Ask it to
+                # stay in its own region over the whole horizon instead (it slows down there)
+                # before any hard side gives way.
+                self.holds += 1
+                hard = self._fill_corridor(state, ref, p0, hold=True)
+                x, exitflag = self._daqp(H, q, A, up, lo)
+        else:
+            lo[cor_rows], up[cor_rows] = -_INF, _INF
+            normals, bounds = self._obstacles(ref, p0)
+            # n . (p_free + Gp u) + s >= b  ->  n_x Gp u_x + n_y Gp u_y + s >= b - n . p_free
+            nk = normals.reshape(h, self.n_obs, 2)
+            rhs = bounds.reshape(h, self.n_obs) - (nk[:, :, 0] * p0[0][:, None]
+                                                   + nk[:, :, 1] * p0[1][:, None])
+            active = np.isfinite(bounds)
+            rows = self._slot_rows
+            A[rows, :h] = normals[:, :1] * self._slot_gp
+            A[rows, h:n_u] = normals[:, 1:] * self._slot_gp
+            lo[obs_rows] = np.where(active, rhs.ravel(), -_INF)
+            up[obs_rows] = _INF
+            x, exitflag = self._daqp(H, q, A, up, lo)
         if exitflag < 1 or not np.isfinite(x[:n_u]).all():
             self._pred = None
             return None
+        if corridor is not None:
+            self.corridor_solves += 1
+            viol = A[self._cor_rows, :n_u] @ x[:n_u] - up[cor_rows]
+            n_viol = int(((viol > 1e-7) & hard).sum())
+            if exitflag == 2 or n_viol:  # hard rows infeasible: some were relaxed
+                self.soft_solves += 1
+                self.soft_rows += n_viol
         ux, uy = x[:h], x[h:n_u]
         self._pred = np.stack([p0[0] + self._Gp @ ux, p0[1] + self._Gp @ uy], axis=1)
         u = np.array([ux[0], uy[0]])
         return np.clip(u, -self.u_max, self.u_max)
+
+    def _daqp(self, H, q, A, up, lo) -> tuple[np.ndarray, int]:
+        x, _, exitflag, _ = daqp.solve(H, q, A, up, lo, self._sense, iter_limit=self._iter_limit)
+        if exitflag == -4:  # DAQP: iteration limit
+            self.iter_limit_hits += 1
+        return np.asarray(x), int(exitflag)
+
+    def _fill_corridor(self, state, ref: Reference, p0: np.ndarray, hold: bool) -> np.ndarray:
+        """Write the corridor rows of this step into the QP; returns which rows are hard."""
+        h, n_u = self.h, 2 * self.h
+        A, up, lo = self._A, self._up, self._lo
+        cor_rows = slice(self.n_var + self._cor_rows[0], self.n_var + self._cor_rows[-1] + 1)
+        a_rows, b_rows, soft = self._corridor_rows(state, ref, p0, hold)
+        A[self._cor_rows, :h] = a_rows[:, :1] * self._cor_gp
+        A[self._cor_rows, h:n_u] = a_rows[:, 1:] * self._cor_gp
+        A[self._cor_rows, n_u + self._cor_k] = np.where(soft, -1.0, 0.0)
+        k = self._cor_k
+        rhs = b_rows - (a_rows[:, 0] * p0[0][k] + a_rows[:, 1] * p0[1][k])
+        used = np.isfinite(b_rows)
+        up[cor_rows] = np.where(used, rhs, _INF)
+        lo[cor_rows] = -_INF
+        return used & ~soft
+
+    def _corridor_rows(self, state, ref: Reference, p_free: np.ndarray, hold: bool = False
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows ``a . p_k <= b`` keeping each predicted position in its corridor region.
+
+        The ball's own region is the reference's at its first step (or the latest region before
+        that one which holds the ball: regions overlap, and a ball is never put ahead of its
+        reference). Step ``k`` keeps to the reference's region at ``k``, but moves on by at
+        most one region per step from the ball's (so the prediction passes from region to
+        region through their overlaps). When that cannot hold (the ball is late), the whole
+        prediction is held in the ball's region instead (``hold``: it slows down there), by the
+        region's sides facing holes and walls only (its reach is no danger, and a ball that
+        cannot stop in time may leave through it into the next region). Each region's sides
+        nearest the predicted position (the previous solution's, shifted by a step; the
+        reference where there is none) fill the ``n_cor`` slots of its step; wall
+        sides are moved out to the ball's radius (it may touch a wall), hole sides keep the
+        corridor's hole clearance. A ball already outside its own region by ``d`` (a side it
+        violates now) gets that side moved out by ``d`` at the first step and back to its place
+        over ``RECOVER_STEPS``.
+
+        Sides facing a wall (or the frame) may give way with the step's slack (priced like a
+        few mm of tracking error, ``wall_weight``): the wall itself stops the ball there. Sides
+        facing a hole, and the
+        region's own reach (beyond which a hole may lie), are hard; only when they cannot all
+        hold does the solver relax them (DAQP's soft rows), and the controller counts it.
+
+        Returns:
+            ``(h * n_cor, 2)`` normals, ``(h * n_cor,)`` bounds (``inf`` in unused slots) and
+            ``(h * n_cor,)`` bool: the rows that may give way (wall sides).
+        """
+        from planners.corridor import EXTENT, WALL
+
+        h, m = self.h, self.n_cor
+        cor = ref.corridor
+        if cor is not self._corridor:  # a new plan
+            self._corridor = cor
+            self._pred = None
+        # The ball's region: the reference's at its first step, or the latest region before it
+        # that holds the ball (regions overlap; a ball is never put ahead of its reference).
+        j_ref = int(ref.regions[0])
+        j = cor.locate(state.pos, first=j_ref - 3, last=j_ref, tol=1e-6)
+        self._region = j if j >= 0 else j_ref
+        if self._pred is not None:
+            pts = np.vstack([self._pred[1:], self._pred[-1:]])
+        else:
+            pts = ref.pos
+        wall = cor.clearance - self.radius  # the ball may touch a wall (not fall)
+        a_out = np.zeros((h * m, 2))
+        b_out = np.full(h * m, np.inf)
+        soft = np.zeros(h * m, dtype=bool)
+        assigned = np.zeros(h, dtype=np.int64)
+        j_prev = self._region
+        for k in range(h if not hold else 0):
+            if self.assign == "prediction":
+                hi = max(j_prev, int(ref.regions[k]))
+                j = j_prev
+                for cand in range(hi, j_prev, -1):
+                    if cor.regions[cand].contains(pts[k], 1e-6):
+                        j = cand
+                        break
+            else:  # the reference's region, at most one region further per step
+                j = min(max(j_prev, int(ref.regions[k])), j_prev + 1)
+            assigned[k] = j_prev = j
+        if hold:  # every step in the ball's own region
+            assigned[:] = self._region
+        self._assigned = assigned
+        for j in np.unique(assigned):
+            ks = np.flatnonzero(assigned == j)
+            A_j, b_j = cor.regions[j].relaxed(wall=max(wall, 0.0))
+            kind = cor.regions[j].kind
+            if hold:  # held in its region: only the sides that keep it from holes, and walls
+                side = kind != EXTENT
+                A_j, b_j, kind = A_j[side], b_j[side], kind[side]
+            if len(b_j) > m:  # the sides nearest the predicted positions
+                gap = (b_j[None, :] - pts[ks] @ A_j.T).min(axis=0)
+                keep = np.argsort(gap, kind="stable")[:m]
+                A_j, b_j, kind = A_j[keep], b_j[keep], kind[keep]
+            n = len(b_j)
+            out = np.maximum(A_j @ state.pos - b_j, 0.0) if j == self._region else None
+            for k in ks:
+                a_out[k * m:k * m + n] = A_j
+                b_out[k * m:k * m + n] = b_j
+                soft[k * m:k * m + n] = kind == WALL
+                if out is not None and k < RECOVER_STEPS:
+                    # a ball already outside its region by d (noise, a bump) is let back in
+                    # over a few steps instead of asking for the impossible at once
+                    b_out[k * m:k * m + n] += out * (1.0 - (k + 1) / RECOVER_STEPS)
+        return a_out, b_out, soft
 
     def _obstacles(self, ref: Reference, p_free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Half-planes ``n . p >= b`` of the nearest obstacles at each predicted step.
@@ -407,10 +646,15 @@ class ConstrainedMpcController(Controller):
     @property
     def solve_time_stats(self) -> dict:
         """Median, p99 and max time per step (s; wall clock, and CPU of this thread, which a
-        busy machine does not inflate), solves and fallbacks so far."""
+        busy machine does not inflate), solves and fallbacks so far (``iter_limit_hits`` of
+        them stopped by the iteration limit); solves with corridor rows, those whose hard rows
+        were infeasible (``soft_solves``) and the rows relaxed in them (``soft_rows``)."""
         t = np.asarray(self.solve_times) if self.solve_times else np.zeros(1)
         c = np.asarray(self.solve_cpu) if self.solve_cpu else np.zeros(1)
         return {"median_s": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
                 "max_s": float(t.max()), "cpu_median_s": float(np.median(c)),
                 "cpu_p99_s": float(np.percentile(c, 99)), "solves": self.solves,
-                "fallbacks": self.fallbacks}
+                "fallbacks": self.fallbacks, "iter_limit_hits": self.iter_limit_hits,
+                "corridor_solves": self.corridor_solves, "holds": self.holds,
+                "soft_solves": self.soft_solves,
+                "soft_rows": self.soft_rows}

@@ -92,6 +92,21 @@ class PlanFollower:
         narrow_room: where the plan leaves the ball less than this much room (beyond its radius
             from walls, outside holes), the reference slows to ``narrow_speed``, m.
         narrow_speed: the speed through such passages, m/s (the walls guide a slow ball).
+        use_corridor: hand the low level the plan's safe corridor with each reference
+            (:mod:`planners.corridor`; a low level that can keeps every predicted position in
+            it). Plans it cannot hold are counted in :attr:`corridor_failures`.
+        racing_line: follow the minimum-time line through the corridor and its speeds
+            (:mod:`planners.trajectory`) instead of the plan and its speed profile; lines that
+            cannot be made are counted in :attr:`trajectory_failures` (the plan is followed).
+        jerk_share: the share of the low level's fastest change of acceleration (its
+            ``jerk_at``: the tilt-rate limit) the line's speeds plan with; the rest covers the
+            actuator's settling, which that limit does not hold.
+        line_accel_share: the share of the full tilt's acceleration, per axis, the racing
+            line's speeds plan with (``accel_share`` stays the taut plan's profile's): the line
+            keeps away from holes where it can and slows where it cannot, so it needs less
+            margin for corrections.
+        line_solver: ``"qp"`` (the racing line's QP and its speeds) or ``"nlp"`` (refined by
+            the minimum-time NLP; needs CasADi).
     """
 
     def __init__(
@@ -126,6 +141,11 @@ class PlanFollower:
         lag: float | None = None,
         narrow_room: float = 0.001,
         narrow_speed: float = 0.05,
+        use_corridor: bool = True,
+        racing_line: bool = True,
+        jerk_share: float = 1.0,
+        line_accel_share: float = 0.8,
+        line_solver: str = "qp",
     ) -> None:
         if low is None:
             raise ValueError("PlanFollower needs a low-level controller (low=...)")
@@ -192,6 +212,26 @@ class PlanFollower:
         self.lag = None if lag is None else float(lag)
         self.ball_radius = ball_r
         self.narrow_room, self.narrow_speed = float(narrow_room), float(narrow_speed)
+        self.use_corridor, self.racing_line = bool(use_corridor), bool(racing_line)
+        if not (isinstance(jerk_share, int | float) and 0 < jerk_share <= 1):
+            raise ValueError(f"PlanFollower: jerk_share must be in (0, 1], got {jerk_share!r}")
+        self.jerk_share = float(jerk_share)
+        if not (isinstance(line_accel_share, int | float) and 0 < line_accel_share <= 1):
+            raise ValueError(f"PlanFollower: line_accel_share must be in (0, 1], got "
+                             f"{line_accel_share!r}")
+        tilt = getattr(low, "max_tilt", None)
+        if tilt is None and env is not None:
+            tilt = env.unwrapped.max_tilt
+        from planners.profile import max_accel_for_tilt
+
+        self.line_accel = float(line_accel_share) * max_accel_for_tilt(
+            float(tilt) if tilt is not None else math.radians(5.0))
+        if line_solver not in ("qp", "nlp"):
+            raise ValueError(f"PlanFollower: line_solver must be 'qp' or 'nlp', got "
+                             f"{line_solver!r}")
+        self.line_solver = line_solver
+        self.corridor_failures = self.trajectory_failures = 0
+        self.trajectories: list = []
         self.path = np.zeros((0, 2))
         self.paths: list[np.ndarray] = []
         self.profiles: list = []
@@ -264,6 +304,7 @@ class PlanFollower:
         """
         self.goal = np.asarray(obs["desired_goal"], dtype=np.float64)[:2].copy()
         self.paths, self.profiles, self.replan_reasons, self._executed = [], [], [], []
+        self.trajectories = []
         self.low.reset(obs)
         self._plan(np.asarray(obs["achieved_goal"], dtype=np.float64)[:2], self._speed(obs))
 
@@ -286,12 +327,27 @@ class PlanFollower:
                 path, self.maze, self.dt, self.max_accel, self.max_speed, speed,
                 self.ball_radius, self.narrow_room, self.narrow_speed, self.progress,
                 cspace=self.graph.cspace if self.graph is not None else None,
-                lag=self._lag(path))
+                lag=self._lag(path), graph=self.graph, use_corridor=self.use_corridor,
+                racing_line=self.racing_line, jerk=self._jerk(), line_accel=self.line_accel,
+                tracking_error=getattr(self.low, "tracking_error", None),
+                line_solver=self.line_solver)
             self.profiles.append(self._tracker.profile)
+            self.corridor_failures += self._tracker.corridor_error is not None
+            self.trajectory_failures += self._tracker.trajectory_error is not None
+            if self._tracker.trajectory is not None:
+                self.trajectories.append(self._tracker.trajectory)
         else:
             self._switcher = WaypointSwitcher(path, self.maze, self.radius, self.early_speed,
                                               self.clearance, self.hole_clearance,
                                               self.progress)
+
+    def _jerk(self):
+        """The racing line's jerk limit: ``jerk_share`` of the low level's ``jerk_at``."""
+        jerk_at = getattr(self.low, "jerk_at", None)
+        if not callable(jerk_at):
+            return math.inf
+        share = self.jerk_share
+        return lambda xy: share * np.asarray(jerk_at(xy), dtype=float)
 
     def _lag(self, path: np.ndarray):
         if self.lag is not None:

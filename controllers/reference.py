@@ -15,10 +15,14 @@ the ball enters the goal's tolerance disc slowly instead of braking through it.
 
 from __future__ import annotations
 
+import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -28,10 +32,16 @@ class Reference:
     Attributes:
         pos: ``(H, 2)`` positions at ``t + dt, ..., t + H dt``, metres.
         vel: ``(H, 2)`` velocities there, m/s.
+        corridor: the safe corridor of the plan (a :class:`planners.corridor.Corridor`), or
+            None; a low level that can (``cmpc``) keeps every predicted position in it.
+        regions: ``(H,)`` int, the corridor region of each reference point (None without a
+            corridor).
     """
 
     pos: np.ndarray
     vel: np.ndarray
+    corridor: object | None = None
+    regions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.pos, dtype=np.float64).reshape(-1, 2)
@@ -43,15 +53,29 @@ class Reference:
             raise ValueError("reference holds NaN or inf")
         object.__setattr__(self, "pos", pos)
         object.__setattr__(self, "vel", vel)
+        if self.corridor is not None:
+            regions = np.asarray(self.regions if self.regions is not None
+                                 else np.zeros(len(pos)), dtype=np.int64).reshape(-1)
+            if regions.shape != (len(pos),):
+                raise ValueError(f"reference regions must be (H,) = ({len(pos)},), got "
+                                 f"{regions.shape}")
+            if len(regions) and (regions.min() < 0 or regions.max() >= len(self.corridor)):
+                raise ValueError(f"reference regions must index the corridor's "
+                                 f"{len(self.corridor)} regions, got {regions.min()} .. "
+                                 f"{regions.max()}")
+            object.__setattr__(self, "regions", regions)
 
     def padded(self, h: int) -> Reference:
         """The first ``h`` steps; a shorter one is extended by holding its last point."""
         if len(self.pos) >= h:
-            return Reference(self.pos[:h], self.vel[:h])
+            regions = None if self.regions is None else self.regions[:h]
+            return Reference(self.pos[:h], self.vel[:h], self.corridor, regions)
         extra = h - len(self.pos)
         pos = np.vstack([self.pos, np.repeat(self.pos[-1:], extra, axis=0)])
         vel = np.vstack([self.vel, np.zeros((extra, 2))])
-        return Reference(pos, vel)
+        regions = None if self.regions is None else np.r_[self.regions,
+                                                          np.repeat(self.regions[-1:], extra)]
+        return Reference(pos, vel, self.corridor, regions)
 
 
 CREEP_SPEED = 0.012  # m/s: the speed cap near the goal, so the ball arrives slowly
@@ -111,11 +135,16 @@ class PathReference:
         creep_distance: metres before the goal where the creep cap applies.
         cap: optional ``(s, v)`` arrays: a further speed cap against arc length (e.g. slow
             through narrow passages), already braked into (see :func:`braked_cap`).
+        corridor: the path's safe corridor (:class:`planners.corridor.Corridor`), handed on
+            with each reference together with the region of every step.
+        regions_of: arc length along ``path`` (m, ``(H,)``) -> the corridor region there;
+            None: the corridor's own (``Corridor.region_at``: the path is the corridor's).
     """
 
     def __init__(self, path, speed_at: Callable[[np.ndarray], np.ndarray], dt: float,
                  creep_speed: float = CREEP_SPEED, creep_distance: float = CREEP_DISTANCE,
-                 cap: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                 cap: tuple[np.ndarray, np.ndarray] | None = None, corridor=None,
+                 regions_of: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
         keep = np.r_[True, np.hypot(*np.diff(p, axis=0).T) > 1e-9]
         p = p[keep]
@@ -132,6 +161,9 @@ class PathReference:
         self.creep_speed, self.creep_distance = float(creep_speed), float(creep_distance)
         self.cap = None if cap is None else (np.asarray(cap[0], float), np.asarray(cap[1], float))
         self.progress = 0.0
+        self.corridor = corridor
+        self.regions_of = regions_of if regions_of is not None else (
+            corridor.region_at if corridor is not None else None)
 
     def point(self, s) -> tuple[np.ndarray, np.ndarray]:
         """Positions ``(..., 2)`` and unit tangents at arc length(s) ``s``."""
@@ -185,14 +217,16 @@ class PathReference:
         s = self.progress
         a_dt = self._accel_step()
         v = float(self.speed(s)) if speed_now is None else float(speed_now)
-        pos, vel = np.zeros((h, 2)), np.zeros((h, 2))
+        pos, vel, arc = np.zeros((h, 2)), np.zeros((h, 2)), np.zeros(h)
         for k in range(h):
             v = min(v + a_dt, float(self.speed(min(s + (v + a_dt) * self.dt, self.length))))
             s = min(s + v * self.dt, self.length)
             p, t = self.point(s)
-            pos[k] = p
+            pos[k], arc[k] = p, s
             vel[k] = t * (v if s < self.length else 0.0)
-        return Reference(pos, vel)
+        if self.corridor is None:
+            return Reference(pos, vel)
+        return Reference(pos, vel, self.corridor, self.regions_of(arc))
 
     def _accel_step(self) -> float:
         """Speed one step of the profile's steepest rise adds (from the profile itself)."""
@@ -249,11 +283,19 @@ class PlanTracker:
     board, the turn at each corner given the low level's ``lag`` and rest at the goal; through
     passages that leave less than ``narrow_room`` the speed is capped at ``narrow_speed``.
 
+    With ``graph`` and ``use_corridor``, the plan's safe corridor
+    (:func:`planners.corridor.corridor_of`) goes with every reference (a low level that can
+    keeps every predicted position in it); with ``racing_line`` too, the ball follows the
+    minimum-time line through the corridor (:func:`planners.trajectory.racing_line`) and its
+    speeds instead of the plan and its profile. Where either cannot be made (a plan through a
+    wall, a solver that fails or stops at its iteration limit), the tracker says why in
+    ``corridor_error`` / ``trajectory_error`` (and the log) and follows the plan as before.
+
     Args:
         path: ``(K, 2)`` the plan, metres.
         maze: the layout.
         dt: control period, s.
-        max_accel: the profile's acceleration, m/s^2.
+        max_accel: the profile's acceleration, m/s^2 (per axis for the racing line).
         max_speed: its top speed, m/s.
         start_speed: the ball's speed now, m/s.
         ball_radius: m.
@@ -262,11 +304,25 @@ class PlanTracker:
         progress: arc length gained that counts as progress, m.
         cspace: the planner's C-space (corner room of the profile), or None.
         lag: seconds (or per point) the low level needs to swing its tilt.
+        graph: the planner's waypoint graph (its C-space's clearances make the corridor).
+        use_corridor: make the corridor (needs ``graph``).
+        racing_line: follow the racing line through it.
+        jerk: per-axis limit on the change of acceleration (m/s^3, a number or a callable of
+            board points) for the racing line's speeds.
+        tracking_error: the low level's error per speed (m/s -> m), kept as extra room from
+            holes on the outer side of the line's turns.
+        line_accel: the racing line's acceleration per axis, m/s^2 (None: ``max_accel``).
+        line_solver: ``"qp"`` (the line's QP, then its speeds) or ``"nlp"`` (that line refined
+            by the minimum-time NLP, :func:`planners.trajectory.min_time_nlp`; the QP's line
+            where the NLP fails).
     """
 
     def __init__(self, path: np.ndarray, maze, dt: float, max_accel: float, max_speed: float,
                  start_speed: float, ball_radius: float, narrow_room: float,
-                 narrow_speed: float, progress: float, cspace=None, lag=0.1) -> None:
+                 narrow_speed: float, progress: float, cspace=None, lag=0.1, graph=None,
+                 use_corridor: bool = False, racing_line: bool = False,
+                 jerk=math.inf, tracking_error: Callable | None = None,
+                 line_solver: str = "qp", line_accel: float | None = None) -> None:
         import planners
 
         self.path = np.asarray(path, dtype=np.float64)
@@ -275,10 +331,64 @@ class PlanTracker:
         self.profile = planners.speed_profile(
             self.path, max_accel, max_speed, end_speed=0.0,
             start_speed=min(start_speed, max_speed), cspace=cspace, lag=lag)
-        self.ref = PathReference(self.path, self.profile.speed_at, self.dt,
-                                 cap=narrow_cap(self.path, maze, ball_radius, narrow_room,
-                                                narrow_speed, max_accel))
+        self.corridor = self.trajectory = None
+        self.corridor_error = self.trajectory_error = None
+        if use_corridor and graph is not None:
+            self.corridor = self._corridor(graph)
+        if racing_line and self.corridor is not None:
+            self.trajectory = self._trajectory(
+                max_accel if line_accel is None else float(line_accel), max_speed, start_speed,
+                jerk, tracking_error, line_solver)
+        line = self.trajectory
+        if line is None:
+            follow, speed_at = self.path, self.profile.speed_at
+            cap = narrow_cap(follow, maze, ball_radius, narrow_room, narrow_speed, max_accel)
+        else:  # narrow where the corridor is, not where the line passes a wall by choice
+            from planners.trajectory import band_width
+
+            follow, speed_at = line.points, line.speed_at
+            slow = band_width(line) < 2.0 * narrow_room
+            cap = None if not slow.any() else (line.s, braked_cap(
+                line.s, np.where(slow, narrow_speed, 1e3), max_accel))
+        self.ref = PathReference(follow, speed_at, self.dt, cap=cap, corridor=self.corridor,
+                                 regions_of=None if line is None else line.region_at)
         self.best_s = -np.inf
+
+    def _corridor(self, graph):
+        from planners.corridor import CorridorError, corridor_of
+
+        try:
+            cor = corridor_of(graph, self.path)
+        except CorridorError as exc:
+            self.corridor_error = str(exc)
+            logger.warning("no corridor for the plan (the low level keeps off the obstacles "
+                           "nearest to it instead): %s", exc)
+            return None
+        for problem in cor.problems:
+            logger.info("corridor: %s", problem)
+        return cor
+
+    def _trajectory(self, max_accel, max_speed, start_speed, jerk, tracking_error, solver):
+        from planners.trajectory import Limits, TrajectoryError, min_time_nlp, racing_line
+
+        limits = Limits(accel=max_accel, max_speed=max_speed, jerk=jerk)
+        v0 = min(start_speed, max_speed)
+        try:
+            line = racing_line(self.corridor, limits, start_speed=v0,
+                               tracking_error=tracking_error)
+        except TrajectoryError as exc:
+            self.trajectory_error = str(exc)
+            logger.warning("no racing line (the plan and its speed profile are followed): %s",
+                           exc)
+            return None
+        if solver == "nlp":
+            try:
+                return min_time_nlp(line, limits, start_speed=v0)
+            except TrajectoryError as exc:
+                self.trajectory_error = str(exc)
+                logger.warning("the minimum-time NLP failed (the QP's line is followed): %s",
+                               exc)
+        return line
 
     def project(self, ball: np.ndarray, speed: float) -> tuple[int, bool]:
         """Moves the progress along the plan (at most a few steps of travel ahead).
