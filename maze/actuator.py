@@ -95,3 +95,62 @@ class PidActuator:
             out.append(min(max(u, rate - amax * dt), rate + amax * dt))
         self.rates = (out[0], out[1])
         return self.rates
+
+
+class CommandPath:
+    """What happens to a tilt command before the motors see it: dead time, then play.
+
+    A perturbation of the nominal actuator (:mod:`maze.perturb`). The dead time holds the
+    commands of the last ``delay / dt`` steps and hands on the one given ``delay`` ago (a
+    fraction of a step is a linear blend of the two neighbouring commands). The play (backlash)
+    is the classic play operator between the servo and the plate: the plate's target follows
+    the command only once the command has crossed a dead band of ``backlash`` radians, so after
+    a reversal the command must move that far before the plate moves at all, and at rest the
+    plate sits up to ``backlash / 2`` short of the command, on the side it came from.
+
+    Args:
+        dt: control period, s.
+        delay: dead time, s (>= 0).
+        backlash: dead band width, rad (>= 0).
+    """
+
+    def __init__(self, dt: float, delay: float = 0.0, backlash: float = 0.0) -> None:
+        if not (math.isfinite(delay) and delay >= 0 and math.isfinite(backlash)
+                and backlash >= 0):
+            raise ValueError(f"delay and backlash must be finite and >= 0, got {delay!r}, "
+                             f"{backlash!r}")
+        self.dt, self.delay, self.backlash = float(dt), float(delay), float(backlash)
+        self._steps = self.delay / self.dt
+        self._queue: list[tuple[float, float]] = []
+        self._out = (0.0, 0.0)
+
+    def reset(self, command) -> None:
+        """Forget the past: the board has rested at ``command`` (rad) for long."""
+        c = (float(command[0]), float(command[1]))
+        self._queue = [c] * (int(math.ceil(self._steps)) + 1)
+        self._out = c
+
+    def state(self) -> tuple[list, tuple[float, float]]:
+        """What :meth:`restore` needs to continue exactly."""
+        return list(self._queue), self._out
+
+    def restore(self, state) -> None:
+        queue, out = state
+        self._queue, self._out = list(queue), tuple(out)
+
+    def __call__(self, command) -> tuple[float, float]:
+        """The plate's target this step for the newest ``command`` ``(2,)``, rad."""
+        q = self._queue
+        q.append((float(command[0]), float(command[1])))
+        n = int(math.ceil(self._steps))
+        del q[: len(q) - n - 1]
+        frac = n - self._steps  # share of the newer neighbour
+        old, new = q[0], q[1] if n >= 1 else q[0]
+        late = (old[0] + frac * (new[0] - old[0]), old[1] + frac * (new[1] - old[1]))
+        if self.backlash <= 0:
+            self._out = late
+            return late
+        half = self.backlash / 2.0
+        out = tuple(min(max(o, c - half), c + half) for o, c in zip(self._out, late, strict=True))
+        self._out = (out[0], out[1])
+        return self._out

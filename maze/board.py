@@ -14,6 +14,7 @@ whatever resolution a grid layout was drawn at.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import math
 import os
@@ -24,7 +25,14 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
-from maze.actuator import DEFAULT_MAX_LIFT_SPEED, DEFAULT_PID_GAINS, GRAVITY, KINDS, PidActuator
+from maze.actuator import (
+    DEFAULT_MAX_LIFT_SPEED,
+    DEFAULT_PID_GAINS,
+    GRAVITY,
+    KINDS,
+    CommandPath,
+    PidActuator,
+)
 from maze.balls import BALLS, BallSpec, ball_spec, sphere_mass
 from maze.bodies import (
     WALL_LINK,
@@ -39,6 +47,7 @@ from maze.contacts import BoardEvents, HoleRule, WallContacts, off_board
 from maze.geometry import LayoutError, merge_cells
 from maze.kinematics import board_to_world, velocity_on_board, world_to_board
 from maze.layout import Maze
+from maze.perturb import PerturbValues, WarpField
 
 logger = logging.getLogger(__name__)
 
@@ -116,6 +125,11 @@ class Board:
             with lighting, lens, noise and timing (:class:`maze.camera.PerspectiveCamera`);
             :meth:`camera_image` and ``env.render()`` use it.
 
+    The physics can be moved off the nominal with :meth:`set_perturbation` (a mis-levelled
+    base, a late or loose or slow actuator, a warped plate, another ball; :mod:`maze.perturb`).
+    :attr:`ball` stays the nominal ball (what a controller is told); :attr:`true_ball` is the one
+    simulated.
+
     Raises:
         ValueError: a bad argument, naming it.
         RuntimeError: ``gui=True`` without a display.
@@ -179,6 +193,10 @@ class Board:
         self.goal_radius = float(goal_radius)
         self._pid = PidActuator(gains, self._dt, self.max_speed, self.max_lift_speed,
                                 self.max_lift_accel)
+        self.true_ball = ball
+        self.perturbation: PerturbValues | None = None
+        self._path: CommandPath | None = None  # the perturbed command path (delay, play)
+        self._warp: WarpField | None = None
 
         with _quiet_stdout():
             self.client = BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
@@ -234,6 +252,112 @@ class Board:
         raise LayoutError(f"layout {self.maze.name!r} has no place where a ball of radius "
                           f"{r * 1000:.2f} mm fits")
 
+    # ------------------------------------------------------------------ perturbations
+    def set_perturbation(self, values: PerturbValues | None) -> None:
+        """Move the physics off the nominal (:mod:`maze.perturb`), or back to it (None).
+
+        Takes effect at once: a new plate relief or ball radius rebuilds that body and carries
+        the joints' and the ball's state over; a new dead time starts as if the current command
+        had been held for long. Call it before :meth:`reset` to start an episode with it.
+
+        Args:
+            values: one episode's perturbation (:meth:`maze.perturb.Perturbation.sample`).
+        """
+        if self.client is None:
+            raise RuntimeError("the board is closed")
+        if values is not None and not isinstance(values, PerturbValues):
+            raise ValueError(f"values must be maze.perturb.PerturbValues or None, got "
+                             f"{type(values).__name__}")
+        if values == self.perturbation:
+            return
+        v = values if values is not None else PerturbValues()
+        c = self.client
+        # A mis-levelled base: gravity seen from the base frame (the world here) is turned.
+        qx, qy = -v.tilt_offset[1], v.tilt_offset[0]
+        c.setGravity(*world_to_board(qx, qy, (0.0, 0.0, -GRAVITY)))
+        # The actuator: its rate limits, then the command's dead time and play.
+        scale = v.tilt_rate_scale
+        self._pid.max_speed = self.max_speed * scale
+        self._pid.max_lift_speed = (None if self.max_lift_speed is None
+                                    else self.max_lift_speed * scale)
+        if v.actuator_delay > 0 or v.backlash > 0:
+            old = self._path
+            self._path = CommandPath(self._dt, v.actuator_delay, v.backlash)
+            self._path.reset(old._out if old is not None else self._command)
+        else:
+            self._path = None
+        # The plate's relief.
+        warp = (WarpField(self.geometry.size, v.plate_warp, v.warp_seed) if v.plate_warp > 0
+                else None)
+        if (warp is None) != (self._warp is None) or (
+                warp is not None and (warp.amplitude, warp.seed) != (self._warp.amplitude,
+                                                                     self._warp.seed)):
+            self._rebuild_board(warp)
+        # The ball.
+        nominal = self.ball
+        true = dataclasses.replace(
+            nominal, radius=nominal.radius * v.ball_radius_scale,
+            mass=nominal.mass * v.ball_mass_scale,
+            lateral_friction=nominal.lateral_friction * v.friction_scale,
+            rolling_friction=nominal.rolling_friction * v.friction_scale,
+            spinning_friction=nominal.spinning_friction * v.friction_scale,
+            restitution=min(nominal.restitution * v.restitution_scale, 1.0),
+        ) if v.ball else nominal
+        if true != self.true_ball:
+            self._rebuild_ball(true)
+        self.perturbation = values
+        self._apply_motors()
+
+    def surface_height(self, xy) -> float:
+        """Height of the plate's surface at board point ``xy`` (m): 0 unless it is warped."""
+        return 0.0 if self._warp is None else float(self._warp.height(np.asarray(xy, float)))
+
+    def _rebuild_board(self, warp: WarpField | None) -> None:
+        c = self.client
+        joints = c.getJointStates(self.board_id, _JOINTS)
+        was = self._captured
+        self._set_captured(None)
+        c.removeBody(self.board_id)
+        body = build_board(c, self.geometry, self.max_angle, self.wall_height,
+                           hills=None if warp is None else warp.spheres)
+        self.board_id = body.body_id
+        for joint, (q, w, *_) in zip(_JOINTS, joints, strict=True):
+            c.resetJointState(self.board_id, joint, q, w)
+        self._warp = warp
+        self._set_captured(was)
+
+    def _rebuild_ball(self, ball: BallSpec) -> None:
+        """A new ball body with ``ball``'s values, where the old one was (raised or lowered by
+        the change of radius), with its velocity."""
+        c = self.client
+        was = self._captured
+        self._set_captured(None)
+        pos, orn = c.getBasePositionAndOrientation(self.ball_id)
+        lin, ang = c.getBaseVelocity(self.ball_id)
+        if ball.radius != self.true_ball.radius:
+            c.removeBody(self.ball_id)
+            self.ball_id = build_ball(
+                c, ball.radius, ball.mass, ball.lateral_friction, ball.rolling_friction,
+                ball.spinning_friction, ball.restitution, ball.linear_damping,
+                ball.angular_damping, ball.inertia_factor)
+            qx, qy = -self._tilt[1], self._tilt[0]
+            up = board_to_world(qx, qy, (0.0, 0.0, ball.radius - self.true_ball.radius))
+            pos = [pos[i] + up[i] for i in range(3)]
+        else:
+            c.changeDynamics(self.ball_id, -1, mass=ball.mass,
+                             lateralFriction=ball.lateral_friction,
+                             rollingFriction=ball.rolling_friction,
+                             spinningFriction=ball.spinning_friction,
+                             restitution=ball.restitution,
+                             localInertiaDiagonal=[ball.inertia_factor * ball.mass
+                                                   * ball.radius**2] * 3)
+        c.resetBasePositionAndOrientation(self.ball_id, pos, orn)
+        c.resetBaseVelocity(self.ball_id, lin, ang)
+        self.true_ball = ball
+        self._walls = WallContacts(self._boxes, WALL_LINK, ball.mass, self._dt)
+        self._holes = HoleRule(self.geometry, ball.radius)
+        self._set_captured(was)
+
     # ------------------------------------------------------------------ episode
     def reset(self, ball_xy, tilt=(0.0, 0.0), goal_xy=None) -> None:
         """Put the ball at rest on the plate and the board at rest at a tilt.
@@ -258,11 +382,19 @@ class Board:
             problem = "is over a hole"
         else:
             d = float(g.wall_distance(xy))
+            radius = self.true_ball.radius
             if d <= 0:
                 problem = "is on a wall"
             elif d < self.ball.radius - 1e-9:
                 problem = (f"overlaps a wall ({d * 1000:.2f} mm from it, the ball's radius is "
                            f"{self.ball.radius * 1000:.2f} mm)")
+            elif d < radius - 1e-9:  # a perturbed larger ball: put down where it fits
+                moved = g.nearest_fit(xy, radius + 1e-6)
+                if moved is None:
+                    problem = (f"leaves no room for the perturbed ball of radius "
+                               f"{radius * 1000:.3f} mm")
+                else:
+                    xy = moved
         if problem is not None:
             raise ValueError(f"ball_xy ({xy[0]:.4f}, {xy[1]:.4f}) m {problem} on layout "
                              f"{self.maze.name!r}")
@@ -272,11 +404,14 @@ class Board:
         qx, qy = -self._command[1], self._command[0]
         c.resetJointState(self.board_id, X_JOINT, qx, 0.0)
         c.resetJointState(self.board_id, Y_JOINT, qy, 0.0)
-        pos = board_to_world(qx, qy, (xy[0], xy[1], self.ball.radius))
+        z = self.true_ball.radius + (0.0 if self._warp is None else self.surface_height(xy))
+        pos = board_to_world(qx, qy, (xy[0], xy[1], z))
         c.resetBasePositionAndOrientation(self.ball_id, pos, [0, 0, 0, 1])
         c.resetBaseVelocity(self.ball_id, [0, 0, 0], [0, 0, 0])
         self._set_captured(None)
         self._pid.reset()
+        if self._path is not None:
+            self._path.reset(self._command)
         self._fell = False
         self._walls.reset()
         self._last_wall = time.perf_counter()
@@ -290,7 +425,7 @@ class Board:
             ValueError: a NaN or non-finite command, or not two numbers.
         """
         self._command = self._clip_tilt(tilt, "command")
-        if self.actuator == "direct":  # the pid actuator reads the command in step()
+        if self.actuator == "direct" and self._path is None:  # pid reads it in step()
             self._apply_motors()
 
     def step(self) -> BoardEvents:
@@ -305,14 +440,19 @@ class Board:
         if self.client is None:
             raise RuntimeError("the board is closed")
         fast = self._fast
+        command = self._command
+        if self._path is not None:
+            command = self._path(command)
+            if self.actuator == "direct":
+                self._apply_motors(command)
         if self.actuator == "pid":
-            ux, uy = self._pid.step(self._command, self._tilt, self._tilt_rate, self._pos_board,
+            ux, uy = self._pid.step(command, self._tilt, self._tilt_rate, self._pos_board,
                                     lever_limit=self._captured is None)
             fast.setJointMotorControlArray(self.board_id, _JOINTS, p.VELOCITY_CONTROL,
                                            targetVelocities=(-uy, ux), forces=self._forces)
-        if self.ball.drag > 0 and self._captured is None:
+        if self.true_ball.drag > 0 and self._captured is None:
             vx, vy, vz = self._vel_world
-            k = -self.ball.drag * math.sqrt(vx * vx + vy * vy + vz * vz)
+            k = -self.true_ball.drag * math.sqrt(vx * vx + vy * vy + vz * vz)
             # Applied once per control step and held over its substeps (Bullet clears it).
             fast.applyExternalForce(self.ball_id, -1, (k * vx, k * vy, k * vz), self._pos_world,
                                     p.WORLD_FRAME)
@@ -352,13 +492,16 @@ class Board:
         """A snapshot of the simulation and the actuator; see :meth:`restore_state`."""
         return {"bullet": self.client.saveState(), "command": self._command,
                 "pid": self._pid.state(), "fell": self._fell, "captured": self._captured,
-                "contacts": self._walls.touching, "goal": self._goal}
+                "contacts": self._walls.touching, "goal": self._goal,
+                "path": None if self._path is None else self._path.state()}
 
     def restore_state(self, state: dict) -> None:
         """Return exactly to a snapshot from :meth:`save_state` of this board."""
         self.client.restoreState(stateId=state["bullet"])
         self._command = state["command"]
         self._pid.restore(state["pid"])
+        if self._path is not None and state.get("path") is not None:
+            self._path.restore(state["path"])
         self._fell, self._goal = state["fell"], state["goal"]
         self._walls.touching = state["contacts"]
         self._set_captured(state["captured"])
@@ -421,21 +564,24 @@ class Board:
             raise ValueError(f"{what} must be two finite tilt angles in radians, got {tilt!r}")
         return tuple(np.clip(arr, -self.max_angle, self.max_angle).tolist())
 
-    def _apply_motors(self) -> None:
+    def _apply_motors(self, command=None) -> None:
         """Hand the motors their current targets (after a reset, restore or new command).
 
-        ``direct``: the joint's position servo with speed and torque limits; ``pid``: the last
-        target rates, so that even bare ``stepSimulation`` calls continue the same motion.
+        ``direct``: the joint's position servo with speed and torque limits, towards
+        ``command`` (default the current one); ``pid``: the last target rates, so that even bare
+        ``stepSimulation`` calls continue the same motion.
         """
         if self.actuator == "pid":
             ux, uy = self._pid.rates
             self._fast.setJointMotorControlArray(self.board_id, _JOINTS, p.VELOCITY_CONTROL,
                                                  targetVelocities=(-uy, ux), forces=self._forces)
             return
-        for joint, target in ((X_JOINT, -self._command[1]), (Y_JOINT, self._command[0])):
+        cmd = self._command if command is None else command
+        speed = self._pid.max_speed  # the speed limit, a perturbation's scale included
+        for joint, target in ((X_JOINT, -cmd[1]), (Y_JOINT, cmd[0])):
             self.client.setJointMotorControl2(
                 self.board_id, joint, p.POSITION_CONTROL, targetPosition=target,
-                force=self.max_torque, maxVelocity=self.max_speed, positionGain=1.0)
+                force=self.max_torque, maxVelocity=speed, positionGain=1.0)
 
     def _read_state(self) -> None:
         """Cache joint states and the ball pose after a step (one call each)."""
@@ -445,7 +591,7 @@ class Board:
         self._tilt_rate = (wy, -wx)
         if self._captured is not None:  # held in its hole, below the plate, moving with it
             hx, hy = self._captured
-            pos = board_to_world(qx, qy, (hx, hy, -self.ball.radius))
+            pos = board_to_world(qx, qy, (hx, hy, -self.true_ball.radius))
             c.resetBasePositionAndOrientation(self.ball_id, pos, [0, 0, 0, 1])
             c.resetBaseVelocity(self.ball_id, [0, 0, 0], [0, 0, 0])
         self._pos_world = c.getBasePositionAndOrientation(self.ball_id)[0]

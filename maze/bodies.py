@@ -94,12 +94,18 @@ def _box(kind: str, x: float, y: float, z: float, sx: float, sy: float, sz: floa
 
 def board_urdf(geometry: Geometry, max_angle: float, wall_height: float,
                plate_thickness: float = PLATE_THICKNESS,
-               frame_thickness: float = FRAME_THICKNESS) -> tuple[str, np.ndarray]:
+               frame_thickness: float = FRAME_THICKNESS,
+               hills: np.ndarray | None = None) -> tuple[str, np.ndarray]:
     """The board as URDF text, and its wall boxes ``(cx, cy, hx, hy)`` (walls, then frame).
 
     The fiducial markers of :func:`maze.camera.fiducials` are visual shapes only: patches on the
     frame's top corners (on the walls link) and at the plate's level outside them (on the plate
     link), so they tilt with the board and change nothing in the physics.
+
+    Args:
+        hills: ``(K, 4)`` spheres ``(x, y, z, radius)`` (board frame, m) whose tops rise through
+            the plate: the relief of a warped plate (:class:`maze.perturb.WarpField`); collision
+            shapes of the plate only (the picture stays that of a flat plate). None: flat.
     """
     rects = np.vstack([geometry.walls, geometry.frame(frame_thickness)])
     boxes = np.stack([(rects[:, 0] + rects[:, 2]) / 2, (rects[:, 1] + rects[:, 3]) / 2,
@@ -114,6 +120,9 @@ def board_urdf(geometry: Geometry, max_angle: float, wall_height: float,
     plate = [_inertial(plate_mass, (ixx, iyy, izz)),
              _box("collision", 0, 0, -t / 2, 2 * px, 2 * py, t),
              _box("visual", 0, 0, -t / 2, 2 * px, 2 * py, t, mat["plate"])]
+    for x, y, z, radius in (() if hills is None else np.asarray(hills, dtype=float)):
+        plate.append(f'<collision><origin xyz="{_f(x)} {_f(y)} {z:.9f}"/><geometry><sphere '
+                     f'radius="{radius:.9f}"/></geometry></collision>')
     # Holes are a rule, not geometry (see maze.board); they are drawn as thin dark discs. The
     # TinyRenderer draws a cylinder as a 16-gon whose corners lie 1 mm outside its radius
     # (measured; tests/maze/test_camera.py pins it), so the drawn radius is chosen to give the
@@ -156,9 +165,11 @@ def board_urdf(geometry: Geometry, max_angle: float, wall_height: float,
     return text, boxes
 
 
-def build_board(client, geometry: Geometry, max_angle: float, wall_height: float) -> BoardBody:
-    """Load the board multibody into ``client`` (a ``BulletClient``)."""
-    text, boxes = board_urdf(geometry, max_angle, wall_height)
+def build_board(client, geometry: Geometry, max_angle: float, wall_height: float,
+                hills: np.ndarray | None = None) -> BoardBody:
+    """Load the board multibody into ``client`` (a ``BulletClient``); ``hills`` as
+    :func:`board_urdf`."""
+    text, boxes = board_urdf(geometry, max_angle, wall_height, hills=hills)
     fd, path = tempfile.mkstemp(suffix=".urdf", prefix="labyrinth-board-")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:

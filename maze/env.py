@@ -51,6 +51,7 @@ from gymnasium import spaces
 from maze.board import Board
 from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
+from maze.perturb import ObservationChannel, Perturbation, PerturbValues, episode_rng
 
 logger = logging.getLogger(__name__)
 
@@ -127,6 +128,10 @@ class LabyrinthEnv(gym.Env):
         render_mode: ``rgb_array`` (overhead camera image) or ``human`` (PyBullet GUI).
         render_size: ``(width, height)`` of ``rgb_array`` frames, pixels.
         board_kwargs: extra arguments for :class:`~maze.board.Board` (PID gains, substeps...).
+        perturb: physics that is not the nominal one (:mod:`maze.perturb`): a dict of named
+            perturbations, each a value or a ``(low, high)`` range drawn per episode; None: the
+            nominal physics, bitwise as without the argument. This episode's values are
+            :attr:`perturbation`.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -150,9 +155,14 @@ class LabyrinthEnv(gym.Env):
         velocity_tolerance: float = VELOCITY_TOLERANCE,
         velocity_rel_tolerance: float = VELOCITY_REL_TOLERANCE,
         arrival_ends: bool = False,
+        perturb: dict | None = None,
     ) -> None:
         super().__init__()
         self.board = None
+        self.perturb = Perturbation.of(perturb)
+        self.perturbation: PerturbValues | None = None  # this episode's (None: nominal)
+        self._channel: ObservationChannel | None = None
+        self._perturb_rng: np.random.Generator | None = None
         if not isinstance(goal_velocity, bool | np.bool_):
             raise ValueError(f"goal_velocity must be True or False, got {goal_velocity!r}")
         self.goal_velocity = bool(goal_velocity)
@@ -285,12 +295,25 @@ class LabyrinthEnv(gym.Env):
         else:
             self.goal_vel = np.zeros(2)
         self._goal32 = self._goal_vector()
+        if self.perturb is not None:
+            self._perturb_rng = episode_rng(seed, self.np_random)
+            self.perturbation = self.perturb.sample(self._perturb_rng)
+            self.board.set_perturbation(self.perturbation)
+        elif self.perturbation is not None:  # a change made by perturb_now ends with its episode
+            self.board.set_perturbation(None)
+            self.perturbation = None
         self.board.reset(start, goal_xy=goal)
         self._steps = 0
         self._collisions = 0
         self._pos_hist[:] = self.board.ball_position()
         self._tilt_hist[:] = self.board.tilt()
         self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
+        self._channel = None
+        if self.perturbation is not None and self.perturbation.observation:
+            v = self.perturbation
+            self._channel = ObservationChannel(HISTORY, v.obs_delay_steps, v.obs_noise,
+                                               self._perturb_rng)
+            self._channel.reset(self._pos_hist[-1], self._tilt_hist[-1], self._vel)
         return self._obs(), self._info(None)
 
     def step(self, action):
@@ -312,6 +335,8 @@ class LabyrinthEnv(gym.Env):
         self._tilt_hist[:-1] = self._tilt_hist[1:]
         self._tilt_hist[-1] = self.board.tilt()
         self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
+        if self._channel is not None:
+            self._channel.record(self._pos_hist[-1], self._tilt_hist[-1], self._vel)
         obs = self._obs()
         info = self._info(events)
         reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
@@ -321,6 +346,34 @@ class LabyrinthEnv(gym.Env):
             terminated = True
         truncated = self._limit is not None and self._steps >= self._limit and not terminated
         return obs, reward, terminated, truncated, info
+
+    def perturb_now(self, perturb: dict | Perturbation | None) -> PerturbValues | None:
+        """Change the physics in the middle of an episode (a step change of a parameter), from
+        the next step on; ranges are drawn from this episode's perturbation generator.
+
+        The keys of what the controller sees (``obs_delay_steps``, ``obs_noise_m``) change only
+        at a reset.
+
+        Returns:
+            The values now in force (None: nominal).
+
+        Raises:
+            ValueError: a bad perturbation (named by its key), or a change of the observation.
+        """
+        self._check_open()
+        spec = Perturbation.of(perturb)
+        rng = self._perturb_rng if self._perturb_rng is not None else episode_rng(
+            None, self.np_random)
+        values = None if spec is None else spec.sample(rng)
+        seen = (0, 0.0) if values is None else (values.obs_delay_steps, values.obs_noise)
+        now = ((0, 0.0) if self.perturbation is None else
+               (self.perturbation.obs_delay_steps, self.perturbation.obs_noise))
+        if seen != now:
+            raise ValueError("obs_delay_steps and obs_noise_m change only at a reset "
+                             f"(now {now}, asked {seen})")
+        self.board.set_perturbation(values)
+        self.perturbation = values
+        return values
 
     def render(self):
         self._check_open()
@@ -441,12 +494,18 @@ class LabyrinthEnv(gym.Env):
     # ------------------------------------------------------------------ internals
     def _obs(self) -> dict[str, np.ndarray]:
         vec = self._obs_buf
-        vec[: 2 * HISTORY] = self._pos_hist.ravel()
-        vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
+        vel = self._vel
+        if self._channel is None:
+            vec[: 2 * HISTORY] = self._pos_hist.ravel()
+            vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
+        else:  # what the camera and the encoders show: late, noisy (maze.perturb)
+            pos, tilt, vel = self._channel.seen()
+            vec[: 2 * HISTORY] = pos.ravel()
+            vec[2 * HISTORY : 4 * HISTORY] = tilt.ravel()
         np.clip(vec, self._obs_low, self._obs_high, out=vec)
         achieved = vec[2 * HISTORY - 2 : 2 * HISTORY].copy()
         if self.goal_velocity:
-            vel = np.clip(self._vel, -GOAL_SPEED_BOUND, GOAL_SPEED_BOUND).astype(np.float32)
+            vel = np.clip(vel, -GOAL_SPEED_BOUND, GOAL_SPEED_BOUND).astype(np.float32)
             achieved = np.concatenate([achieved, vel])
         return {
             "observation": vec.copy(),
