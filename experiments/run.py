@@ -171,6 +171,7 @@ def build_env(cfg: DictConfig, maze):
         render_mode="rgb_array" if cfg.get("video") else None,
         render_size=(int(cfg.get("video_size", 256)),) * 2,
         board_kwargs=_plain(sim.get("board")),
+        perturb=_plain(sim.get("perturb")),  # maze.perturb: null entries are nominal
     )
 
 

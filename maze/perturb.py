@@ -9,8 +9,8 @@ late and noisy. Each of those is a named entry of a ``perturb`` dict::
 
 Each entry is a fixed value or a ``(low, high)`` range drawn uniformly per episode (domain
 randomisation) from a generator that the env seeds from its own seed (:func:`episode_rng`). A
-missing entry keeps the nominal value; ``perturb=None`` (or ``{}``) is the nominal physics,
-bitwise as without the argument.
+missing entry (or one set to None) keeps the nominal value; ``perturb=None`` (or ``{}``) is the
+nominal physics, bitwise as without the argument.
 
 ==================== ======== ========= ===============================================================
 key                  unit     nominal   what it does
@@ -251,7 +251,8 @@ class Perturbation:
         if unknown:
             raise ValueError(f"unknown perturbation key(s) {', '.join(map(repr, unknown))}; "
                              f"known: {', '.join(KEYS)}")
-        entries = {key: _parse_entry(key, perturb[key]) for key in KEYS if key in perturb}
+        entries = {key: _parse_entry(key, perturb[key]) for key in KEYS
+                   if perturb.get(key) is not None}
         if not entries:
             return None
         return cls(entries)

@@ -1,4 +1,8 @@
 # Ball preset: 16 mm glass marble, bouncier.
+defaults:
+  - perturb: none     # configs/sim/perturb/: none (nominal), randomised (domain randomisation)
+  - _self_
+
 ball: glass
 actuator: pid        # pid: the board's internal PID tracks the command; direct: joint servo
 max_tilt_deg: 5.0    # tilt of a full-scale action, degrees (mechanical limit 10)
