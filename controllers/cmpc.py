@@ -165,6 +165,10 @@ class ConstrainedMpcController(Controller):
         model: a ready axis model (then nothing is sampled).
         geometry: the board (a :class:`maze.geometry.Geometry`); set it later with
             :meth:`set_geometry`; without one only the tilt constraints apply.
+        adapt: estimate during the run what the model gets wrong and predict with it
+            (:class:`controllers.adapt.Adaptation`: the actuator's dead time, through the
+            commands still on their way, and a disturbance acceleration per axis, offset-free).
+        adapt_params: keyword arguments of :class:`controllers.adapt.Adaptation`.
 
     Raises:
         ImportError: DAQP is not installed (``pip install daqp``, or ``pip install -e .[mpc]``).
@@ -197,6 +201,8 @@ class ConstrainedMpcController(Controller):
         seed: int = 0,
         model: AxisModel | None = None,
         geometry=None,
+        adapt: bool = False,
+        adapt_params: dict | None = None,
     ) -> None:
         if daqp is None:
             raise ImportError("the cmpc controller needs the DAQP solver: pip install daqp "
@@ -221,9 +227,11 @@ class ConstrainedMpcController(Controller):
         if q_pos <= 0 or max_speed <= 0:
             raise ValueError("q_pos and max_speed must be positive")
         self.h = int(horizon)
+        samples = None
         if model is None:
-            model = identify(load_or_collect(physics, SamplePlan(n_commands=int(n_commands),
-                                                                 seed=int(seed))))
+            samples = load_or_collect(physics, SamplePlan(n_commands=int(n_commands),
+                                                          seed=int(seed)))
+            model = identify(samples)
         self.model = model
         self.u_max = float(physics.max_tilt if max_tilt is None else max_tilt)
         self.rate_max = float(physics.max_speed if max_tilt_rate is None else max_tilt_rate)
@@ -240,27 +248,50 @@ class ConstrainedMpcController(Controller):
         self.solve_times: list[float] = []  # wall-clock seconds per step (set-up + solve)
         self.solve_cpu: list[float] = []  # CPU seconds of this thread per step
         self._lqr = lqr_gain(model, (1.0, 0.04, 0.0), 0.05)[0]
-        self._build(q_pos, q_vel, r, r_rate, terminal, slack_weight, int(iter_limit))
+        self._delay = 0  # steps of dead time the prediction goes through (adaptation)
+        self._disturbance = np.zeros(2)  # m/s^2 per axis, entering the prediction
+        self._build_args = (q_pos, q_vel, r, r_rate, terminal, slack_weight, int(iter_limit))
+        self._build(*self._build_args)
+        self.adaptation = None
+        if adapt:
+            from controllers.adapt import Adaptation
+            from controllers.sysid import identify_actuator, nominal_actuator
+
+            actuator = (identify_actuator(samples) if samples is not None
+                        else nominal_actuator(physics))
+            self.adaptation = Adaptation(model, actuator, radius=self.radius,
+                                         geometry=geometry, **(adapt_params or {}))
         self.reset(None)
 
     # ------------------------------------------------------------------ set-up
     def set_geometry(self, geometry) -> None:
         """The board whose walls and holes constrain the ball (a ``maze.geometry.Geometry``)."""
         self.geometry = geometry
+        if getattr(self, "adaptation", None) is not None:
+            self.adaptation.geometry = geometry
 
     def _build(self, q_pos, q_vel, r, r_rate, terminal, slack_weight, iter_limit) -> None:
         """The QP's fixed parts: prediction matrices, Hessian, constraint pattern, solver."""
         A, B, h = self.model.A, self.model.B[:, 0], self.h
-        # x_k = A^k x0 + sum_j A^(k-1-j) B u_j, k = 1..h: free response F and forced G.
+        # x_k = A^k x0 + sum_j A^(k-1-j) B u_(j-d), k = 1..h: free response F and forced G (a
+        # dead time of d steps: u_j acts from step j + d on; the d commands sent before it are
+        # still on their way, see _pending), and the response Gd to a constant acceleration.
         powers = [np.eye(3)]
         for _ in range(h):
             powers.append(A @ powers[-1])
         self._F = np.stack(powers[1:])  # (h, 3, 3)
+        d = self._delay
         G = np.zeros((h, 3, h))
         for k in range(h):
-            for j in range(k + 1):
-                G[k, :, j] = powers[k - j] @ B
+            for j in range(k + 1 - d):
+                G[k, :, j] = powers[k - j - d] @ B
         self._Gp, self._Gv = G[:, 0, :], G[:, 1, :]  # (h, h) each
+        self._Gu = np.zeros((h, d, 3))  # pending command j (oldest first) -> x_k
+        for k in range(h):
+            for j in range(min(d, k + 1)):
+                self._Gu[k, j] = powers[k - j] @ B
+        bd = np.array([0.5 * self.dt**2, self.dt, 0.0])
+        self._Gd = np.cumsum(np.stack([powers[k] @ bd for k in range(h)]), axis=0)  # (h, 3)
         w = np.ones(h)
         w[-1] = terminal
         self._wp, self._wv = q_pos * w, q_vel * w
@@ -301,6 +332,9 @@ class ConstrainedMpcController(Controller):
     def reset(self, obs: dict | None) -> None:
         self._u_prev = np.zeros(2)
         self._pred: np.ndarray | None = None
+        if self.adaptation is not None:
+            self.adaptation.reset()
+            self._adapt_to(0, np.zeros(2))
 
     def act(self, obs: dict, target_xy, reference: Reference | None = None) -> np.ndarray:
         """The action for this step.
@@ -318,6 +352,9 @@ class ConstrainedMpcController(Controller):
                                            self.max_speed, self.max_accel, self.dt, self.h)
         ref = reference.padded(self.h)
         t0, c0 = time.perf_counter(), time.thread_time()
+        if self.adaptation is not None:
+            self.adaptation.update(state)
+            self._adapt_to(self.adaptation.delay, self.adaptation.disturbance)
         u = self._solve(state, ref)
         self.solve_times.append(time.perf_counter() - t0)
         self.solve_cpu.append(time.thread_time() - c0)
@@ -326,7 +363,26 @@ class ConstrainedMpcController(Controller):
             self.fallbacks += 1
             u = self._fallback(state, ref)
         self._u_prev = u
+        if self.adaptation is not None:
+            self.adaptation.command_sent(np.clip(u, -self.max_tilt, self.max_tilt))
         return self.tilt_to_action(u)
+
+    def _adapt_to(self, delay: int, disturbance: np.ndarray) -> None:
+        """Predict through ``delay`` steps of dead time and with a constant ``disturbance``
+        acceleration per axis (m/s^2) from now on."""
+        self._disturbance = np.asarray(disturbance, dtype=np.float64)
+        if delay != self._delay:
+            self._delay = min(int(delay), self.h - 1)
+            self._build(*self._build_args)
+
+    def _pending(self) -> np.ndarray:
+        """``(2 axes, h, 3)`` the response to what the model knows is coming: the commands sent
+        and still on their way, and the disturbance."""
+        out = self._Gd[None, :, :] * self._disturbance[:, None, None]
+        if self._delay:
+            past = self.adaptation.pending()[-self._delay:]  # (d, 2)
+            out = out + np.einsum("kja,ji->ika", self._Gu, past)
+        return out
 
     def lag_at(self, xy) -> np.ndarray:
         """Seconds this controller needs to swing the tilt across its whole range at board
@@ -350,6 +406,8 @@ class ConstrainedMpcController(Controller):
         h = self.h
         x0 = np.stack([np.array([state.pos[i], state.vel[i], state.tilt[i]]) for i in (0, 1)])
         free = np.einsum("kab,ib->ika", self._F, x0)  # (2 axes, h, 3)
+        if self.adaptation is not None:
+            free = free + self._pending()
         p0, v0 = free[:, :, 0], free[:, :, 1]
         q = np.zeros(self.n_var)
         for axis in (0, 1):

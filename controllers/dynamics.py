@@ -127,11 +127,17 @@ class Samples:
         return xs, u[keep].reshape(-1), xn
 
 
-def collect(physics: Physics, plan: SamplePlan) -> Samples:
+def collect(physics: Physics, plan: SamplePlan, perturb=None) -> Samples:
     """Run the random-command rollouts on a fresh board on the ``open`` layout.
 
     A rollout continues from where the previous one left the ball when the ball is well inside the
     box; otherwise the ball restarts at rest at a random point with a random tilt.
+
+    Args:
+        physics: the board's physics.
+        plan: the sampling plan.
+        perturb: a board that is not the nominal one (``maze.perturb.PerturbValues``), for
+            recordings of such a board; None: nominal (what the cache holds).
     """
     from maze.board import Board
     from maze.layout import Maze
@@ -139,6 +145,8 @@ def collect(physics: Physics, plan: SamplePlan) -> Samples:
     maze = Maze.named("open")
     rng = np.random.default_rng(plan.seed)
     board = Board(maze, **physics.board_kwargs())
+    if perturb is not None:
+        board.set_perturbation(perturb)
     try:
         geometry = maze.geometry
         radius = physics.radius

@@ -73,7 +73,8 @@ class BallParams:
             under the ball's centre, which sits a radius above the axis).
         rolling: rolling resistance: a constant deceleration against the motion, m/s^2.
         damping: viscous deceleration per unit speed, 1/s.
-        restitution: the share of the normal velocity kept in a wall hit.
+        restitution: the share of the normal velocity kept in a wall hit at speed (above
+            0.2 m/s; slower contacts do not bounce).
         radius: the ball's radius, m (its centre keeps it from the walls).
     """
 
@@ -181,14 +182,14 @@ def _restitution(pos: np.ndarray, dt: float, radius: float, geometry=None) -> fl
     flat = pos[:, 1:].reshape(-1, 2)
     gap = (geometry.wall_distance(flat) - radius).reshape(v.shape[:2])
     ratios = []
-    for i, k in zip(*np.nonzero(gap[:, 2:-3] < 2e-4), strict=True):
+    for i, k in zip(*np.nonzero(gap[:, 2:-4] < 2e-4), strict=True):
         k = k + 2
         if gap[i, k - 1] < 2e-4:  # not the first step of a contact
             continue
-        before, after = v[i, k - 1], v[i, k + 3]
         n = _wall_normal(geometry, pos[i, k + 1])
-        vn0, vn1 = float(before @ n), float(after @ n)
-        if vn0 < -0.05:  # towards the wall at some speed
+        vn0 = float(v[i, k - 1] @ n)  # arriving
+        vn1 = float((v[i, k + 1:k + 4] @ n).max())  # leaving, before the tilt turns it back
+        if vn0 < -0.2:  # a hit at speed (Bullet does not bounce slow contacts)
             ratios.append(-vn1 / vn0)
     if not ratios:
         return 0.0
@@ -395,3 +396,13 @@ def prediction_error(samples: Samples, horizon: int = 100, model: BoardModel | N
     if not errors:
         raise ValueError(f"no run in the recordings is longer than {horizon} steps")
     return {"error": np.concatenate(errors), "wall": np.concatenate(walls)}
+
+
+def nominal_actuator(physics) -> ActuatorParams:
+    """The actuator law of a board's own parameters (no recordings): its ``pid`` gain, joint
+    speed limit and the default lift limits, no dead time, no play."""
+    from maze.actuator import DEFAULT_MAX_LIFT_SPEED, GRAVITY
+
+    return ActuatorParams(kp=float(physics.pid_gains[0]), max_rate=float(physics.max_speed),
+                          lift_speed=DEFAULT_MAX_LIFT_SPEED, lift_accel=GRAVITY, delay=0,
+                          backlash=0.0)
