@@ -15,9 +15,11 @@ commands it sent:
 - **a disturbance** on each axis (offset-free MPC, Maeder, Borrelli & Morari 2009): a constant
   acceleration the model does not know -- a mis-levelled base (0.5 degrees: 0.061 m/s^2), the
   local slope of a warped plate, a gain error at a steady tilt -- as a third state of a Kalman
-  filter over ``(p, v, d)`` per axis, driven by the seen tilt and the command on its way, measured
-  by the seen position. The steady-state gain is computed once (a discrete Riccati equation), so
-  an update is a few multiplications. Near a wall (where the wall, not the model, moves the ball)
+  filter over ``(p, v, d)`` per axis. The filter runs the ball's identified rolling
+  (:class:`controllers.sysid.BallParams`) on the tilts *seen* before and after each step, so what
+  the actuator does differently is not taken for a disturbance of the ball; it is measured by the
+  seen position. The steady-state gain is computed once (a discrete Riccati equation), so an
+  update is a few multiplications. Near a wall (where the wall, not the model, moves the ball)
   and on an innovation beyond ``gate`` standard deviations the disturbance is held.
 - **the gain** of the ball's answer to the tilt, as a slow least-squares ratio of the seen to the
   predicted velocity change where the tilt is large (reported; a large error is a sign of a
@@ -38,7 +40,7 @@ from scipy.linalg import solve_discrete_are
 
 from controllers.base import State
 from controllers.mpc import AxisModel
-from controllers.sysid import ActuatorParams
+from controllers.sysid import ActuatorParams, BallParams
 
 G57 = 5.0 / 7.0 * 9.81  # rolling acceleration of a solid sphere per radian of slope, m/s^2
 
@@ -49,6 +51,8 @@ class Adaptation:
     Args:
         model: the controller's per-axis model (``x = (p, v, tilt)``).
         actuator: the actuator's identified law (for the dead-time predictors).
+        ball: the ball's identified rolling (for the disturbance filter); None: a rolling solid
+            sphere (5/7 g per radian, no resistance).
         max_delay: longest dead time looked for, control steps.
         delay_memory_s: forgetting time of the dead-time predictors' errors, s.
         delay_margin: the estimate moves only to a predictor whose error is below this share of
@@ -68,12 +72,13 @@ class Adaptation:
         self,
         model: AxisModel,
         actuator: ActuatorParams,
+        ball: BallParams | None = None,
         max_delay: int = 12,
         delay_memory_s: float = 0.5,
         delay_margin: float = 0.6,
         position_noise: float = 1e-4,
         velocity_noise: float = 1e-3,
-        disturbance_rate: float = 0.01,
+        disturbance_rate: float = 0.003,
         gate: float = 5.0,
         wall_gap: float = 1e-3,
         radius: float = 0.00635,
@@ -95,10 +100,16 @@ class Adaptation:
         self.delay_margin = float(delay_margin)
         self.gate, self.wall_gap, self.radius = float(gate), float(wall_gap), float(radius)
         self.geometry = geometry
-        dt, A, B = self.dt, model.A, model.B[:, 0]
-        # The filter over (p, v, d): the model's rows of p and v with the seen tilt as an input.
-        self._F = np.array([[1.0, A[0, 1], 0.5 * dt * dt], [0.0, A[1, 1], dt], [0.0, 0.0, 1.0]])
-        self._G = np.array([[A[0, 2], B[0]], [A[1, 2], B[1]], [0.0, 0.0]])
+        dt = self.dt
+        self.ball_gain = G57 if ball is None else float(ball.gain)  # m/s^2 per sin(tilt)
+        damp = 0.0 if ball is None else float(ball.damping)
+        self.coupling = 0.0 if ball is None else float(ball.coupling)  # per rad/s^2
+        self.rolling = 0.0 if ball is None else float(ball.rolling)  # m/s^2
+        # The filter over (p, v, d) per axis: v' = (1 - c dt) v + dt (g sin(mean seen tilt)
+        # + d), p' = p + dt v' (the order Bullet integrates in).
+        a = 1.0 - damp * dt
+        self._F = np.array([[1.0, dt * a, dt * dt], [0.0, a, dt], [0.0, 0.0, 1.0]])
+        self._G = np.array([dt * dt, dt, 0.0])  # times g sin(tilt) of the step
         H = np.array([[1.0, 0.0, 0.0]])
         Q = np.diag([1e-12, float(velocity_noise) ** 2, float(disturbance_rate) ** 2])
         R = np.array([[float(position_noise) ** 2]])
@@ -159,8 +170,7 @@ class Adaptation:
             return
         cmds = list(self._commands)
         self._update_delay(prev, state, cmds)
-        u_eff = self._late(cmds, self.delay)
-        self._update_disturbance(prev, state, u_eff)
+        self._update_disturbance(prev, state)
         self.updates += 1
 
     def _late(self, cmds: list, k: int) -> np.ndarray:
@@ -192,12 +202,23 @@ class Adaptation:
                 and self._cost[self.delay] > floor:
             self.delay = best
 
-    def _update_disturbance(self, prev: State, now: State, u_eff: np.ndarray) -> None:
+    def _update_disturbance(self, prev: State, now: State) -> None:
         F, G, K = self._F, self._G, self._K
         x = self._x
         hold = self._near_wall(now.pos)
+        # What the ball's model explains: the slope, the plate's turn (its angular acceleration
+        # under the ball's centre, and the centrifugal pull of its rate: w^2 r - (w . r) w in
+        # the plate, 5/7 of it for a rolling ball), the rolling resistance.
+        w = 0.5 * (prev.tilt_rate + now.tilt_rate)  # (rate about y, minus rate about x)
+        p = now.pos
+        spin = np.array([w[0] * w[0] * p[0] + w[0] * w[1] * p[1],
+                         w[1] * w[1] * p[1] + w[0] * w[1] * p[0]])
+        drive = (self.ball_gain * np.sin(0.5 * (prev.tilt + now.tilt))
+                 + self.coupling * (now.tilt_rate - prev.tilt_rate) / self.dt
+                 + self.ball_gain / 9.81 * spin
+                 - self.rolling * np.tanh(x[:, 1] / 0.005))  # (2,) m/s^2
         for i in (0, 1):
-            xp = F @ x[i] + G @ np.array([prev.tilt[i], u_eff[i]])
+            xp = F @ x[i] + G * drive[i]
             innov = float(now.pos[i] - xp[0])
             if abs(innov) > self.gate * self._innov_sd:
                 # An outlier (a bump, a hit): start again from what is seen, keep d.
@@ -211,14 +232,12 @@ class Adaptation:
         if hold:
             self.held += 1
         self.disturbance = x[:, 2].copy()
-        # The gain: seen velocity change over the modelled one, where the tilt drives it.
-        A, B = self.model.A, self.model.B[:, 0]
+        # The gain: the seen acceleration over the modelled one, where the tilt drives it.
+        acc = (now.vel - prev.vel) / self.dt - self.disturbance
         for i in (0, 1):
-            drive = A[1, 2] * prev.tilt[i] + B[1] * u_eff[i]
             if abs(prev.tilt[i]) > math.radians(1.0) and not hold:
-                seen = now.vel[i] - A[1, 1] * prev.vel[i] - self.dt * self.disturbance[i]
-                self._sxy = self.forget * self._sxy + seen * drive
-                self._syy = self.forget * self._syy + drive * drive
+                self._sxy = self.forget * self._sxy + acc[i] * drive[i]
+                self._syy = self.forget * self._syy + drive[i] * drive[i]
 
     def _near_wall(self, pos) -> bool:
         g = self.geometry

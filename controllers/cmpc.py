@@ -169,6 +169,10 @@ class ConstrainedMpcController(Controller):
             (:class:`controllers.adapt.Adaptation`: the actuator's dead time, through the
             commands still on their way, and a disturbance acceleration per axis, offset-free).
         adapt_params: keyword arguments of :class:`controllers.adapt.Adaptation`.
+        model_fit: how the model is identified from the samples: ``"least_squares"`` (one
+            linear fit, :func:`controllers.mpc.identify`) or ``"identified"`` (the actuator's
+            law and the ball's rolling identified apart, linearised where the rate constraint
+            keeps the actuator: :meth:`controllers.sysid.BoardModel.linear`).
 
     Raises:
         ImportError: DAQP is not installed (``pip install daqp``, or ``pip install -e .[mpc]``).
@@ -203,6 +207,7 @@ class ConstrainedMpcController(Controller):
         geometry=None,
         adapt: bool = False,
         adapt_params: dict | None = None,
+        model_fit: str = "least_squares",
     ) -> None:
         if daqp is None:
             raise ImportError("the cmpc controller needs the DAQP solver: pip install daqp "
@@ -228,10 +233,18 @@ class ConstrainedMpcController(Controller):
             raise ValueError("q_pos and max_speed must be positive")
         self.h = int(horizon)
         samples = None
+        if model_fit not in ("least_squares", "identified"):
+            raise ValueError(f"model_fit must be 'least_squares' or 'identified', got "
+                             f"{model_fit!r}")
         if model is None:
             samples = load_or_collect(physics, SamplePlan(n_commands=int(n_commands),
                                                           seed=int(seed)))
-            model = identify(samples)
+            if model_fit == "identified":
+                from controllers.sysid import identify_board
+
+                model = identify_board(samples, physics.radius).linear()
+            else:
+                model = identify(samples)
         self.model = model
         self.u_max = float(physics.max_tilt if max_tilt is None else max_tilt)
         self.rate_max = float(physics.max_speed if max_tilt_rate is None else max_tilt_rate)
@@ -255,12 +268,13 @@ class ConstrainedMpcController(Controller):
         self.adaptation = None
         if adapt:
             from controllers.adapt import Adaptation
-            from controllers.sysid import identify_actuator, nominal_actuator
+            from controllers.sysid import identify_board, nominal_actuator
 
-            actuator = (identify_actuator(samples) if samples is not None
-                        else nominal_actuator(physics))
-            self.adaptation = Adaptation(model, actuator, radius=self.radius,
-                                         geometry=geometry, **(adapt_params or {}))
+            board = identify_board(samples, physics.radius) if samples is not None else None
+            self.adaptation = Adaptation(
+                model, board.actuator if board is not None else nominal_actuator(physics),
+                ball=board.ball if board is not None else None, radius=self.radius,
+                geometry=geometry, **(adapt_params or {}))
         self.reset(None)
 
     # ------------------------------------------------------------------ set-up

@@ -2,7 +2,8 @@
 
 Each benchmark prints its figures next to a baseline measured in the same run (a ratio), so the
 numbers mean the same on a slow or a fast machine. Names: ``sim``, ``planners``, ``control``,
-``rl``, and ``robustness`` (bad inputs: each must fail with a message that names the problem).
+``rl``, ``robustness`` (bad inputs: each must fail with a message that names the problem),
+``vision`` and ``sim2real`` (perturbed physics, adaptation, the identified model).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ BENCHES = {
     "rl": "experiments.bench_rl",
     "robustness": "experiments.bench_robustness",
     "vision": "experiments.bench_vision",
+    "sim2real": "experiments.bench_sim2real",
 }
 
 

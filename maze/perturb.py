@@ -12,31 +12,29 @@ randomisation) from a generator that the env seeds from its own seed (:func:`epi
 missing entry (or one set to None) keeps the nominal value; ``perturb=None`` (or ``{}``) is the
 nominal physics, bitwise as without the argument.
 
-==================== ======== ========= ===============================================================
-key                  unit     nominal   what it does
-==================== ======== ========= ===============================================================
-``tilt_offset_deg``  deg      (0, 0)    a mis-levelled board: the base under the gimbal is tilted by
-                                        this ``(x, y)`` (same sign as the action: ``+x`` rolls the ball
-                                        to ``+x``); the tilt the board reports does not include it
-``actuator_delay_s`` s        0         extra dead time of the tilt command (a fraction of a step is
-                                        linear interpolation between the two neighbouring commands)
-``backlash_deg``     deg      0         play between the servo and the plate: after a reversal the
-                                        command must move this much before the plate follows
-``tilt_rate_scale``  1        1         scales the actuator's rate limits (joint speed and the lift
-                                        limit under the ball): below 1, slower motors
-``plate_warp_mm``    mm       0         a warped plate: a smooth random height field of this peak
-                                        amplitude, built as the plate's collision surface (a triangle
-                                        mesh), so the ball rolls down its slopes on a level board
-``warp_seed``        integer  0         the shape of that height field
-``friction_scale``   1        1         scales the ball's lateral, rolling and spinning friction
-``restitution_scale`` 1       1         scales the ball's restitution (bounce off walls), capped at 1
-``ball_radius_scale`` 1       1         scales the ball's radius (collision shape and inertia)
-``ball_mass_scale``  1        1         scales the ball's mass (and so its inertia)
-``obs_delay_steps``  steps    0         the observation (positions, tilts, ``achieved_goal``) is this
-                                        many control steps old
-``obs_noise_m``      m        0         Gaussian noise (standard deviation per axis) on each observed
-                                        ball position; a frame keeps its noise as it ages in the history
-==================== ======== ========= ===============================================================
+Keys (unit; nominal value):
+
+- ``tilt_offset_deg`` (deg, ``(x, y)``; (0, 0)): a mis-levelled board: the base under the gimbal
+  is tilted by this much (the action's sign convention: ``+x`` rolls the ball to ``+x``); the
+  tilt the board reports does not include it.
+- ``actuator_delay_s`` (s; 0): extra dead time of the tilt command (a fraction of a step is a
+  linear blend of the two neighbouring commands).
+- ``backlash_deg`` (deg; 0): play between the servo and the plate: after a reversal the command
+  must move this much before the plate follows.
+- ``tilt_rate_scale`` (factor; 1): scales the actuator's rate limits (the joint speed and the
+  lift limit under the ball): below 1, slower motors.
+- ``plate_warp_mm`` (mm; 0): a warped plate: gentle round hills of this peak height
+  (:class:`WarpField`), real collision shapes of the plate, so a ball rolls off them on a level
+  board; ``warp_seed`` (integer; 0) is their layout.
+- ``friction_scale`` (factor; 1): scales the ball's lateral, rolling and spinning friction.
+- ``restitution_scale`` (factor; 1): scales the ball's restitution (its bounce off the walls),
+  capped at 1.
+- ``ball_radius_scale``, ``ball_mass_scale`` (factors; 1): the ball's radius (its collision
+  shape and inertia) and mass.
+- ``obs_delay_steps`` (control steps; 0): the observation (positions, tilts, ``achieved_goal``)
+  is this many steps old.
+- ``obs_noise_m`` (m; 0): Gaussian noise (standard deviation per axis) on each seen ball position;
+  a frame keeps its noise as it ages in the observation's history.
 
 A tilt offset's range is a pair of pairs, ``((x_low, y_low), (x_high, y_high))``; an integer
 key's range is drawn over the integers ``low .. high`` inclusive. Bad input (an unknown key, a
@@ -50,7 +48,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -314,11 +312,6 @@ def _values(raw: dict) -> PerturbValues:
     return PerturbValues(**kw)
 
 
-def nominal_values() -> PerturbValues:
-    """Every key at its nominal value."""
-    return PerturbValues()
-
-
 def episode_rng(seed: int | None, env_rng: np.random.Generator) -> np.random.Generator:
     """The generator an episode's perturbation is drawn with.
 
@@ -455,8 +448,3 @@ class WarpField:
         zc = (self.sphere_radii - self.heights)[k]
         g = -dk / (top + zc)[..., None]  # d/dx sqrt(R^2 - r^2) = -x / sqrt(R^2 - r^2)
         return np.where((top > 0)[..., None], g, 0.0)
-
-
-def field_names() -> list[str]:
-    """The :class:`PerturbValues` field names (for tables)."""
-    return [f.name for f in fields(PerturbValues)]

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import maze  # noqa: F401  (registers the env ids)
+from maze.actuator import CommandPath
 from maze.board import Board
 from maze.layout import Maze
-from maze.actuator import CommandPath
 from maze.perturb import KEYS, Perturbation, WarpField
 
 G57 = 5.0 / 7.0 * 9.81  # rolling acceleration per radian of slope, m/s^2
