@@ -6,10 +6,11 @@ What each low level loses when the physics is not the one it was identified, tun
 1. **Robustness.** Each perturbation at three levels (:data:`LEVELS`, with units) for each
    controller behind ``convex`` (``cmpc`` with and without online adaptation, ``mpc``, ``ddpg``)
    on the suite families (their quick subsets) and the hard boards, and course runs on boards
-   with a course. Success, falls, pace and wall hits per metre, each relative to the same
-   controller at the nominal physics in the same run (the same episodes: a perturbation is drawn
-   from its own stream and leaves starts and goals alone). A table per family, and a picture:
-   success against level, one panel per perturbation, a line per controller.
+   with a course (nominal and middle levels). Success, falls, pace and wall hits per metre, each
+   relative to the same controller at the nominal physics in the same run (the same episodes: a
+   perturbation is drawn from its own stream and leaves starts and goals alone). A table per
+   family, and a picture: success against level, one panel per perturbation, a line per
+   controller.
 2. **Recovery.** A step change of one parameter 3 s into a run (a serpentine of lanes 3 cm wide
    and no holes, about 2.5 m along its course, so that the tracking error is the controller's
    alone): the time until cmpc's tracking error (RMS over the last 2 s) is back within 1.2 x that
@@ -35,7 +36,6 @@ import json
 import math
 import os
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +78,7 @@ CONTROLLERS: dict[str, tuple[str, dict]] = {
     "mpc": ("mpc", {}),
     "ddpg": ("ddpg", {}),
 }
-QUICK_LAYOUTS = ("boards/wooden", "mazes/backtracker-15x15", "rooms/2x2-door1.2d")
+QUICK_LAYOUTS = ("mazes/backtracker-15x15", "rooms/2x2-door1.2d", "cells/braid-c5mm-w2.0d")
 
 # Step changes of the recovery test: key -> value (the targets' two, then the others).
 STEPS: dict[str, object] = {
@@ -185,15 +185,18 @@ def picture(rows: list[dict], keys, controllers, path: Path) -> None:
                                                                       2.6 * ((n + cols - 1)
                                                                              // cols)),
                              squeeze=False, sharey=True)
+    markers = "osD^vP"
     for ax, key in zip(axes.ravel(), keys, strict=False):
-        for c in controllers:
+        for i, c in enumerate(controllers):
             nom = [r for r in rows if r["controller"] == c and r["perturbation"] == "nominal"]
             pts = [(LEVEL_NAMES.index(r["level"]) + 1, r["success"]) for r in rows
                    if r["controller"] == c and r["perturbation"] == key]
             if not pts:
                 continue
             xs, ys = zip(*sorted([(0, nom[0]["success"])] + pts), strict=True)
-            ax.plot(xs, ys, marker="o", label=c)
+            dodge = (i - (len(controllers) - 1) / 2) * 0.07  # lines that agree stay visible
+            ax.plot(np.asarray(xs) + dodge, ys, marker=markers[i % len(markers)], ms=4,
+                    lw=1.2, label=c)
         ax.set_xticks(range(4), ["0"] + [level_text(key, i) for i in range(3)], fontsize=7)
         ax.set_title(key, fontsize=9)
         ax.set_ylim(-0.05, 1.05)
@@ -203,9 +206,10 @@ def picture(rows: list[dict], keys, controllers, path: Path) -> None:
     for ax in axes[:, 0]:
         ax.set_ylabel("success")
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower right", fontsize=8)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
+               frameon=False)
     fig.suptitle("Success against the level of each perturbation (0: nominal)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -413,6 +417,27 @@ def _params(board) -> dict:
             "rolling": round(b.rolling, 4), "restitution": round(b.restitution, 3)}
 
 
+# --------------------------------------------------------------------------- running
+def _records(setups: list[Setup], kwargs: dict) -> dict[str, list[dict]]:
+    return {name: ev.records for name, ev in compare(setups, **kwargs).items()}
+
+
+def compare_jobs(setups: list[Setup], jobs: int = 1, **kwargs) -> dict:
+    """:func:`experiments.evaluation.compare` over ``jobs`` processes (setups dealt out in
+    turn): the same episodes and records as one process, in the setups' order."""
+    from experiments.evaluation import Evaluation
+
+    if jobs <= 1 or len(setups) < 2:
+        return compare(setups, **kwargs)
+    import multiprocessing
+
+    groups = [setups[i::jobs] for i in range(jobs)]
+    with multiprocessing.get_context("fork").Pool(jobs) as pool:
+        parts = pool.starmap(_records, [(g, kwargs) for g in groups if g])
+    records = {k: v for part in parts for k, v in part.items()}
+    return {s.name: Evaluation(s.name, records[s.name]) for s in setups}
+
+
 # --------------------------------------------------------------------------- main
 def _families(results: dict) -> list[str]:
     fams: list[str] = []
@@ -484,6 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--levels", default=None, help="comma-separated of low, middle, high")
     parser.add_argument("--layouts", default=None, help="comma-separated layouts or families")
     parser.add_argument("--seeds", type=int, default=1, help="seeds per layout")
+    parser.add_argument("--jobs", type=int, default=1, help="processes for the episodes")
     parser.add_argument("--no-course", action="store_true", help="leave out the course runs")
     parser.add_argument("--no-robustness", action="store_true")
     parser.add_argument("--no-recovery", action="store_true")
@@ -505,27 +531,29 @@ def main(argv: list[str] | None = None) -> int:
                                                                 dir=_outputs()))
     out.mkdir(parents=True, exist_ok=True)
     print(f"sim2real benchmark ({'quick' if args.quick else 'full'}); {load()}; out {out}")
-    t_all = time.process_time()
+    t_all = _cpu()
     targets: list[Target] = []
     blob: dict = {"levels": {k: LEVELS[k] for k in keys}}
 
     if not args.no_robustness:
         layouts = _layouts(args)
         setups, meta = _setups(controllers, keys, levels)
-        t0 = time.process_time()
+        t0 = _cpu()
         print(f"robustness: {len(setups)} setups x {len(layouts)} layouts x {args.seeds} seeds")
-        results = compare(setups, layouts=layouts, seeds=range(args.seeds))
+        results = compare_jobs(setups, args.jobs, layouts=layouts, seeds=range(args.seeds))
         by_family = {fam: relative_rows(results, meta, fam) for fam in _families(results)}
         text = [rows_table(relative_rows(results, meta), "all layouts")]
         text += [rows_table(rows, f"family {fam}") for fam, rows in by_family.items()]
         course_rows = []
-        if not args.no_course:
-            course = compare(setups, layouts=layouts, seeds=range(args.seeds), course=True)
+        if not args.no_course:  # the nominal and the middle levels
+            keep = [s for s in setups if meta[s.name][2] in (None, MIDDLE)]
+            course = compare_jobs(keep, args.jobs, layouts=layouts, seeds=range(args.seeds),
+                                  course=True)
             if any(ev.records for ev in course.values()):
                 course_rows = relative_rows(course, meta)
                 text.append(rows_table(course_rows, "course runs (+planner=course)"))
         print("\n\n".join(text))
-        print(f"robustness CPU {time.process_time() - t0:.0f} s")
+        print(f"robustness CPU {_cpu() - t0:.0f} s")
         (out / "robustness.txt").write_text("\n\n".join(text) + "\n")
         picture(relative_rows(results, meta), keys, controllers, out / "success_vs_level.png")
         print(f"picture: {out / 'success_vs_level.png'}")
@@ -535,7 +563,7 @@ def main(argv: list[str] | None = None) -> int:
         blob["records"] = {k: v.records for k, v in results.items()}
 
     if not args.no_recovery:
-        t0 = time.process_time()
+        t0 = _cpu()
         rec_keys = list(RECOVERY_TARGETS) if args.quick else list(STEPS)
         rows = recovery(rec_keys)
         print("\nrecovery after a step change 3 s into a run (cmpc on a 2.5 m serpentine; the "
@@ -547,7 +575,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{fmt(r['recovery_s'], '.1f'):>10} {r['nominal_rms_mm']:>10.2f} "
                   f"{fmt(r['rms_after_mm'], '.2f'):>8} {fmt(r['median_ratio_after'], '.2f'):>6}"
                   f" {r['run_s']:>6.1f}  {r['estimate']}")
-        print(f"recovery CPU {time.process_time() - t0:.0f} s")
+        print(f"recovery CPU {_cpu() - t0:.0f} s")
         for key, limit in RECOVERY_TARGETS.items():
             r = [x for x in rows if x["adapt"] and x["key"] == key][0]
             plain = [x for x in rows if not x["adapt"] and x["key"] == key][0]
@@ -559,7 +587,7 @@ def main(argv: list[str] | None = None) -> int:
         blob["recovery"] = rows
 
     if not args.no_model:
-        t0 = time.process_time()
+        t0 = _cpu()
         rows = model_errors(200 if args.quick else 400)
         print("\none-second open-loop prediction error (held-out random commands of up to "
               "5 deg, changed every 0.2 s)")
@@ -567,7 +595,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {r['board']:<9} {r['model']:<22} median {r['median_mm']:6.2f} mm  p90 "
                   f"{r['p90_mm']:6.2f} mm  ({r['windows']} windows)"
                   + (f"  {r['identified']}" if r["identified"] else ""))
-        print(f"model CPU {time.process_time() - t0:.0f} s")
+        print(f"model CPU {_cpu() - t0:.0f} s")
         for board in ("nominal", "perturbed"):
             a, b = (next(r for r in rows if r["board"] == board and r["model"] == m)
                     for m in ("least squares (today)", "identified"))
@@ -576,12 +604,18 @@ def main(argv: list[str] | None = None) -> int:
                                   f"{a['median_mm']:.2f} -> {b['median_mm']:.2f} mm median"))
         blob["model"] = rows
 
-    print(f"\ntotal CPU {time.process_time() - t_all:.0f} s; {load()}")
+    print(f"\ntotal CPU {_cpu() - t_all:.0f} s; {load()}")
     report(targets)
     tmp = out / f".results.{os.getpid()}.json"
     tmp.write_text(json.dumps(blob, indent=1, default=_json))
     os.replace(tmp, out / "results.json")
     return 0
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the ``--jobs`` workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _outputs() -> str:
