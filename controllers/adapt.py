@@ -32,6 +32,7 @@ episode's result does not depend on the ones before it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 
@@ -66,6 +67,9 @@ class Adaptation:
             this to a wall, m.
         radius: the ball's radius, m.
         geometry: the board (``maze.geometry.Geometry``), for the walls; None: no hold.
+        filter_state: hand the controller the filter's position and velocity instead of the
+            finite differences of the seen positions (:meth:`filtered`): smoother under a noisy
+            camera.
     """
 
     def __init__(
@@ -83,6 +87,7 @@ class Adaptation:
         wall_gap: float = 1e-3,
         radius: float = 0.00635,
         geometry=None,
+        filter_state: bool = True,
     ) -> None:
         if int(max_delay) != max_delay or max_delay < 0:
             raise ValueError(f"max_delay must be an integer >= 0, got {max_delay!r}")
@@ -100,6 +105,7 @@ class Adaptation:
         self.delay_margin = float(delay_margin)
         self.gate, self.wall_gap, self.radius = float(gate), float(wall_gap), float(radius)
         self.geometry = geometry
+        self.filter_state = bool(filter_state)
         dt = self.dt
         self.ball_gain = G57 if ball is None else float(ball.gain)  # m/s^2 per sin(tilt)
         damp = 0.0 if ball is None else float(ball.damping)
@@ -146,6 +152,12 @@ class Adaptation:
     def state(self) -> np.ndarray | None:
         """``(2, 2)`` the filter's position (m) and velocity (m/s) per axis, or None."""
         return None if self._x is None else self._x[:, :2].copy()
+
+    def filtered(self, state: State) -> State:
+        """``state`` with the filter's position and velocity (when ``filter_state``)."""
+        if not self.filter_state or self._x is None:
+            return state
+        return dataclasses.replace(state, pos=self._x[:, 0].copy(), vel=self._x[:, 1].copy())
 
     def pending(self) -> np.ndarray:
         """``(delay, 2)`` the commands sent and not yet answered, oldest first, rad."""

@@ -4,9 +4,15 @@ The plan follower (:mod:`controllers.follow`) asks for a *moving* reference: whe
 be and how fast, over the next ``horizon`` control steps, along the plan and its speed profile.
 This controller tracks it with a quadratic program solved every step:
 
-- **Model.** Per axis ``x = (p, v, tilt)``, ``x' = A x + B u`` with ``u`` the commanded tilt: the
-  linear ball + actuator model identified by least squares from the random-command samples
-  (:func:`controllers.mpc.identify`, the same model the LQR ``mpc`` uses). Both axes share it.
+- **Model.** Per axis ``x = (p, v, tilt)``, ``x' = A x + B u`` with ``u`` the commanded tilt,
+  identified from the random-command samples: by least squares over all of them
+  (:func:`controllers.mpc.identify`, the model the LQR ``mpc`` uses), or with
+  ``model_fit="identified"`` the actuator's law and the ball's rolling identified apart and
+  linearised where the rate constraint below keeps the actuator (:mod:`controllers.sysid`: a
+  tilt that halves its error each step, 5/7 g per radian; half the one-second prediction
+  error). Both axes share it. With ``adapt=True`` the prediction also runs through the
+  actuator's dead time and a disturbance acceleration estimated during the run
+  (:mod:`controllers.adapt`, offset-free MPC).
 - **Cost.** Position and velocity errors against the reference, the command and its change.
 - **Constraints.** The command stays within the env's full-scale tilt (hard); it changes by at
   most ``max_tilt_rate * dt`` per step (hard: the actuator's rate limit, shrunk with the ball's
@@ -101,9 +107,10 @@ class ConstrainedMpcController(Controller):
             commands still on their way, and a disturbance acceleration per axis, offset-free).
         adapt_params: keyword arguments of :class:`controllers.adapt.Adaptation`.
         model_fit: how the model is identified from the samples: ``"least_squares"`` (one
-            linear fit, :func:`controllers.mpc.identify`) or ``"identified"`` (the actuator's
-            law and the ball's rolling identified apart, linearised where the rate constraint
-            keeps the actuator: :meth:`controllers.sysid.BoardModel.linear`).
+            linear fit over all samples, :func:`controllers.mpc.identify`) or ``"identified"``
+            (the actuator's law and the ball's rolling identified apart, linearised where the
+            rate constraint keeps the actuator: :meth:`controllers.sysid.BoardModel.linear`;
+            half the one-second prediction error, a third of the wall hits on the suite).
 
     Raises:
         ImportError: DAQP is not installed (``pip install daqp``, or ``pip install -e .[mpc]``).
@@ -300,6 +307,7 @@ class ConstrainedMpcController(Controller):
         if self.adaptation is not None:
             self.adaptation.update(state)
             self._adapt_to(self.adaptation.delay, self.adaptation.disturbance)
+            state = self.adaptation.filtered(state)
         u = self._solve(state, ref)
         self.solve_times.append(time.perf_counter() - t0)
         self.solve_cpu.append(time.thread_time() - c0)

@@ -72,12 +72,16 @@ LEVEL_NAMES = ("low", "middle", "high")
 MIDDLE = 1
 
 # The controllers compared: label -> (controller name, parameters).
+# Both cmpc variants predict with the identified model (controllers.sysid), so that the two
+# differ by the adaptation alone.
 CONTROLLERS: dict[str, tuple[str, dict]] = {
-    "cmpc+adapt": ("cmpc", {"adapt": True}),
-    "cmpc": ("cmpc", {}),
+    "cmpc-id+adapt": ("cmpc", {"adapt": True, "model_fit": "identified"}),
+    "cmpc-id": ("cmpc", {"model_fit": "identified"}),
     "mpc": ("mpc", {}),
     "ddpg": ("ddpg", {}),
 }
+ADAPTIVE, PLAIN = "cmpc-id+adapt", "cmpc-id"
+MODEL_FIT = "identified"  # the cmpc model of the recovery test
 QUICK_LAYOUTS = ("mazes/backtracker-15x15", "rooms/2x2-door1.2d", "cells/braid-c5mm-w2.0d")
 
 # Step changes of the recovery test: key -> value (the targets' two, then the others).
@@ -296,7 +300,7 @@ def tracking_run(adapt: bool, perturb: dict | None, seed: int = 0, passes: int =
     env = gym.make("Labyrinth-v0", maze=m, max_episode_steps=6000)
     try:
         if low is None:
-            low = make_controller("cmpc", env=env, adapt=adapt)
+            low = make_controller("cmpc", env=env, adapt=adapt, model_fit=MODEL_FIT)
         probe = TrackingProbe(low)
         graph = build_graph("course", m, env.unwrapped.board.ball.radius)
         wrapped = _step_change_env(env, int(round(CHANGE_S / env.unwrapped.dt)), perturb)
@@ -340,7 +344,7 @@ def recovery(keys=None, seed: int = 0, passes: int = 9) -> list[dict]:
     keys = list(STEPS) if keys is None else list(keys)
     for adapt in (True, False):
         env = gym.make("Labyrinth-v0", maze=slalom_board(passes))
-        low = make_controller("cmpc", env=env, adapt=adapt)
+        low = make_controller("cmpc", env=env, adapt=adapt, model_fit=MODEL_FIT)
         dt = env.unwrapped.dt
         env.close()
         base, _ = tracking_run(adapt, None, seed, passes, low=low)
@@ -471,7 +475,7 @@ def middle_targets(rows_by_family: dict[str, list[dict]]) -> list[Target]:
     """The robustness target per family, for cmpc with adaptation (without beside it)."""
     out = []
     for fam, rows in rows_by_family.items():
-        for c in ("cmpc+adapt", "cmpc"):
+        for c in (ADAPTIVE, PLAIN):
             mid = [r for r in rows if r["controller"] == c and r["level"] == "middle"]
             nom = [r for r in rows if r["controller"] == c and r["perturbation"] == "nominal"]
             if not mid or not nom:
@@ -490,7 +494,7 @@ def middle_targets(rows_by_family: dict[str, list[dict]]) -> list[Target]:
                                      "misses: " + ", ".join(bad)))
             label = (f"{c}: middle levels keep >= 90 % of nominal success, falls <= nominal + "
                      f"1/100 on {fam}")
-            out.append(Target(label, not bad if c == "cmpc+adapt" else None, detail))
+            out.append(Target(label, not bad if c == ADAPTIVE else None, detail))
     return out
 
 
@@ -517,7 +521,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     controllers = (args.controllers.split(",") if args.controllers else
-                   ["cmpc+adapt", "cmpc", "mpc"] if args.quick else list(CONTROLLERS))
+                   [ADAPTIVE, PLAIN, "mpc"] if args.quick else list(CONTROLLERS))
     keys = args.perturbations.split(",") if args.perturbations else list(LEVELS)
     levels = ([LEVEL_NAMES.index(v) for v in args.levels.split(",")] if args.levels else
               [MIDDLE] if args.quick else [0, 1, 2])
@@ -580,7 +584,7 @@ def main(argv: list[str] | None = None) -> int:
             r = [x for x in rows if x["adapt"] and x["key"] == key][0]
             plain = [x for x in rows if not x["adapt"] and x["key"] == key][0]
             ok = r["recovery_s"] is not None and r["recovery_s"] <= limit
-            targets.append(Target(f"cmpc+adapt recovers from {key}={r['value']} within "
+            targets.append(Target(f"{ADAPTIVE} recovers from {key}={r['value']} within "
                                   f"{limit:g} s", ok,
                                   f"{fmt(r['recovery_s'], '.1f')} s (without adaptation: "
                                   f"{fmt(plain['recovery_s'], '.1f')} s)"))
