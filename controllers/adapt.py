@@ -68,8 +68,11 @@ class Adaptation:
         radius: the ball's radius, m.
         geometry: the board (``maze.geometry.Geometry``), for the walls; None: no hold.
         filter_state: hand the controller the filter's position and velocity instead of the
-            finite differences of the seen positions (:meth:`filtered`): smoother under a noisy
-            camera.
+            finite differences of the seen positions (:meth:`filtered`). Measured on the
+            benchmark's serpentine: under 0.2 mm of camera noise (with ``velocity_noise=5e-3``)
+            the tracking error falls from 4.1 to 2.1 mm RMS and the wall hits from 11 to 2, but
+            after an extra 40 ms of dead time the error stays 1.6-2.1 x nominal instead of
+            1.1-1.7 x; off by default.
     """
 
     def __init__(
@@ -87,7 +90,7 @@ class Adaptation:
         wall_gap: float = 1e-3,
         radius: float = 0.00635,
         geometry=None,
-        filter_state: bool = True,
+        filter_state: bool = False,
     ) -> None:
         if int(max_delay) != max_delay or max_delay < 0:
             raise ValueError(f"max_delay must be an integer >= 0, got {max_delay!r}")

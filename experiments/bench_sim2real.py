@@ -167,7 +167,12 @@ def rows_table(rows: list[dict], title: str) -> str:
             ("falls_nominal", "nom falls", "d"), ("pace", "pace", ".3f"),
             ("pace_rel", "x nom", ".2f"), ("hits_per_m", "hits/m", ".1f"),
             ("hits_rel", "x nom", ".2f"))
-    cells = [[r[k] if f == "s" else fmt(r[k], f) for k, _, f in cols] for r in rows]
+    def cell(v, f):
+        if f == "s":
+            return v
+        return "inf" if isinstance(v, float) and v == math.inf else fmt(v, f)
+
+    cells = [[cell(r[k], f) for k, _, f in cols] for r in rows]
     widths = [max(len(h), *(len(str(c[j])) for c in cells)) for j, (_, h, _) in enumerate(cols)]
     lines = [title, "  " + " ".join(f"{h:>{w}}" for (_, h, _), w in zip(cols, widths,
                                                                        strict=True))]
