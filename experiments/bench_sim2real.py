@@ -206,7 +206,8 @@ def picture(rows: list[dict], keys, controllers, path: Path) -> None:
             dodge = (i - (len(controllers) - 1) / 2) * 0.07  # lines that agree stay visible
             ax.plot(np.asarray(xs) + dodge, ys, marker=markers[i % len(markers)], ms=4,
                     lw=1.2, label=c)
-        ax.set_xticks(range(4), ["0"] + [level_text(key, i) for i in range(3)], fontsize=7)
+        ax.set_xticks(range(4), ["nominal"] + [level_text(key, i) for i in range(3)],
+                      fontsize=7)
         ax.set_title(key, fontsize=9)
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
@@ -217,7 +218,7 @@ def picture(rows: list[dict], keys, controllers, path: Path) -> None:
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
-    fig.suptitle("Success against the level of each perturbation (0: nominal)", fontsize=10)
+    fig.suptitle("Success against the level of each perturbation", fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -523,7 +524,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-robustness", action="store_true")
     parser.add_argument("--no-recovery", action="store_true")
     parser.add_argument("--no-model", action="store_true")
+    parser.add_argument("--replot", default=None, metavar="DIR",
+                        help="draw the picture again from DIR/results.json of an earlier run "
+                             "(into --out, default DIR) and stop")
     args = parser.parse_args(argv)
+    if args.replot:
+        blob = json.loads((Path(args.replot) / "results.json").read_text())
+        rows = blob["robustness"]["all"]
+        names = list(dict.fromkeys(r["controller"] for r in rows))
+        keys = [k for k in blob["levels"] if any(r["perturbation"] == k for r in rows)]
+        target = Path(args.out or args.replot)
+        target.mkdir(parents=True, exist_ok=True)
+        picture(rows, keys, names, target / "success_vs_level.png")
+        print(f"picture: {target / 'success_vs_level.png'}")
+        return 0
 
     controllers = (args.controllers.split(",") if args.controllers else
                    [ADAPTIVE, PLAIN, "mpc"] if args.quick else list(CONTROLLERS))
