@@ -61,7 +61,7 @@ class Adaptation:
         position_noise: standard deviation of the seen position, m (the filter's measurement).
         velocity_noise: per-step standard deviation of the model's velocity error, m/s.
         disturbance_rate: per-step standard deviation of the disturbance's random walk, m/s^2
-            (larger: faster and noisier; the default settles a step change in about a second).
+            (larger: faster and noisier; the default settles a step change in about 2 s).
         gate: innovations beyond this many standard deviations hold the disturbance.
         wall_gap: the disturbance is held while the ball's centre is closer than its radius plus
             this to a wall, m.
