@@ -29,8 +29,11 @@ ball first comes within ``goal_tolerance`` of the goal: a success if its velocit
 a failure if not (a plan follower's env ends at that moment too, so a policy trained so arrives
 slowly instead of braking inside the tolerance disc).
 
-Reward is sparse: -1 per step until the ball is within ``goal_tolerance`` of the goal, 0 then,
-minus ``collision_penalty`` for each wall contact that began in the step.
+Reward is sparse by default: -1 per step until the ball is within ``goal_tolerance`` of the goal,
+0 then, minus ``collision_penalty`` for each wall contact that began in the step. With
+``reward_type="dense"`` (``LabyrinthDense-v0``) it is minus the geodesic distance from the ball
+to the goal in metres: the shortest way of the ball centre around walls and holes
+(:mod:`maze.geodesic`), not the straight line; ``compute_reward`` gives the same, vectorised.
 
 Any board works, grid or metric, at any resolution: starts and goals are drawn over the places
 where the ball fits (exact geometry, not cell centres), goals in the start's connected region,
@@ -64,6 +67,10 @@ PACE = 10.0
 VELOCITY_TOLERANCE = 0.025  # m/s: velocity-goal success at a stop
 VELOCITY_REL_TOLERANCE = 0.25  # share of the goal's speed added to the tolerance at speed
 GOAL_SPEED_BOUND = 2.0  # m/s: bound of the velocity entries of goal spaces
+REWARD_TYPES = ("sparse", "dense")
+# m: the dense reward's C-space grows walls by the ball's radius less this (a ball resting on a
+# wall sinks into it by about 0.01 mm, PHYSICS.md; it must still count as free)
+CONTACT_SLACK = 1e-4
 
 
 class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -128,6 +135,8 @@ class LabyrinthEnv(gym.Env):
         render_mode: ``rgb_array`` (overhead camera image) or ``human`` (PyBullet GUI).
         render_size: ``(width, height)`` of ``rgb_array`` frames, pixels.
         board_kwargs: extra arguments for :class:`~maze.board.Board` (PID gains, substeps...).
+        reward_type: ``"sparse"`` (-1 until the goal is reached, then 0) or ``"dense"`` (minus
+            the geodesic distance to the goal, metres; position goals only).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -151,9 +160,18 @@ class LabyrinthEnv(gym.Env):
         velocity_tolerance: float = VELOCITY_TOLERANCE,
         velocity_rel_tolerance: float = VELOCITY_REL_TOLERANCE,
         arrival_ends: bool = False,
+        reward_type: str = "sparse",
     ) -> None:
         super().__init__()
         self.board = None
+        if reward_type not in REWARD_TYPES:
+            raise ValueError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, got "
+                             f"{reward_type!r}")
+        if reward_type == "dense" and goal_velocity:
+            raise ValueError("reward_type='dense' needs position goals (goal_velocity=False): "
+                             "the geodesic distance has no velocity part")
+        self.reward_type = reward_type
+        self._geodesic = self._goal_field = None
         if not isinstance(goal_velocity, bool | np.bool_):
             raise ValueError(f"goal_velocity must be True or False, got {goal_velocity!r}")
         self.goal_velocity = bool(goal_velocity)
@@ -288,6 +306,8 @@ class LabyrinthEnv(gym.Env):
         else:
             self.goal_vel = np.zeros(2)
         self._goal32 = self._goal_vector()
+        if self.reward_type == "dense":
+            self._goal_field = self.geodesic.to_goal(goal)
         self.board.reset(start, goal_xy=goal)
         self._steps = 0
         self._collisions = 0
@@ -317,7 +337,10 @@ class LabyrinthEnv(gym.Env):
         self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
         obs = self._obs()
         info = self._info(events)
-        reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
+        if self._goal_field is not None:  # dense: = compute_reward, one point at a time
+            reward = -self._goal_field(self._pos_hist[-1])
+        else:
+            reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
         reward -= self.collision_penalty * events.new_contacts
         terminated = bool(info["is_success"] or events.fell or events.in_hole)
         if self.arrival_ends and info["distance"] <= self.goal_tolerance:
@@ -347,8 +370,20 @@ class LabyrinthEnv(gym.Env):
         diff = np.asarray(achieved, dtype=np.float64) - np.asarray(desired, dtype=np.float64)
         return np.linalg.norm(diff, axis=-1)
 
+    @property
+    def geodesic(self):
+        """The shortest ways of the ball centre on this board (:class:`maze.geodesic.Geodesic`:
+        walls grown by the ball's radius less :data:`CONTACT_SLACK`, holes as they are),
+        built on first use."""
+        if self._geodesic is None:
+            from maze.geodesic import Geodesic
+
+            self._geodesic = Geodesic(self.maze.geometry,
+                                      self.board.ball.radius - CONTACT_SLACK, 0.0)
+        return self._geodesic
+
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
-        """Sparse reward, vectorised over a leading axis.
+        """The reward, vectorised over a leading axis (sparse or dense, as the env's).
 
         Args:
             achieved_goal: ``(2,)`` or ``(B, 2)`` ball positions, metres.
@@ -357,10 +392,16 @@ class LabyrinthEnv(gym.Env):
                 Only used for the collision penalty (``collisions_step``).
 
         Returns:
-            ``-1`` where the goal is farther than the tolerance, else ``0``; minus the collision
-            penalty. A float for unbatched input, else a ``(B,)`` array.
+            Sparse: ``-1`` where the goal is farther than the tolerance, else ``0``. Dense:
+            minus the geodesic distance, metres. Minus the collision penalty. A float for
+            unbatched input, else a ``(B,)`` array.
         """
-        if self.goal_velocity:
+        if self.reward_type == "dense":
+            a = np.asarray(achieved_goal, dtype=np.float64)
+            reward = -np.asarray(self.geodesic.distance(a[..., :2], np.asarray(
+                desired_goal, dtype=np.float64)[..., :2]), dtype=np.float64)
+            d = reward
+        elif self.goal_velocity:
             reward = self.goal_success(achieved_goal, desired_goal).astype(np.float64) - 1.0
             d = reward
         else:
