@@ -29,7 +29,7 @@ DEFAULT_SIZE = (64, 64)  # (width, height) pixels: small, as visual RL uses them
 
 
 class LabyrinthPixelsEnv(LabyrinthEnv):
-    """``Labyrinth-v0`` with camera pictures as the observation (see the module docstring).
+    """Start to goal from camera pictures (``LabyrinthPixels-v0``): visual RL on the board.
 
     Args:
         image_size: ``(width, height)`` of the pictures, pixels.
