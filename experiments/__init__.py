@@ -1,0 +1,29 @@
+"""Entry points (run, train, plan, report, figures, bench) over one evaluation library.
+
+The evaluation API is importable from the package itself (loaded on first use, so that
+``import experiments`` stays light)::
+
+    import experiments
+    result = experiments.evaluate(policy, family="boards", episodes=1, seeds=range(5))
+    result.records, result.summary, result.interval("success")
+"""
+
+from __future__ import annotations
+
+_EVALUATION = ("Evaluation", "Setup", "Target", "compare", "evaluate", "report", "run_episode",
+               "summarize", "table")
+_STATS = ("iqm", "probability_of_improvement")
+
+__all__ = [*_EVALUATION, *_STATS]
+
+
+def __getattr__(name: str):
+    if name in _EVALUATION:
+        from experiments import evaluation
+
+        return getattr(evaluation, name)
+    if name in _STATS:
+        from experiments import stats
+
+        return getattr(stats, name)
+    raise AttributeError(f"module 'experiments' has no attribute {name!r}")

@@ -43,10 +43,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from rl.sb3 import SB3_EXTRA, import_sb3  # noqa: F401  (the SB3 glue, shared with examples)
+
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 TARGET = 0.9
-SB3_EXTRA = ("stable-baselines3 is not installed; install the benchmark extra: "
-             "pip install -e .[bench]")
 
 
 def _compose(overrides: list[str]):
@@ -59,15 +59,6 @@ def _compose(overrides: list[str]):
             return compose(config_name="train", overrides=overrides)
     finally:
         GlobalHydra.instance().clear()
-
-
-def import_sb3():
-    """The ``stable_baselines3`` module, or an ImportError naming the extra that installs it."""
-    try:
-        import stable_baselines3
-    except ImportError as err:
-        raise ImportError(SB3_EXTRA) from err
-    return stable_baselines3
 
 
 def env_steps(env) -> int | None:

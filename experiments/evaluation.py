@@ -648,9 +648,15 @@ def compare(setups: Sequence[Setup], layouts=None, family: str | None = None,
 
 
 def evaluate(policy, layouts=None, family: str | None = None, seeds: Iterable[int] = (0,),
-             episodes: int = 1, planner: str | None = "convex", **kwargs) -> Evaluation:
-    """Score one policy (a :class:`Setup`, a controller name, a low level or a whole policy)
-    on layouts and seeds; keyword arguments as :func:`compare`.
+             episodes: int = 1, planner: str | None = "convex", env: dict | None = None,
+             **kwargs) -> Evaluation:
+    """Score one policy (a :class:`Setup`, a controller name, a low level, or a whole policy:
+    an object with ``act(obs)`` or an SB3 model with ``predict``) on layouts and seeds;
+    keyword arguments as :func:`compare`.
+
+    Args:
+        env: keyword arguments of the env (``Setup.env``: ``max_episode_steps``,
+            ``max_tilt_deg``, ...) for a policy that is not a :class:`Setup` already.
 
     Example::
 
@@ -658,6 +664,11 @@ def evaluate(policy, layouts=None, family: str | None = None, seeds: Iterable[in
         print(result.interval("success").format(percent=True))
     """
     setup = as_setup(policy, planner)
+    if env is not None:
+        if isinstance(policy, Setup):
+            raise ValueError("evaluate: give the env's arguments in the Setup (Setup.env), "
+                             "not as env=")
+        setup = setup.replace(env=dict(env))
     return compare([setup], layouts, family, seeds, episodes, **kwargs)[setup.name]
 
 
