@@ -170,26 +170,65 @@ def _train_throughput(cfg, n_episodes: int) -> dict:
             "n_updates": agent.n_updates}
 
 
-def _to_target(cfg, max_episodes: int, target: float, seed: int = 0) -> dict:
+def _to_target(cfg, max_episodes: int, target: float, seed: int = 0,
+               final_episodes: int = 0) -> dict:
     """Trains until an evaluation reaches ``target`` (or ``max_episodes``): wall time
-    (evaluations excluded) and episodes at the target."""
-    from rl import train
+    (evaluations excluded), episodes and agent steps at the target, and with
+    ``final_episodes`` the success of the policy trained then over that many deterministic
+    episodes (seeded apart from training's)."""
+    from rl import final_evaluation, train
 
-    env, eval_env, agent, buffer, config, _ = _setup(cfg, seed)
+    cfg = copy.deepcopy(cfg)
+    cfg.seed = int(seed)
+    env, eval_env, agent, buffer, config, T = _setup(cfg, seed)
     per_epoch = config.n_cycles * config.n_episodes_per_cycle
     config.n_epochs = max(1, -(-max_episodes // per_epoch))
     config.target_success = target
+    config.seed = int(seed)
+    final = None
     try:
         result = train(env, agent, buffer, config, eval_env=eval_env)
+        if final_episodes:
+            final = final_evaluation(agent, eval_env, final_episodes, T, seed=10_000 + seed)
     finally:
         env.close()
         eval_env.close()
     hit = next((i for i, s in enumerate(result.success_history) if s >= target), None)
-    return {"result": result,
+    return {"result": result, "seed": int(seed),
             "wall": result.wall_history[hit] if hit is not None else None,
             "episodes": result.episodes_history[hit] if hit is not None else None,
+            "steps": result.steps_history[hit] if hit is not None else None,
             "best": max(result.success_history), "total_wall": result.wall_history[-1],
-            "total_episodes": result.total_episodes}
+            "total_episodes": result.total_episodes,
+            "final": final["success_rate"] if final else None}
+
+
+def seeds_table(runs: list[dict], label: str) -> list:
+    """Per-seed lines and the headline of training runs over seeds: the trained policy's
+    success and the time to the target, each as IQM with a stratified-bootstrap 95 % interval
+    across seeds (:mod:`experiments.stats`; a seed that never reached the target counts as
+    not reached, its time left out). Prints; returns the benchmark's targets."""
+    from experiments import stats
+    from experiments.evaluation import Target, fmt
+
+    print(f"{'seed':>4} {'wall s to 90%':>13} {'episodes':>8} {'agent steps':>11} "
+          f"{'best eval':>9} {'final':>6}")
+    for r in runs:
+        print(f"{r['seed']:>4} {fmt(r['wall'], '.1f'):>13} {fmt(r['episodes'], 'd'):>8} "
+              f"{fmt(r['steps'], 'd'):>11} {r['best']:>9.0%} {fmt(r['final'], '.0%'):>6}")
+    nan = float("nan")
+    success = stats.interval([[r["final"] if r["final"] is not None else r["best"]]
+                              for r in runs])
+    wall = stats.interval([[r["wall"] if r["wall"] is not None else nan] for r in runs])
+    steps = stats.interval([[r["steps"] if r["steps"] is not None else nan] for r in runs])
+    reached = sum(r["wall"] is not None for r in runs)
+    print(f"{label} over {len(runs)} seeds (IQM [95 % CI], stratified bootstrap): success of "
+          f"the trained policy {success.format(percent=True)}; reached {TARGET:.0%} in "
+          f"{reached}/{len(runs)}: wall time {wall.format('.0f')} s, agent steps "
+          f"{steps.format('.0f')}")
+    return [Target(f"{label}: trained policy's success IQM >= {TARGET:.0%} over "
+                   f"{len(runs)} seeds", success.value >= TARGET, success.format(percent=True)),
+            Target(f"{label}: >= 5 training seeds", len(runs) >= 5, str(len(runs)))]
 
 
 # --------------------------------------------------------------------------- SB3 side by side
@@ -367,12 +406,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--save", default=None, help="--suite: write the episodes to this JSON")
     parser.add_argument("--combine", nargs="+", default=None,
                         help="--suite: print the table of episodes saved by earlier runs")
-    parser.add_argument("--seeds", type=int, default=1, help="--suite: run seeds")
+    parser.add_argument("--seeds", type=int, default=None,
+                        help="training seeds of the time-to-90 %% runs (default 5); --suite: "
+                             "run seeds (default 1)")
+    parser.add_argument("--final-episodes", type=int, default=200,
+                        help="episodes of the trained policy's final evaluation, per seed")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
     if args.suite:
         fams = [x.strip() for x in args.families.split(",")] if args.families else None
-        return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine, args.seeds)
+        return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine,
+                         args.seeds or 1)
     overrides = list(args.overrides)
     if not any(o.startswith("task=") for o in overrides):
         overrides.insert(0, "task=local_vel")
@@ -385,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.peer == "sb3":
         return _peer(cfg, overrides, args)
 
+    from experiments.evaluation import load, report
     from experiments.train import build_env
 
     n = int(cfg.task.get("n_envs") or 1)
@@ -428,19 +473,23 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_target:
         return 0
     print()
-    print(f"wall time to {TARGET:.0%} on {cfg.task.name} (evaluations excluded; budget "
-          f"{args.max_episodes} episodes):")
-    runs = {"today's trainer": _to_target(todays_schedule(overrides), args.max_episodes, TARGET),
-            "ours": _to_target(copy.deepcopy(cfg), args.max_episodes, TARGET)}
-    for label, r in runs.items():
-        if r["wall"] is not None:
-            print(f"  {label:<16} {r['wall']:7.1f} s, {r['episodes']} episodes")
-        else:
-            print(f"  {label:<16} not reached: best {r['best']:.0%} after {r['total_episodes']} "
-                  f"episodes, {r['total_wall']:.1f} s")
-    if runs["ours"]["wall"] is not None and runs["today's trainer"]["wall"] is not None:
-        speedup = runs["today's trainer"]["wall"] / runs["ours"]["wall"]
-        print(f"  speed-up {speedup:.2f} x")
+    seeds = range(args.seeds or 5)
+    print(f"time to {TARGET:.0%} on {cfg.task.name} (evaluations excluded; budget "
+          f"{args.max_episodes} episodes; {load()}):")
+    today = _to_target(todays_schedule(overrides), args.max_episodes, TARGET)
+    if today["wall"] is not None:
+        print(f"  today's trainer (seed 0) {today['wall']:7.1f} s, {today['episodes']} episodes")
+    else:
+        print(f"  today's trainer (seed 0) not reached: best {today['best']:.0%} after "
+              f"{today['total_episodes']} episodes, {today['total_wall']:.1f} s")
+    ours = [_to_target(cfg, args.max_episodes, TARGET, seed=s,
+                       final_episodes=args.final_episodes) for s in seeds]
+    targets = seeds_table(ours, "ours")
+    first = ours[0]
+    if first["wall"] is not None and today["wall"] is not None:
+        print(f"  speed-up over today's trainer (seed 0): {today['wall'] / first['wall']:.2f} x")
+    print()
+    report(targets)
     return 0
 
 

@@ -9,7 +9,9 @@ follower and writes into the run directory:
 - ``trajectory.png``: planned path, waypoints and executed path over the layout (start red, goal
   green), one panel per episode, as in the reference's figures 4.8, 4.10 and 4.11;
 - ``episode.mp4`` with ``video=true``;
-- TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under ``tb/``.
+- TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under
+  ``tb/<maze>-<planner>-<controller>-s<seed>/``, and the config with the summary in the
+  HParams plugin (:mod:`experiments.tensorboard`).
 
 The config is checked before anything is built (:func:`check_config`): a bad value (``episodes=0``,
 ``seed=abc``, ``maze=file`` without ``maze.path``) fails in one line naming the key, and no
@@ -270,7 +272,10 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
                                 goal_tolerance=float(cfg.goal_tolerance), ball_radius=radius,
                                 dt=float(env.unwrapped.dt), **follow)
         rng = np.random.default_rng(seed)
-        writer = SummaryWriter(str(out / "tb"))
+        from experiments.tensorboard import run_name
+
+        tb_dir = out / "tb" / run_name(cfg)
+        writer = SummaryWriter(str(tb_dir))
         writer.add_text("run/config", "```\n" + OmegaConf.to_yaml(cfg) + "\n```")
         records, episodes, frames = [], [], []
         bar = tqdm(range(int(cfg.episodes)), desc=f"{maze.name}/{ctl_name}",
@@ -297,6 +302,9 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
             if isinstance(value, int | float) and not isinstance(value, bool):
                 writer.add_scalar(f"eval/{key}", float(value), 0)
         writer.close()
+        from experiments.tensorboard import hparams, write_hparams
+
+        write_hparams(tb_dir, hparams(cfg), summary)
     finally:
         env.close()
     result = {

@@ -11,7 +11,8 @@ task of ``configs/task/``:
   baseline, which made no progress; section 5.1).
 
 Writes into the Hydra run directory (``outputs/train/<task>/<time>/``): TensorBoard events
-(``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with its replay buffer, and
+(``tb/<task>-<rl>-s<seed>/``, the config and the final figures in the HParams plugin),
+checkpoints each epoch (``checkpoints/last.pt`` with its replay buffer, and
 ``checkpoints/best.pt``) and ``result.json`` (config, per-epoch success, a final evaluation of the
 best policy, wall time). Actions are held for ``task.action_repeat`` env steps (the agent's
 step; TensorBoard's x axis counts these agent steps). ``export=<file.pt>`` also writes a small,
@@ -339,7 +340,10 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         if resume:
             resume = hydra.utils.to_absolute_path(str(resume))
         t0 = time.perf_counter()
-        result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=out / "tb",
+        from experiments.tensorboard import run_name
+
+        tb_dir = out / "tb" / run_name(cfg)
+        result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=tb_dir,
                        checkpoint_dir=out / "checkpoints", resume=resume)
         wall = time.perf_counter() - t0
         n_final = int(cfg.final_eval_episodes)
@@ -381,6 +385,11 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "machine": {"python": sys.version.split()[0], "torch": torch.__version__,
                     "platform": platform.platform(), "torch_threads": config.num_threads},
     }
+    from experiments.tensorboard import hparams, write_hparams
+
+    write_hparams(tb_dir, hparams(cfg), {
+        "best_success": result.best_success, "total_agent_steps": result.total_env_steps,
+        "wall_time_s": wall, **({"final_success": final["success_rate"]} if final else {})})
     (out / "result.json").write_text(json.dumps(info, indent=2, default=json_default) + "\n")
     if cfg.get("export") and final is not None:
         path = Path(hydra.utils.to_absolute_path(str(cfg.export)))

@@ -32,7 +32,7 @@ def check_outputs(out: Path, result: dict, episodes: int) -> None:
                     "falls", "arrival_speed_mps", "reason"):
             assert key in ep
     assert (out / "trajectory.png").stat().st_size > 1000
-    assert list((out / "tb").glob("events.out.tfevents.*"))
+    assert list((out / "tb").rglob("events.out.tfevents.*"))
 
 
 def test_every_controller_config_is_known():

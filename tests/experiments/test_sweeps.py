@@ -101,7 +101,7 @@ def test_local_multirun_writes_one_folder_per_point(sweep):
     for job in finished:
         metrics = json.loads((job / "metrics.json").read_text())
         assert metrics["layout"] == "bend" and len(metrics["episodes"]) == 2
-        assert list((job / "tb").glob("events.out.tfevents.*"))
+        assert list((job / "tb").rglob("events.out.tfevents.*"))
 
 
 def test_report_lists_every_point_and_the_crashed_ones_as_failed(sweep):

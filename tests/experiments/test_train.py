@@ -27,7 +27,7 @@ def scalar_tags(tb_dir: Path) -> set[str]:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     tags = set()
-    for path in tb_dir.glob("events.out.tfevents.*"):
+    for path in tb_dir.rglob("events.out.tfevents.*"):
         acc = EventAccumulator(str(path))
         acc.Reload()
         tags |= set(acc.Tags()["scalars"])
