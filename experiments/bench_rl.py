@@ -439,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
     base = random_steps(single, args.steps, rng)
     single.close()
     vector = {}
-    for mode in ("sync", "async"):
+    for mode in ("sync", "async", "sharded"):
         if n > 1:
             venv = _vector(cfg.task, n, mode)
             try:

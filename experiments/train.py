@@ -177,8 +177,9 @@ def _slot_env(task: dict, slot: int, n_slots: int) -> gym.Env:
 
 def build_vector_env(task: DictConfig):
     """The task's training env: ``task.n_envs`` envs stepped together behind Gymnasium's vector
-    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env), or
-    one env when ``task.n_envs`` is 1 (or absent)."""
+    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env,
+    ``sharded`` one worker process per core with several envs each,
+    :class:`rl.vector.ShardedVectorEnv`), or one env when ``task.n_envs`` is 1 (or absent)."""
     import functools
 
     from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
@@ -187,10 +188,14 @@ def build_vector_env(task: DictConfig):
     if n == 1:
         return build_env(task)
     mode = str(task.get("vector") or "sync")
-    if mode not in ("sync", "async"):
-        raise ConfigError(f"task.vector: must be sync or async, got {mode!r}")
+    if mode not in ("sync", "async", "sharded"):
+        raise ConfigError(f"task.vector: must be sync, async or sharded, got {mode!r}")
     plain = OmegaConf.to_container(task, resolve=True)
     fns = [functools.partial(_slot_env, plain, i, n) for i in range(n)]
+    if mode == "sharded":  # a worker process per core, several envs each (rl.vector)
+        from rl.vector import ShardedVectorEnv
+
+        return ShardedVectorEnv(fns)
     if mode == "async":
         return AsyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, context="spawn",
                               observation_mode="different")

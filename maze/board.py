@@ -413,6 +413,12 @@ class Board:
         return arr
 
     def _clip_tilt(self, tilt, what: str) -> tuple[float, float]:
+        if type(tilt) is tuple and len(tilt) == 2 and type(tilt[0]) is float \
+                and type(tilt[1]) is float:  # the env's every step: plain floats, no numpy
+            x, y = tilt
+            if math.isfinite(x) and math.isfinite(y):
+                m = self.max_angle
+                return min(max(x, -m), m), min(max(y, -m), m)
         try:
             arr = np.asarray(tilt, dtype=float).reshape(-1)
         except (TypeError, ValueError):
@@ -465,7 +471,8 @@ class Board:
         x, y, z = self._pos_board
         ev = BoardEvents()
         ev.new_contacts, ev.impulse = self._walls.judge(
-            self._fast.getContactPoints(self.ball_id, self.board_id), vel_before,
+            # only the wall link's contacts: the plate's, always there, are not read at all
+            self._fast.getContactPoints(self.ball_id, self.board_id, -1, WALL_LINK), vel_before,
             self._vel_world, self._tilt)
         if self._captured is None and not self._fell:
             if off_board(self.geometry, x, y, z):

@@ -14,6 +14,7 @@ hole below the plate.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -129,6 +130,12 @@ class HoleRule:
         self.pits = np.asarray(geometry.pits, dtype=float).reshape(-1, 4)
         self.r2 = self.discs[:, 2] ** 2
         self.max_height = 1.5 * float(ball_radius)
+        # Discs sorted by x as plain floats: a step looks only at those within the largest
+        # radius of the ball's x (a bisection), not at every hole of the board.
+        order = np.argsort(self.discs[:, 0], kind="stable")
+        self._xs = self.discs[order, 0].tolist()
+        self._sorted = [tuple(v) for v in self.discs[order].tolist()]
+        self._reach = float(self.discs[:, 2].max()) if len(self.discs) else 0.0
 
     @property
     def any(self) -> bool:
@@ -139,11 +146,16 @@ class HoleRule:
         or None while it does not drop (off every hole, or in the air)."""
         if z >= self.max_height:
             return None
-        if len(self.discs):
-            d2 = (self.discs[:, 0] - x) ** 2 + (self.discs[:, 1] - y) ** 2
-            i = int(d2.argmin())
-            if d2[i] < self.r2[i]:
-                return float(self.discs[i, 0]), float(self.discs[i, 1])
+        if self._xs:
+            lo = bisect.bisect_left(self._xs, x - self._reach)
+            hi = bisect.bisect_right(self._xs, x + self._reach)
+            best, held = math.inf, None
+            for hx, hy, hr in self._sorted[lo:hi]:  # the nearest disc, as before
+                d2 = (hx - x) ** 2 + (hy - y) ** 2
+                if d2 < best:
+                    best, held = d2, (hx, hy, hr)
+            if held is not None and best < held[2] * held[2]:
+                return float(held[0]), float(held[1])
         if len(self.pits):
             p = self.pits
             inside = (p[:, 0] < x) & (x < p[:, 2]) & (p[:, 1] < y) & (y < p[:, 3])

@@ -262,6 +262,7 @@ class LabyrinthEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
         self._pos_hist = np.zeros((HISTORY, 2), dtype=np.float32)
+        self._outlier = HISTORY  # steps the observation is still clipped to its bounds
         self._tilt_hist = np.zeros((HISTORY, 2), dtype=np.float32)
         self.goal = np.zeros(2)
         self.goal_vel = np.zeros(2)  # m/s: the velocity part of a velocity goal
@@ -313,6 +314,7 @@ class LabyrinthEnv(gym.Env):
         self._collisions = 0
         self._pos_hist[:] = self.board.ball_position()
         self._tilt_hist[:] = self.board.tilt()
+        self._outlier = HISTORY
         self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
         return self._obs(), self._info(None)
 
@@ -324,9 +326,12 @@ class LabyrinthEnv(gym.Env):
             raise ValueError(f"action must be 2 numbers (ax, ay), got {action!r}") from None
         if a.shape != (2,):
             raise ValueError(f"action must have 2 entries (ax, ay), got shape {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
+        # Two Python floats from here on: numpy's calls on a (2,) array cost more than the math.
+        ax, ay = a.tolist()
+        if not (math.isfinite(ax) and math.isfinite(ay)):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        self.board.set_command(np.clip(a, -1.0, 1.0) * self.max_tilt)
+        mt = self.max_tilt
+        self.board.set_command((min(max(ax, -1.0), 1.0) * mt, min(max(ay, -1.0), 1.0) * mt))
         events = self.board.step()
         self._steps += 1
         self._collisions += events.new_contacts
@@ -487,7 +492,15 @@ class LabyrinthEnv(gym.Env):
         vec = self._obs_buf
         vec[: 2 * HISTORY] = self._pos_hist.ravel()
         vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
-        np.clip(vec, self._obs_low, self._obs_high, out=vec)
+        # Clip only while an entry may lie outside the bounds (a ball off the board): the
+        # newest position and tilt are checked here, and an outlier stays HISTORY steps.
+        (px, py), (tx, ty) = self._pos_hist[-1].tolist(), self._tilt_hist[-1].tolist()
+        hx, hy, lim = self._obs_high[0], self._obs_high[1], self._obs_high[2 * HISTORY]
+        if abs(px) > hx or abs(py) > hy or abs(tx) > lim or abs(ty) > lim or px != px:
+            self._outlier = HISTORY
+        if self._outlier:
+            np.clip(vec, self._obs_low, self._obs_high, out=vec)
+            self._outlier -= 1
         achieved = vec[2 * HISTORY - 2 : 2 * HISTORY].copy()
         if self.goal_velocity:
             vel = np.clip(self._vel, -GOAL_SPEED_BOUND, GOAL_SPEED_BOUND).astype(np.float32)
