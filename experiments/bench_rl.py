@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import time
 from pathlib import Path
 
@@ -83,14 +84,44 @@ def random_steps(env, n_steps: int, rng: np.random.Generator) -> float:
     return n_steps / (time.perf_counter() - t0)
 
 
-def random_vector_steps(venv, n_steps: int, rng: np.random.Generator) -> float:
-    """Env steps per second of a vector env (all its envs) under random actions."""
+def _workers(venv) -> list:
+    """The worker processes of a vector env (none for one stepped in this process)."""
+    procs = getattr(venv, "processes", None) or getattr(venv, "_procs", None) or []
+    return [p.pid for p in procs]
+
+
+def _cpu(pids: list[int]) -> float:
+    """CPU seconds used so far by this process and ``pids`` (psutil; this process alone
+    without it)."""
+    total = time.process_time()
+    try:
+        import psutil
+    except ImportError:  # pragma: no cover - psutil comes with ipykernel
+        return total
+    for pid in pids:
+        try:
+            t = psutil.Process(pid).cpu_times()
+            total += t.user + t.system
+        except psutil.Error:
+            pass
+    return total
+
+
+def random_vector_steps(venv, n_steps: int, rng: np.random.Generator,
+                        cpu: dict | None = None) -> float:
+    """Env steps per second of a vector env (all its envs) under random actions; with ``cpu``
+    a dict, ``cpu["per_step"]`` gets the CPU seconds per env step of this process and the
+    vector env's workers together."""
     venv.reset(seed=0)
     n = venv.num_envs
-    t0 = time.perf_counter()
+    pids = _workers(venv)
+    c0, t0 = _cpu(pids), time.perf_counter()
     for _ in range(max(1, n_steps // n)):
         venv.step(rng.uniform(-1.0, 1.0, size=(n, 2)))
-    return max(1, n_steps // n) * n / (time.perf_counter() - t0)
+    wall, steps = time.perf_counter() - t0, max(1, n_steps // n) * n
+    if cpu is not None:
+        cpu["per_step"] = (_cpu(pids) - c0) / steps
+    return steps / wall
 
 
 def _unrepeated(task):
@@ -429,21 +460,25 @@ def main(argv: list[str] | None = None) -> int:
     if args.peer == "sb3":
         return _peer(cfg, overrides, args)
 
-    from experiments.evaluation import load, report
+    from experiments.evaluation import Target, load, report
     from experiments.train import build_env
 
     n = int(cfg.task.get("n_envs") or 1)
     repeat = int(cfg.task.get("action_repeat") or 1)
     rng = np.random.default_rng(0)
     single = build_env(_unrepeated(cfg.task))
+    c0 = time.process_time()
     base = random_steps(single, args.steps, rng)
+    base_cpu = (time.process_time() - c0) / args.steps
     single.close()
-    vector = {}
+    vector, cpus = {}, {}
     for mode in ("sync", "async", "sharded"):
         if n > 1:
             venv = _vector(cfg.task, n, mode)
             try:
-                vector[mode] = random_vector_steps(venv, args.steps, rng)
+                random_vector_steps(venv, 4 * n, rng)  # warm-up: workers started, envs reset
+                cpus[mode] = {}
+                vector[mode] = random_vector_steps(venv, args.steps, rng, cpus[mode])
             finally:
                 venv.close()
     today = _train_throughput(todays_schedule(overrides), args.episodes)
@@ -469,7 +504,19 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['n_updates']} updates ({r['updates']:.0f} updates/s) in {r['wall']:.1f} s")
     if vector:
         best = max(vector, key=vector.get)
-        print(f"vector env by measurement: {best} ({vector[best] / base:.2f} x one env)")
+        print(f"vector env by measurement: {best} ({vector[best] / base:.2f} x one env; "
+              f"{load()})")
+        cores = os.cpu_count() or 1
+        print(f"CPU per env step (this process and the workers): 1 env "
+              f"{base_cpu * 1e6:.0f} us; " + ", ".join(
+                  f"{m} {c['per_step'] * 1e6:.0f} us" for m, c in cpus.items()))
+        print(f"  on {cores} free cores the workers' modes could reach at most "
+              + ", ".join(f"{m} {min(cores, 8) * base_cpu / c['per_step']:.2f} x"
+                          for m, c in cpus.items() if m != "sync")
+              + " (CPU per step against one env's, all cores busy)")
+        report([Target(f"a vector env of {n} >= 1.6 x one env's steps/s",
+                       vector[best] / base >= 1.6,
+                       f"{best} {vector[best] / base:.2f} x at {load()}")])
     if args.no_target:
         return 0
     print()
