@@ -17,6 +17,7 @@ nav:
   - World: world.md
   - Boards: boards.md
   - Environments: envs.md
+  - Examples: examples.md
   - Vision: vision.md
   - Planners: planners.md
   - Control: control.md
