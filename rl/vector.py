@@ -3,8 +3,9 @@
 Gymnasium's ``AsyncVectorEnv`` gives every env a process of its own and exchanges one message
 per env per step. An env step of ours is about 0.1-0.15 ms, the same order as a message through
 a pipe, so with 8 envs on 2 cores the messages and the switching between 9 processes cost more
-than the steps (``python -m experiments.bench rl`` measured 0.5 x one env). :class:`ShardedVectorEnv`
-splits the envs into one shard per core instead: each worker process steps its shard with a
+than the steps (``python -m experiments.bench rl`` measured 0.5 x one env).
+:class:`ShardedVectorEnv` splits the envs into one shard per core instead: each worker process
+steps its shard with a
 ``SyncVectorEnv`` and answers with one message per step for all of them (observations, rewards,
 flags and infos of the shard, stacked), so a step costs ``workers`` messages, whatever the
 number of envs (the batching of EnvPool and of SB3's ``SubprocVecEnv`` with several envs per

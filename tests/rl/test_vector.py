@@ -16,9 +16,7 @@ from rl.vector import ShardedVectorEnv
 pytestmark = pytest.mark.slow
 
 
-def _make(name: str) -> gym.Env:
-    import maze  # noqa: F401  (a spawned worker registers the ids too)
-
+def _make(name: str) -> gym.Env:  # (a spawned worker imports this module, and maze with it)
     return gym.make("LabyrinthLocal-v0", maze=name, max_episode_steps=30)
 
 
