@@ -10,8 +10,10 @@ The evaluation API is importable from the package itself (loaded on first use, s
 
 from __future__ import annotations
 
-_EVALUATION = ("Evaluation", "Setup", "Target", "compare", "evaluate", "report", "run_episode",
-               "summarize", "table")
+# (not ``report``: that name is the module experiments.report; the evaluation library's
+# printer stays experiments.evaluation.report)
+_EVALUATION = ("Evaluation", "Setup", "Target", "compare", "evaluate", "run_episode", "summarize",
+               "table")
 _STATS = ("iqm", "probability_of_improvement")
 
 __all__ = [*_EVALUATION, *_STATS]

@@ -20,6 +20,9 @@ def test_the_package_exports_the_evaluation_api():
     assert experiments.probability_of_improvement is stats.probability_of_improvement
     with pytest.raises(AttributeError, match="no attribute"):
         experiments.nothing_here  # noqa: B018
+    from experiments import report  # a module of the package, not a name of the library
+
+    assert callable(report.collect)
 
 
 def test_an_sb3_model_is_driven_as_a_whole_policy():
