@@ -39,8 +39,8 @@ class NoEvents(FileNotFoundError):
 def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """All scalars of the event files under ``run_dir``: ``tag -> (steps (N,), values (N,))``.
 
-    Files are read in name order (a resumed run appends a second file); a step logged twice keeps
-    its last value.
+    Files are read in the order they were begun (their first event's time; a resumed run appends
+    a second file); a step logged twice keeps its last value.
 
     Raises:
         NoEvents: no ``events.out.tfevents.*`` file under ``run_dir``.
@@ -52,10 +52,18 @@ def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]
     if not files:
         raise NoEvents(f"{run_dir}: no TensorBoard event files (events.out.tfevents.*) in it; "
                        f"give the directory of a `python -m experiments.train` run")
-    merged: dict[str, dict[int, float]] = {}
+    accs = []
     for path in files:
         acc = EventAccumulator(str(path), size_guidance={"scalars": 0})
         acc.Reload()
+        try:
+            first = acc.FirstEventTimestamp()
+        except ValueError:  # a file without events
+            first = float("inf")
+        accs.append((first, str(path), acc))
+    merged: dict[str, dict[int, float]] = {}
+    # in the order they were begun (a name's counter may pass from 9 to 10 within a second)
+    for _, _, acc in sorted(accs, key=lambda a: (a[0], a[1])):
         for tag in acc.Tags()["scalars"]:
             series = merged.setdefault(tag, {})
             for event in acc.Scalars(tag):

@@ -11,15 +11,15 @@ task of ``configs/task/``:
   baseline, which made no progress; section 5.1).
 
 Writes into the Hydra run directory (``outputs/train/<task>-<rl>-s<seed>/<time>-<pid>/``, a
-folder of its own per process): TensorBoard events
-(``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with the replay buffer it names, and
-``checkpoints/best.pt``; a kill at any moment leaves a resumable generation, :mod:`rl.train`) and
-``result.json`` (config, per-epoch success, a final evaluation of the
-best policy, wall time). Actions are held for ``task.action_repeat`` env steps (the agent's
-step; TensorBoard's x axis counts these agent steps). ``export=<file.pt>`` also writes a small,
-shippable copy of the best policy (networks and normalisers, no optimiser or replay state) with
-a ``.json`` beside it; ``resume=<run_dir>/checkpoints/last.pt`` continues a killed run. Curves:
-``python -m experiments.report_training <run_dir>``.
+folder of its own per process): TensorBoard events (``tb/<task>-<rl>-s<seed>/``, the config and
+the final figures in the HParams plugin), checkpoints each epoch (``checkpoints/last.pt`` with
+the replay buffer it names, and ``checkpoints/best.pt``; a kill at any moment leaves a resumable
+generation, :mod:`rl.train`) and ``result.json`` (config, per-epoch success, a final evaluation
+of the best policy, wall time). Actions are held for ``task.action_repeat`` env steps (the
+agent's step; TensorBoard's x axis counts these agent steps). ``export=<file.pt>`` also writes a
+small, shippable copy of the best policy (networks and normalisers, no optimiser or replay
+state) with a ``.json`` beside it; ``resume=<run_dir>/checkpoints/last.pt`` continues a killed
+run. Curves: ``python -m experiments.report_training <run_dir>``.
 
 Before the training envs are built, their memory is estimated from the evaluation env's (built
 first) and a ``task.n_envs`` that does not fit the memory limits (``ulimit -v``, the memory cgroup,
@@ -185,8 +185,9 @@ def _slot_env(task: dict, slot: int, n_slots: int) -> gym.Env:
 
 def build_vector_env(task: DictConfig):
     """The task's training env: ``task.n_envs`` envs stepped together behind Gymnasium's vector
-    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env), or
-    one env when ``task.n_envs`` is 1 (or absent)."""
+    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env,
+    ``sharded`` one worker process per core with several envs each,
+    :class:`rl.vector.ShardedVectorEnv`), or one env when ``task.n_envs`` is 1 (or absent)."""
     import functools
 
     from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
@@ -195,10 +196,14 @@ def build_vector_env(task: DictConfig):
     if n == 1:
         return build_env(task)
     mode = str(task.get("vector") or "sync")
-    if mode not in ("sync", "async"):
-        raise ConfigError(f"task.vector: must be sync or async, got {mode!r}")
+    if mode not in ("sync", "async", "sharded"):
+        raise ConfigError(f"task.vector: must be sync, async or sharded, got {mode!r}")
     plain = OmegaConf.to_container(task, resolve=True)
     fns = [functools.partial(_slot_env, plain, i, n) for i in range(n)]
+    if mode == "sharded":  # a worker process per core, several envs each (rl.vector)
+        from rl.vector import ShardedVectorEnv
+
+        return ShardedVectorEnv(fns)
     if mode == "async":
         return AsyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, context="spawn",
                               observation_mode="different")
@@ -467,7 +472,10 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         if resume:
             resume = hydra.utils.to_absolute_path(str(resume))
         t0 = time.perf_counter()
-        result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=out / "tb",
+        from experiments.tensorboard import run_name
+
+        tb_dir = out / "tb" / run_name(cfg)
+        result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=tb_dir,
                        checkpoint_dir=out / "checkpoints", resume=resume)
         wall = time.perf_counter() - t0
         n_final = int(cfg.final_eval_episodes)
@@ -509,6 +517,11 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "machine": {"python": sys.version.split()[0], "torch": torch.__version__,
                     "platform": platform.platform(), "torch_threads": config.num_threads},
     }
+    from experiments.tensorboard import hparams, write_hparams
+
+    write_hparams(tb_dir, hparams(cfg), {
+        "best_success": result.best_success, "total_agent_steps": result.total_env_steps,
+        "wall_time_s": wall, **({"final_success": final["success_rate"]} if final else {})})
     if cfg.get("export"):
         path = Path(hydra.utils.to_absolute_path(str(cfg.export)))
         best = result.best_checkpoint

@@ -29,8 +29,11 @@ ball first comes within ``goal_tolerance`` of the goal: a success if its velocit
 a failure if not (a plan follower's env ends at that moment too, so a policy trained so arrives
 slowly instead of braking inside the tolerance disc).
 
-Reward is sparse: -1 per step until the ball is within ``goal_tolerance`` of the goal, 0 then,
-minus ``collision_penalty`` for each wall contact that began in the step.
+Reward is sparse by default: -1 per step until the ball is within ``goal_tolerance`` of the goal,
+0 then, minus ``collision_penalty`` for each wall contact that began in the step. With
+``reward_type="dense"`` (``LabyrinthDense-v0``) it is minus the geodesic distance from the ball
+to the goal in metres: the shortest way of the ball centre around walls and holes
+(:mod:`maze.geodesic`), not the straight line; ``compute_reward`` gives the same, vectorised.
 
 Any board works, grid or metric, at any resolution: starts and goals are drawn over the places
 where the ball fits (exact geometry, not cell centres), goals in the start's connected region,
@@ -66,6 +69,10 @@ PACE = 10.0
 VELOCITY_TOLERANCE = 0.025  # m/s: velocity-goal success at a stop
 VELOCITY_REL_TOLERANCE = 0.25  # share of the goal's speed added to the tolerance at speed
 GOAL_SPEED_BOUND = 2.0  # m/s: bound of the velocity entries of goal spaces
+REWARD_TYPES = ("sparse", "dense")
+# m: the dense reward's C-space grows walls by the ball's radius less this (a ball resting on a
+# wall sinks into it by about 0.01 mm, PHYSICS.md; it must still count as free)
+CONTACT_SLACK = 1e-4
 
 
 class DeferToTimeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -134,6 +141,8 @@ class LabyrinthEnv(gym.Env):
             perturbations, each a value or a ``(low, high)`` range drawn per episode; None: the
             nominal physics, bitwise as without the argument. This episode's values are
             :attr:`perturbation`.
+        reward_type: ``"sparse"`` (-1 until the goal is reached, then 0) or ``"dense"`` (minus
+            the geodesic distance to the goal, metres; position goals only).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -158,6 +167,7 @@ class LabyrinthEnv(gym.Env):
         velocity_rel_tolerance: float = VELOCITY_REL_TOLERANCE,
         arrival_ends: bool = False,
         perturb: dict | None = None,
+        reward_type: str = "sparse",
     ) -> None:
         super().__init__()
         self.board = None
@@ -165,6 +175,14 @@ class LabyrinthEnv(gym.Env):
         self.perturbation: PerturbValues | None = None  # this episode's (None: nominal)
         self._channel: ObservationChannel | None = None
         self._perturb_rng: np.random.Generator | None = None
+        if reward_type not in REWARD_TYPES:
+            raise ValueError(f"reward_type must be one of {', '.join(REWARD_TYPES)}, got "
+                             f"{reward_type!r}")
+        if reward_type == "dense" and goal_velocity:
+            raise ValueError("reward_type='dense' needs position goals (goal_velocity=False): "
+                             "the geodesic distance has no velocity part")
+        self.reward_type = reward_type
+        self._geodesic = self._goal_field = None
         if not isinstance(goal_velocity, bool | np.bool_):
             raise ValueError(f"goal_velocity must be True or False, got {goal_velocity!r}")
         self.goal_velocity = bool(goal_velocity)
@@ -256,6 +274,7 @@ class LabyrinthEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
         self._pos_hist = np.zeros((HISTORY, 2), dtype=np.float32)
+        self._outlier = HISTORY  # steps the observation is still clipped to its bounds
         self._tilt_hist = np.zeros((HISTORY, 2), dtype=np.float32)
         self.goal = np.zeros(2)
         self.goal_vel = np.zeros(2)  # m/s: the velocity part of a velocity goal
@@ -307,11 +326,14 @@ class LabyrinthEnv(gym.Env):
         elif self.perturbation is not None:  # a change made by perturb_now ends with its episode
             self.board.set_perturbation(None)
             self.perturbation = None
+        if self.reward_type == "dense":
+            self._goal_field = self.geodesic.to_goal(goal)
         self.board.reset(start, goal_xy=goal)
         self._steps = 0
         self._collisions = 0
         self._pos_hist[:] = self.board.ball_position()
         self._tilt_hist[:] = self.board.tilt()
+        self._outlier = HISTORY
         self._vel = np.asarray(self.board.ball_velocity(), dtype=np.float64)
         self._channel = None
         if self.perturbation is not None and self.perturbation.observation:
@@ -329,9 +351,12 @@ class LabyrinthEnv(gym.Env):
             raise ValueError(f"action must be 2 numbers (ax, ay), got {action!r}") from None
         if a.shape != (2,):
             raise ValueError(f"action must have 2 entries (ax, ay), got shape {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
+        # Two Python floats from here on: numpy's calls on a (2,) array cost more than the math.
+        ax, ay = a.tolist()
+        if not (math.isfinite(ax) and math.isfinite(ay)):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        self.board.set_command(np.clip(a, -1.0, 1.0) * self.max_tilt)
+        mt = self.max_tilt
+        self.board.set_command((min(max(ax, -1.0), 1.0) * mt, min(max(ay, -1.0), 1.0) * mt))
         events = self.board.step()
         self._steps += 1
         self._collisions += events.new_contacts
@@ -344,7 +369,10 @@ class LabyrinthEnv(gym.Env):
             self._channel.record(self._pos_hist[-1], self._tilt_hist[-1], self._vel)
         obs = self._obs()
         info = self._info(events)
-        reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
+        if self._goal_field is not None:  # dense: = compute_reward, one point at a time
+            reward = -self._goal_field(self._pos_hist[-1])
+        else:
+            reward = 0.0 if self._goal_reached(info["distance"]) else -1.0  # = compute_reward
         reward -= self.collision_penalty * events.new_contacts
         terminated = bool(info["is_success"] or events.fell or events.in_hole)
         if self.arrival_ends and info["distance"] <= self.goal_tolerance:
@@ -402,8 +430,20 @@ class LabyrinthEnv(gym.Env):
         diff = np.asarray(achieved, dtype=np.float64) - np.asarray(desired, dtype=np.float64)
         return np.linalg.norm(diff, axis=-1)
 
+    @property
+    def geodesic(self):
+        """The shortest ways of the ball centre on this board (:class:`maze.geodesic.Geodesic`:
+        walls grown by the ball's radius less :data:`CONTACT_SLACK`, holes as they are),
+        built on first use."""
+        if self._geodesic is None:
+            from maze.geodesic import Geodesic
+
+            self._geodesic = Geodesic(self.maze.geometry,
+                                      self.board.ball.radius - CONTACT_SLACK, 0.0)
+        return self._geodesic
+
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
-        """Sparse reward, vectorised over a leading axis.
+        """The reward, vectorised over a leading axis (sparse or dense, as the env's).
 
         Args:
             achieved_goal: ``(2,)`` or ``(B, 2)`` ball positions, metres.
@@ -412,10 +452,16 @@ class LabyrinthEnv(gym.Env):
                 Only used for the collision penalty (``collisions_step``).
 
         Returns:
-            ``-1`` where the goal is farther than the tolerance, else ``0``; minus the collision
-            penalty. A float for unbatched input, else a ``(B,)`` array.
+            Sparse: ``-1`` where the goal is farther than the tolerance, else ``0``. Dense:
+            minus the geodesic distance, metres. Minus the collision penalty. A float for
+            unbatched input, else a ``(B,)`` array.
         """
-        if self.goal_velocity:
+        if self.reward_type == "dense":
+            a = np.asarray(achieved_goal, dtype=np.float64)
+            reward = -np.asarray(self.geodesic.distance(a[..., :2], np.asarray(
+                desired_goal, dtype=np.float64)[..., :2]), dtype=np.float64)
+            d = reward
+        elif self.goal_velocity:
             reward = self.goal_success(achieved_goal, desired_goal).astype(np.float64) - 1.0
             d = reward
         else:
@@ -507,7 +553,17 @@ class LabyrinthEnv(gym.Env):
             pos, tilt, vel = self._channel.seen()
             vec[: 2 * HISTORY] = pos.ravel()
             vec[2 * HISTORY : 4 * HISTORY] = tilt.ravel()
-        np.clip(vec, self._obs_low, self._obs_high, out=vec)
+            self._outlier = HISTORY  # a seen position may lie anywhere: always clipped
+        # Clip only while an entry may lie outside the bounds (a ball off the board): the
+        # newest position and tilt are checked here, and an outlier stays HISTORY steps.
+        px, py = vec[2 * HISTORY - 2 : 2 * HISTORY].tolist()
+        tx, ty = vec[4 * HISTORY - 2 : 4 * HISTORY].tolist()
+        hx, hy, lim = self._obs_high[0], self._obs_high[1], self._obs_high[2 * HISTORY]
+        if abs(px) > hx or abs(py) > hy or abs(tx) > lim or abs(ty) > lim or px != px:
+            self._outlier = HISTORY
+        if self._outlier:
+            np.clip(vec, self._obs_low, self._obs_high, out=vec)
+            self._outlier -= 1
         achieved = vec[2 * HISTORY - 2 : 2 * HISTORY].copy()
         if self.goal_velocity:
             vel = np.clip(vel, -GOAL_SPEED_BOUND, GOAL_SPEED_BOUND).astype(np.float32)
