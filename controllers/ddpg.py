@@ -25,6 +25,14 @@ waypoint) and kept until the ball reaches or passes it, so the ball brakes to re
 waypoint. A
 position-only policy gets that reference point, or the waypoint, as its ``(x, y)`` goal.
 
+A policy that sees the local geometry (its observation layout holds the blocks of a
+:class:`maze.observation.Sensing`: rays to walls and holes, or a patch) acts on an env that does
+not append them: the controller computes them itself on the board's geometry (the env's, or the
+one :meth:`DdpgController.set_geometry` gives, as the evaluation library does for every layout),
+with the one function the env uses. A *residual* policy (its checkpoint's ``extra["residual"]``:
+``{"base": "cmpc", "scale": s, "params": {...}}``) adds ``s`` times its action to the base low
+level's, which gets the same target and reference (Johannink et al. 2019, residual RL).
+
 The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
 within 1 cm *and* slow brakes as late as it can, inside the 1 cm disc, so it would enter the disc
 fast. Within ``creep_distance`` of that goal (when the waypoint or the reference's point is the
@@ -39,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.base import HISTORY, Controller, Physics
+from maze.observation import ObsLayout, Sensing
 
 DEFAULT_CHECKPOINT = "checkpoints/ddpg_local_vel.pt"
 DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
@@ -116,12 +125,33 @@ class DdpgController(Controller):
 
         self.checkpoint = path
         payload = DDPG.read_checkpoint(path)  # checksum verified
+        self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
+        self.sensing = Sensing.from_layout(self.agent.layout, physics.radius)
+        self._sense = False  # whether this controller computes the sensing blocks itself
+        self.geometry = None
         if env is not None:
+            self.geometry = env.unwrapped.maze.geometry
+            env_layout = getattr(env.unwrapped, "obs_layout", None)
+            view = env
+            if self.sensing is not None and env_layout is not None and \
+                    Sensing.from_layout(env_layout) is None:
+                self._sense = True
+                view = _SensedView(env, self.sensing)
             with_map = bool(getattr(env.unwrapped, "include_map", False))
-            check_env_dims(path, payload["config"], env,
+            check_env_dims(path, payload["config"], view,
                            map_free_obs=MAP_FREE_OBS if with_map else None,
                            velocity_goal_ok=True)
-        self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
+        elif self.sensing is not None:
+            self._sense = True
+        residual = payload["extra"].get("residual")
+        self.base = None
+        self.residual_scale = 0.0
+        if residual:
+            from controllers import make_controller
+
+            self.base = make_controller(str(residual["base"]), env=env, physics=physics,
+                                        **dict(residual.get("params") or {}))
+            self.residual_scale = float(residual["scale"])
         if action_repeat is None:
             action_repeat = payload["extra"].get("action_repeat") or 1
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int | float) or \
@@ -147,8 +177,31 @@ class DdpgController(Controller):
         self._sub: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._age = 0
 
+    def set_geometry(self, geometry) -> None:
+        """The board the policy senses (and the base low level of a residual policy sees)."""
+        self.geometry = geometry
+        if self.base is not None and hasattr(self.base, "set_geometry"):
+            self.base.set_geometry(geometry)
+
+    def policy_observation(self, obs: dict) -> np.ndarray:
+        """The observation vector the policy reads: the env's, with the sensing blocks computed
+        here when the env does not append them (float32 ``(obs_dim,)``)."""
+        vec = np.asarray(obs["observation"], dtype=np.float32)
+        if self._sense:
+            if self.geometry is None:
+                raise ValueError(f"ddpg controller: the policy {self.checkpoint} senses the board "
+                                 f"({', '.join(n for n, _ in self.sensing.extras())}); give it "
+                                 f"the env or set_geometry(geometry)")
+            lay = self.agent.layout
+            ball = vec[lay.slice("ball")]
+            vec = np.concatenate([vec[:MAP_FREE_OBS],
+                                  self.sensing.features(self.geometry, ball)]).astype(np.float32)
+        return vec
+
     def reset(self, obs: dict) -> None:
         super().reset(obs)
+        if self.base is not None:
+            self.base.reset(obs)
         self._held, self._held_goal, self._held_target, self._age = None, None, None, 0
         self._sub = None
 
@@ -216,7 +269,7 @@ class DdpgController(Controller):
         fresh = (self._held is None or self._age >= self.action_repeat
                  or (reference is None and not np.array_equal(target, self._held_target)))
         if fresh:
-            vec = np.asarray(obs["observation"], dtype=np.float32)
+            vec = self.policy_observation(obs)
             if vec.shape[0] != self.agent.obs_dim:
                 if self.agent.obs_dim != MAP_FREE_OBS or vec.shape[0] < MAP_FREE_OBS:
                     from rl.replay import CheckpointError
@@ -226,7 +279,39 @@ class DdpgController(Controller):
                         f"({self.agent.obs_dim},) does not match the env's {vec.shape}")
                 vec = vec[:MAP_FREE_OBS]  # a policy trained without the map
             action = self.agent.act(vec, goal, deterministic=True)
+            if self.base is not None:
+                ref = reference
+                if ref is None:
+                    from rl.demos import hop_reference
+
+                    lay = self.agent.layout
+                    v = lay.velocities(np.asarray(obs["observation"], float))[-1]
+                    ref = hop_reference(vec[lay.slice("ball")], float(np.hypot(*v)), goal[:2],
+                                        goal[2:4] if len(goal) >= 4 else np.zeros(2), 0.25, 0.3,
+                                        lay.dt, 30)
+                base = self.base.act(obs, target_xy, reference=ref)
+                action = np.asarray(base) + self.residual_scale * action
             self._held = np.clip(action, -1.0, 1.0).astype(np.float32)
             self._held_goal, self._held_target, self._age = goal, target, 0
         self._age += 1
         return self._held.copy()
+
+
+class _SensedView:
+    """An env as a policy that senses the board sees it: its observation with the sensing
+    blocks appended (for the size and layout checks of :func:`rl.checkpoint.check_env_dims`)."""
+
+    def __init__(self, env, sensing: Sensing) -> None:
+        import gymnasium as gym
+
+        base = env.unwrapped
+        lay = base.obs_layout
+        keep = tuple(e for e in lay.extras if e[0] != "map")
+        self.unwrapped = self
+        self.obs_layout = ObsLayout(lay.history, lay.dt, keep + sensing.extras())
+        space = env.observation_space
+        n = MAP_FREE_OBS + sensing.size
+        self.observation_space = {
+            "observation": gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32),
+            "desired_goal": space["desired_goal"]}
+        self.action_space = env.action_space

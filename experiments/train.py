@@ -166,7 +166,33 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
         envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
     env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
     repeat = int(task.get("action_repeat") or 1)
-    return ActionRepeat(env, repeat) if repeat > 1 else env
+    env = ActionRepeat(env, repeat) if repeat > 1 else env
+    spec = residual_spec(task)
+    if spec is not None:  # the policy corrects a base low level (rl.residual)
+        from rl.residual import ResidualAction
+
+        env = ResidualAction(env, teacher_of(env, spec["base"], spec.get("params"), repeat),
+                             float(spec["scale"]))
+    return env
+
+
+def residual_spec(task: DictConfig) -> dict | None:
+    """``task.residual`` (``base``: a controller name, ``scale``, ``params``), or None."""
+    spec = task.get("residual")
+    if spec is None or not spec.get("base"):
+        return None
+    return _spec("task.residual", _plain(spec), {"base", "scale", "params"})
+
+
+def teacher_of(env: gym.Env, name: str, params: dict | None, repeat: int,
+               max_speed: float = 0.25, max_accel: float = 0.3):
+    """A low level by name as a policy of the task's env (:class:`rl.demos.TeacherPolicy`)."""
+    from controllers import make_controller
+    from rl.demos import TeacherPolicy
+
+    first = getattr(env.unwrapped, "envs", [env])[0]
+    low = make_controller(str(name), env=first, **dict(params or {}))
+    return TeacherPolicy(low, env, hold=repeat, max_speed=max_speed, max_accel=max_accel)
 
 
 def _slot_env(task: dict, slot: int, n_slots: int) -> gym.Env:
@@ -338,10 +364,12 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         resume = cfg.get("resume")
         if resume:
             resume = hydra.utils.to_absolute_path(str(resume))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
+        demo_buffer, demo_info = task_demos(cfg, agent, buffer, replay_kw, T, out)
         result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=out / "tb",
-                       checkpoint_dir=out / "checkpoints", resume=resume)
-        wall = time.perf_counter() - t0
+                       checkpoint_dir=out / "checkpoints", resume=resume,
+                       demo_buffer=demo_buffer)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         n_final = int(cfg.final_eval_episodes)
         final = None
         if result.best_checkpoint is not None and result.best_checkpoint.is_file() and n_final:
@@ -361,6 +389,8 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "command": command,
         "config": OmegaConf.to_container(cfg, resolve=True),
         "wall_time_s": wall,
+        "cpu_time_s": cpu,
+        "demos": demo_info,
         "resumed_from": resume or None,
         "init_from": str(cfg.get("init")) if cfg.get("init") else None,
         "epochs_trained": result.epochs_trained,
@@ -385,9 +415,74 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
     if cfg.get("export") and final is not None:
         path = Path(hydra.utils.to_absolute_path(str(cfg.export)))
         export_policy(result.best_checkpoint, path, info,
-                      action_repeat=int(cfg.task.get("action_repeat") or 1))
+                      action_repeat=int(cfg.task.get("action_repeat") or 1),
+                      residual=residual_spec(cfg.task))
         log.info("exported the best policy to %s", path)
     return info
+
+
+DEMO_KEYS = {"file", "episodes", "teacher", "teacher_params", "successes_only", "seed",
+             "max_speed", "max_accel"}
+
+
+def task_demos(cfg: DictConfig, agent, buffer, replay_kw: dict, max_steps: int, out: Path):
+    """The demonstration buffer of ``task.demos`` (None without): the file's episodes when it
+    exists (refused by name when it does not fit the task's env), else the teacher's episodes on
+    the task's own training env, saved to the file first (delete it to collect anew, e.g. from a
+    better teacher).
+
+    ``task.demos``: ``file`` (a ``.npz``; null: ``<run>/demos.npz``), ``episodes``, ``teacher``
+    (a controller name, default ``cmpc``), ``teacher_params``, ``successes_only``, ``seed``,
+    ``max_speed`` / ``max_accel`` (the teacher's reference to each hop's goal).
+
+    Returns:
+        ``(buffer or None, record for result.json)``.
+    """
+    from rl import HerReplayBuffer
+    from rl.demos import boards_of, collect_demos, fill_buffer, load_demos, save_demos
+
+    spec = cfg.task.get("demos")
+    if spec is None or not spec.get("episodes"):
+        return None, None
+    spec = _spec("task.demos", _plain(spec), DEMO_KEYS)
+    path = Path(hydra.utils.to_absolute_path(str(spec["file"]))) if spec.get("file") else \
+        out / "demos.npz"
+    env = build_env(cfg.task)
+    try:
+        layout = env.unwrapped.obs_layout
+        boards = boards_of(env)
+        repeat = int(cfg.task.get("action_repeat") or 1)
+        dims = dict(obs_layout=layout, goal_dim=agent.goal_dim, action_dim=agent.action_dim,
+                    action_repeat=repeat)
+        c0, t0 = time.process_time(), time.perf_counter()
+        if path.is_file():
+            meta, episodes = load_demos(path, boards=boards, **dims)
+            record = {"file": str(path), "collected": False, **meta.get("extra", {})}
+        else:
+            name = str(spec.get("teacher", "cmpc"))
+            teacher = teacher_of(env, name, spec.get("teacher_params"), repeat,
+                                 float(spec.get("max_speed", 0.25)),
+                                 float(spec.get("max_accel", 0.3)))
+            episodes, stats = collect_demos(env, teacher, int(spec["episodes"]), max_steps,
+                                            seed=int(spec.get("seed", 10_000)),
+                                            successes_only=bool(spec.get("successes_only",
+                                                                         False)))
+            extra = {"teacher_success": stats["success_rate"], "played": stats["played"],
+                     "collect_cpu_s": time.process_time() - c0,
+                     "collect_wall_s": time.perf_counter() - t0}
+            save_demos(path, episodes, boards=boards, teacher=name, extra=extra, **dims)
+            record = {"file": str(path), "collected": True, **extra}
+    finally:
+        env.close()
+    demo_buffer = HerReplayBuffer(len(episodes), max_steps, agent.obs_dim, agent.goal_dim,
+                                  agent.action_dim, buffer.compute_reward,
+                                  rng=np.random.default_rng([int(cfg.seed or 0), 17]),
+                                  **replay_kw)
+    record["transitions"] = fill_buffer(demo_buffer, agent, episodes)
+    record["episodes"] = len(episodes)
+    log.info("demonstrations: %d episodes, %d transitions from %s", len(episodes),
+             record["transitions"], path)
+    return demo_buffer, record
 
 
 def _curve(result, per_epoch: int) -> list[dict]:

@@ -52,7 +52,7 @@ from gymnasium import spaces
 from maze.board import Board
 from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
-from maze.observation import HISTORY, ObsLayout
+from maze.observation import HISTORY, ObsLayout, Sensing
 
 logger = logging.getLogger(__name__)
 
@@ -125,6 +125,9 @@ class LabyrinthEnv(gym.Env):
             within ``goal_tolerance`` of the goal, whatever its velocity (success only with the
             velocity within tolerance).
         include_map: append the flattened free-space map to ``observation``.
+        sensing: the local geometry around the ball appended to ``observation`` (after any
+            map): a dict of :class:`maze.observation.Sensing` (``rays``, ``ray_range``,
+            ``patch``, ``patch_cell``), or None for none.
         render_mode: ``rgb_array`` (overhead camera image) or ``human`` (PyBullet GUI).
         render_size: ``(width, height)`` of ``rgb_array`` frames, pixels.
         board_kwargs: extra arguments for :class:`~maze.board.Board` (PID gains, substeps...).
@@ -151,6 +154,7 @@ class LabyrinthEnv(gym.Env):
         velocity_tolerance: float = VELOCITY_TOLERANCE,
         velocity_rel_tolerance: float = VELOCITY_REL_TOLERANCE,
         arrival_ends: bool = False,
+        sensing: dict | None = None,
     ) -> None:
         super().__init__()
         self.board = None
@@ -226,8 +230,16 @@ class LabyrinthEnv(gym.Env):
         self._obs_buf = np.zeros_like(self._obs_low)
         if self.include_map:
             self._obs_buf[4 * HISTORY :] = self._map
-        self.obs_layout = ObsLayout(HISTORY, self.dt, (("map", len(self._map)),)
-                                    if self.include_map else ())
+        extras = (("map", len(self._map)),) if self.include_map else ()
+        self.sensing = Sensing.from_config(sensing, radius)
+        if self.sensing is not None:  # the local geometry: distances (m) and 0/1 cells
+            top = np.concatenate([np.full(2 * self.sensing.rays, self.sensing.ray_range),
+                                  np.ones(2 * self.sensing.patch ** 2)]).astype(np.float32)
+            self._obs_low = np.concatenate([self._obs_low, np.zeros_like(top)])
+            self._obs_high = np.concatenate([self._obs_high, top])
+            self._obs_buf = np.concatenate([self._obs_buf, np.zeros_like(top)])
+            extras = extras + self.sensing.extras()
+        self.obs_layout = ObsLayout(HISTORY, self.dt, extras)
         if self.goal_velocity:
             vmax = np.full(2, GOAL_SPEED_BOUND, dtype=np.float32)
             goal_box = spaces.Box(np.concatenate([-half, -vmax]), np.concatenate([half, vmax]),
@@ -446,6 +458,9 @@ class LabyrinthEnv(gym.Env):
         vec = self._obs_buf
         vec[: 2 * HISTORY] = self._pos_hist.ravel()
         vec[2 * HISTORY : 4 * HISTORY] = self._tilt_hist.ravel()
+        if self.sensing is not None:
+            vec[len(vec) - self.sensing.size:] = self.sensing.features(
+                self.maze.geometry, self._pos_hist[-1])
         np.clip(vec, self._obs_low, self._obs_high, out=vec)
         achieved = vec[2 * HISTORY - 2 : 2 * HISTORY].copy()
         if self.goal_velocity:

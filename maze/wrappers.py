@@ -65,6 +65,12 @@ class MultiLayoutEnv(gym.Env):
         self.index = 0
 
     @property
+    def obs_layout(self):
+        """The layouts' observation layout (:class:`maze.observation.ObsLayout`; they share
+        it)."""
+        return self.envs[0].unwrapped.obs_layout
+
+    @property
     def layout_names(self) -> list[str]:
         return [e.unwrapped.maze.name for e in self.envs]
 

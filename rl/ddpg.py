@@ -88,6 +88,10 @@ class DDPG:
         obs_layout: the env's observation layout (an :class:`maze.observation.ObsLayout` or its
             ``as_dict``); None: a history of 4 entries 10 ms apart (older checkpoints). It is
             recorded in checkpoints.
+        bc_weight: weight of the behaviour-cloning loss on demonstrated actions (Nair et al.
+            2018; 0: none); it applies to the demonstration minibatch of :meth:`update`.
+        q_filter: keep the behaviour-cloning term only where the critic rates the demonstrated
+            action above the policy's (:meth:`bc_loss`).
         rng: generator for exploration noise; it also seeds the torch generator that initialises
             the networks. Fresh entropy when None.
     """
@@ -111,6 +115,8 @@ class DDPG:
         norm_clip: float = 5.0,
         features: str = "raw",
         obs_layout: ObsLayout | dict | None = None,
+        bc_weight: float = 0.0,
+        q_filter: bool = True,
         rng: np.random.Generator | None = None,
     ) -> None:
         if features not in FEATURES:
@@ -137,6 +143,9 @@ class DDPG:
         self.noise_std, self.random_eps = float(noise_std), float(random_eps)
         self.action_l2 = float(action_l2)
         self.clip_target = bool(clip_target)
+        if isinstance(bc_weight, bool) or not np.isfinite(bc_weight) or bc_weight < 0:
+            raise ValueError(f"bc_weight must be a finite number >= 0, got {bc_weight!r}")
+        self.bc_weight, self.q_filter = float(bc_weight), bool(q_filter)
         self.rng = rng if rng is not None else np.random.default_rng()
         self.torch_generator = torch.Generator().manual_seed(int(self.rng.integers(2**63)))
 
@@ -175,6 +184,8 @@ class DDPG:
             "norm_eps": self.obs_norm.eps,
             "norm_clip": self.obs_norm.clip,
             **({"features": self.features} if self.features != "raw" else {}),
+            **({"bc_weight": self.bc_weight, "q_filter": self.q_filter} if self.bc_weight > 0
+               else {}),
             **({"obs_layout": self.obs_layout.as_dict()} if self.obs_layout is not None
                else {}),
         }
@@ -293,33 +304,79 @@ class DDPG:
                 target = target.clamp(-1.0 / (1.0 - self.gamma), 0.0)
         return target
 
-    def update(self, batch: Batch) -> dict[str, float]:
-        """One gradient step of critic and actor on a minibatch.
+    def bc_loss(self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor,
+                pi: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The behaviour-cloning loss on demonstrated actions (Nair et al. 2018, eq. 3-4).
+
+        ``sum_i ||pi(s_i, g_i) - a_i||^2 m_i / B`` over the demonstration minibatch, where the
+        Q-filter mask ``m_i`` is 1 where ``Q(s_i, g_i, a_i) > Q(s_i, g_i, pi(s_i, g_i))`` (the
+        critic prefers the teacher's action), else 0 (all 1 without ``q_filter``).
+
+        Args:
+            obs: ``(B, obs_dim)`` normalised inputs.
+            goal: ``(B, goal_dim)`` normalised goals.
+            action: ``(B, action_dim)`` demonstrated actions.
+            pi: the actor's actions there (computed when None).
 
         Returns:
-            ``{"critic": critic_loss, "actor": actor_loss}``.
+            ``(loss, mask)``: the scalar loss (with the actor's gradient) and the ``(B,)`` mask.
+        """
+        if pi is None:
+            pi = self.actor(obs, goal)
+        if self.q_filter:
+            with torch.no_grad():
+                mask = (self.critic(obs, goal, action) > self.critic(obs, goal, pi)).float()
+        else:
+            mask = torch.ones(len(action))
+        loss = ((pi - action).pow(2).sum(dim=1) * mask).mean()
+        return loss, mask
+
+    def update(self, batch: Batch, demo: Batch | None = None) -> dict[str, float]:
+        """One gradient step of critic and actor on a minibatch (and a demonstration one).
+
+        With ``demo`` the critic regresses on both minibatches together, and the actor's loss
+        adds ``bc_weight`` times :meth:`bc_loss` on the demonstrations (Nair et al. 2018).
+
+        Returns:
+            ``{"critic": critic_loss, "actor": actor_loss}``, and with demonstrations ``"bc"``
+            (the behaviour-cloning loss) and ``"q_filter"`` (the share of demonstrated actions
+            it kept).
 
         Raises:
             ValueError: NaN / inf in the batch.
         """
-        for name in ("obs", "goal", "action", "reward", "next_obs", "done"):
-            if not np.isfinite(getattr(batch, name)).all():
-                raise ValueError(f"update: batch field {name!r} contains NaN or inf")
-        obs, goal = self._inputs(batch.obs, batch.goal)
-        action = torch.as_tensor(batch.action, dtype=torch.float32)
-        critic_loss = F.mse_loss(self.critic(obs, goal, action), self.td_target(batch))
+        batches = [batch] if demo is None else [batch, demo]
+        for b in batches:
+            for name in ("obs", "goal", "action", "reward", "next_obs", "done"):
+                if not np.isfinite(getattr(b, name)).all():
+                    raise ValueError(f"update: batch field {name!r} contains NaN or inf")
+        if demo is not None:
+            both = Batch(**{name: np.concatenate([getattr(batch, name), getattr(demo, name)])
+                            for name in ("obs", "goal", "action", "reward", "next_obs", "done",
+                                         "relabelled", "episode", "t")})
+        else:
+            both = batch
+        obs, goal = self._inputs(both.obs, both.goal)
+        action = torch.as_tensor(both.action, dtype=torch.float32)
+        critic_loss = F.mse_loss(self.critic(obs, goal, action), self.td_target(both))
         self.critic_optim.zero_grad()
         critic_loss.backward()
         self.critic_optim.step()
 
         pi = self.actor(obs, goal)
         actor_loss = -self.critic(obs, goal, pi).mean() + self.action_l2 * pi.pow(2).mean()
+        out = {}
+        if demo is not None and self.bc_weight > 0:
+            n = len(batch.obs)
+            bc, mask = self.bc_loss(obs[n:], goal[n:], action[n:], pi[n:])
+            actor_loss = actor_loss + self.bc_weight * bc
+            out = {"bc": bc.item(), "q_filter": float(mask.mean())}
         self.actor_optim.zero_grad()
         actor_loss.backward()
         self.actor_optim.step()
         # The actor step also filled the critic's gradients; they are zeroed before its next step.
         self.n_updates += 1
-        return {"critic": critic_loss.item(), "actor": actor_loss.item()}
+        return {"critic": critic_loss.item(), "actor": actor_loss.item(), **out}
 
     def update_targets(self) -> None:
         """Moves both target networks towards the online networks by ``tau``."""

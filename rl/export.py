@@ -19,12 +19,14 @@ from rl.ddpg import DDPG
 __all__ = ["export_policy", "json_default"]
 
 
-def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: int = 1) -> Path:
+def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: int = 1,
+                  residual: dict | None = None) -> Path:
     """Writes a shippable copy of checkpoint ``best`` to ``path`` and ``info`` to ``.json``.
 
     The copy keeps networks, target networks and normalisers and drops the optimiser moments, so
     it is about half the size; it loads with ``rl.DDPG.from_checkpoint``. Its ``extra`` records
-    ``action_repeat`` (env steps per action), which the ``ddpg`` controller follows.
+    ``action_repeat`` (env steps per action), which the ``ddpg`` controller follows, and for a
+    residual policy ``residual`` (``{"base", "scale", "params"}``: :mod:`rl.residual`).
 
     Raises:
         rl.CheckpointError: ``best`` is damaged (its checksum is verified) or not a checkpoint.
@@ -39,7 +41,8 @@ def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: i
     path.parent.mkdir(parents=True, exist_ok=True)
     final = info.get("final_evaluation") or {}
     fresh.save(path, extra={"source": str(best), "action_repeat": int(action_repeat),
-                            "final_success_rate": final.get("success_rate")})
+                            "final_success_rate": final.get("success_rate"),
+                            **({"residual": dict(residual)} if residual else {})})
     path.with_suffix(".json").write_text(json.dumps(info, indent=2, default=json_default) + "\n")
     return path
 

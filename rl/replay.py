@@ -111,6 +111,7 @@ class HerReplayBuffer:
         relabel_ratio: float | None = None,
         done_on_success: bool = True,
         compute_done: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+        fail_reward: float | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         if strategy not in STRATEGIES:
@@ -138,6 +139,10 @@ class HerReplayBuffer:
             self.relabel_ratio = 1.0 - 1.0 / (1.0 + self.k)
         self.done_on_success = bool(done_on_success)
         self.compute_done = compute_done
+        if fail_reward is not None and not (np.isfinite(fail_reward) and fail_reward <= 0):
+            raise ValueError(f"fail_reward must be a finite number <= 0 or None, got "
+                             f"{fail_reward!r}")
+        self.fail_reward = None if fail_reward is None else float(fail_reward)
         self.rng = rng if rng is not None else np.random.default_rng()
 
         C = self.capacity
@@ -170,6 +175,7 @@ class HerReplayBuffer:
             "k": self.k,
             "relabel_ratio": self.relabel_ratio,
             "done_on_success": self.done_on_success,
+            **({"fail_reward": self.fail_reward} if self.fail_reward is not None else {}),
         }
 
     def store_episode(
@@ -276,6 +282,14 @@ class HerReplayBuffer:
                     self.compute_done(self.achieved_goal[e, tr + 1], goal[relabel]), dtype=bool)
         else:
             relabel[:] = False
+        if self.fail_reward is not None:
+            # An episode that ended on a failure (a fall: terminated without the success reward)
+            # achieved nothing, whatever goal it is replayed with: its last step is worth
+            # fail_reward (e.g. -1 / (1 - gamma), never reaching), not the -1 of one more step,
+            # which would make falling cheaper than going on.
+            fell = self.terminated[ep, t] & (self.reward[ep, t] < SUCCESS_REWARD - 0.5)
+            reward[fell] = self.fail_reward
+            done[fell] = True
         return Batch(
             obs=self.obs[ep, t],
             goal=goal,

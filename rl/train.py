@@ -66,6 +66,8 @@ class TrainConfig:
         target_success: stop after the first evaluation that reaches this success rate (the
             time-to-target measurements of ``experiments.bench rl``); None trains the whole
             budget.
+        demo_batch_size: transitions drawn from the demonstration buffer per gradient step
+            (with ``train(demo_buffer=...)``; Nair et al. 2018 draw 128 beside 1024).
     """
 
     n_epochs: int = 20
@@ -79,6 +81,7 @@ class TrainConfig:
     num_threads: int | None = 1
     progress: bool = True
     target_success: float | None = None
+    demo_batch_size: int = 64
 
     def __post_init__(self) -> None:
         if self.target_update not in ("cycle", "batch"):
@@ -279,6 +282,7 @@ def train(
     log_dir: str | Path | None = None,
     checkpoint_dir: str | Path | None = None,
     resume: str | Path | None = None,
+    demo_buffer: HerReplayBuffer | None = None,
 ) -> TrainResult:
     """Trains ``agent`` on ``env`` with hindsight replay from ``buffer``.
 
@@ -295,6 +299,11 @@ def train(
             The earlier run's ``best.pt`` is carried into ``checkpoint_dir``, so the best policy
             is kept even when no later epoch beats it. When the resumed epochs already reach
             ``config.n_epochs``, nothing is trained and :attr:`TrainResult.budget_spent` says so.
+
+        demo_buffer: demonstrations (:mod:`rl.demos`), sampled ``config.demo_batch_size``
+            transitions per gradient step beside the replay minibatch (the agent's
+            ``bc_weight`` sets their behaviour-cloning loss). Not saved with ``last.pt``: a
+            resumed run is given the same file again.
 
     Returns:
         The per-epoch evaluation history and counters.
@@ -362,7 +371,9 @@ def train(
                     result.total_env_steps += len(ep["action"])
                     result.total_episodes += 1
                 for _ in range(config.n_batches):
-                    losses.append(agent.update(buffer.sample(config.batch_size)))
+                    demo = (demo_buffer.sample(config.demo_batch_size)
+                            if demo_buffer is not None and config.demo_batch_size > 0 else None)
+                    losses.append(agent.update(buffer.sample(config.batch_size), demo))
                     if config.target_update == "batch":
                         agent.update_targets()
                 if config.target_update == "cycle":
@@ -392,6 +403,10 @@ def train(
                 if losses:
                     scalars["losses/actor"] = float(np.mean([x["actor"] for x in losses]))
                     scalars["losses/critic"] = float(np.mean([x["critic"] for x in losses]))
+                    if "bc" in losses[0]:
+                        scalars["losses/bc"] = float(np.mean([x["bc"] for x in losses]))
+                        scalars["losses/q_filter_kept"] = float(np.mean([x["q_filter"]
+                                                                         for x in losses]))
                 for key, value in scalars.items():
                     writer.add_scalar(key, value, step)
                 writer.flush()

@@ -1,0 +1,3 @@
+# @package _global_
+# The learned low level as shipped: rays to walls and holes, demonstrations with BC + Q-filter.
+variant: rays_bcq
