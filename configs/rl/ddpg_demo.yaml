@@ -6,7 +6,7 @@ defaults:
 
 agent:
   features: relative
-  bc_weight: 1.0         # weight of the behaviour-cloning loss (0: demonstrations only replayed)
+  bc_weight: 10.0        # weight of the behaviour-cloning loss (0: demonstrations only replayed)
   q_filter: true         # clone only where the critic rates the teacher's action above the policy's
 replay:
   fail_reward: -20.0     # a fall's last step: -1 / (1 - gamma), the value of never arriving

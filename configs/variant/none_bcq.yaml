@@ -5,4 +5,4 @@ task:
   env:
     sensing: {rays: 0, patch: 0}
   demos:
-    file: outputs/demos/track_none.npz
+    file: outputs/demos/track_none_80.npz

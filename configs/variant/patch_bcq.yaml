@@ -5,4 +5,4 @@ task:
   env:
     sensing: {rays: 0, patch: 9, patch_cell: 0.004}
   demos:
-    file: outputs/demos/track_patch.npz
+    file: outputs/demos/track_patch_80.npz

@@ -126,3 +126,34 @@ def test_a_damaged_policy_file_is_refused(tmp_path, open_env):
     path.write_bytes(bytes(raw))
     with pytest.raises(CheckpointError, match=str(path)):
         make_controller("ddpg", env=open_env, checkpoint=str(path))
+
+
+def test_a_sensing_policy_computes_its_rays_on_an_env_without_them(tmp_path):
+    """A policy trained with rays acts behind a planner on a plain env: the controller computes
+    the rays itself (the same numbers the env gives), and refuses another ray count by name."""
+    import gymnasium as gym
+
+    from maze import Maze
+
+    m = Maze.from_geometry(size=(0.2, 0.1), walls=[(0.0, -0.05, 0.01, 0.0)],
+                           holes=[(-0.05, 0.0, 0.0075)], start=(-0.08, -0.03), goal=(0.08, 0.03))
+    sensed = gym.make("Labyrinth-v0", maze=m, sensing={"rays": 8})
+    lay = sensed.unwrapped.obs_layout
+    path = tmp_path / "rays.pt"
+    DDPG(lay.size, 4, 2, hidden_sizes=(8,), obs_layout=lay, features="relative",
+         rng=np.random.default_rng(0)).save(path, extra={"action_repeat": 1})
+    plain = gym.make("Labyrinth-v0", maze=m)
+    c = make_controller("ddpg", env=plain, checkpoint=str(path))
+    options = {"start": (-0.02, -0.02), "goal": (0.08, 0.03)}
+    obs_plain, _ = plain.reset(seed=0, options=options)
+    obs_sensed, _ = sensed.reset(seed=0, options=options)
+    np.testing.assert_allclose(c.policy_observation(obs_plain), obs_sensed["observation"],
+                               atol=1e-6)
+    c.reset(obs_plain)
+    a = c.act(obs_plain, np.array([0.05, 0.03]))
+    assert a.shape == (2,) and np.isfinite(a).all()
+    other = gym.make("Labyrinth-v0", maze=m, sensing={"rays": 16})
+    with pytest.raises(CheckpointError, match=r"wall_rays\(50mm\)\[8\].*vs.*\[16\]"):
+        make_controller("ddpg", env=other, checkpoint=str(path))
+    for e in (sensed, plain, other):
+        e.close()

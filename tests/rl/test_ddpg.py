@@ -172,3 +172,43 @@ def test_mismatched_checkpoint_is_refused(tmp_path):
     with pytest.raises(CheckpointError, match=wider):
         make_agent(obs_dim=10, hidden=(32, 16)).load(path)
     assert issubclass(CheckpointError, ValueError)
+
+
+def test_the_q_filter_drops_the_bc_term_where_the_critic_prefers_the_policy():
+    agent = make_agent(bc_weight=1.0, q_filter=True)
+    rng = np.random.default_rng(1)
+    obs = torch.as_tensor(rng.normal(size=(64, OBS)), dtype=torch.float32)
+    goal = torch.as_tensor(rng.normal(size=(64, GOAL)), dtype=torch.float32)
+    demo = torch.as_tensor(rng.uniform(-1, 1, size=(64, ACT)), dtype=torch.float32)
+    pi = agent.actor(obs, goal)
+    with torch.no_grad():
+        better = agent.critic(obs, goal, demo) > agent.critic(obs, goal, pi)
+    assert 0 < int(better.sum()) < 64  # both cases occur
+    loss, mask = agent.bc_loss(obs, goal, demo)
+    np.testing.assert_array_equal(mask.numpy().astype(bool), better.numpy())
+    sq = (pi - demo).pow(2).sum(dim=1).detach()
+    assert loss.item() == pytest.approx(float((sq * better).sum() / 64), rel=1e-5)
+    # the rows the filter drops give the actor no gradient from the BC term
+    obs_g = obs.clone().requires_grad_(True)
+    loss, mask = agent.bc_loss(obs_g, goal, demo)
+    loss.backward()
+    dropped = ~mask.bool()
+    assert obs_g.grad[dropped].abs().max() == 0 and obs_g.grad[~dropped].abs().max() > 0
+    plain = make_agent(bc_weight=1.0, q_filter=False)
+    _, all_rows = plain.bc_loss(obs, goal, demo)
+    assert all_rows.min() == 1
+
+
+def test_a_demonstration_batch_pulls_the_actor_towards_the_teacher():
+    rng = np.random.default_rng(0)
+    demo = random_batch(rng, 64)
+    demo = Batch(**{**demo.__dict__, "action": np.full((64, ACT), 0.8, np.float32)})
+    agent = make_agent(bc_weight=10.0, q_filter=False, action_l2=0.0)
+    obs, goal = agent._inputs(demo.obs, demo.goal)
+    before = (agent.actor(obs, goal) - 0.8).pow(2).mean().item()
+    for _ in range(50):
+        out = agent.update(random_batch(rng), demo)
+    after = (agent.actor(obs, goal) - 0.8).pow(2).mean().item()
+    assert after < 0.2 * before and out["q_filter"] == 1.0 and out["bc"] > 0
+    with pytest.raises(ValueError, match="bc_weight"):
+        make_agent(bc_weight=-1.0)

@@ -204,3 +204,25 @@ def test_sampling_is_uniform_over_transitions():
     b = buf.sample(14000)
     assert (b.obs[:, 0] == 1).mean() == pytest.approx(1 / 7, abs=0.01)
     assert np.bincount(b.t[b.obs[:, 0] == 0], minlength=6).min() > 1700  # ~2000 each
+
+
+def test_a_fall_is_worth_fail_reward_whatever_goal_it_is_replayed_with():
+    buffer = make_buffer("future", fail_reward=-20.0)
+    buffer.store_episode(*line_episode(5, terminated_last=True))  # ended by a fall (reward -1)
+    obs, ach, goal, action, reward, term = line_episode(4, terminated_last=True)
+    reward[-1] = 0.0  # ended on a success
+    buffer.store_episode(obs, ach, goal, action, reward, term)
+    batch = buffer.sample(2000)
+    fall_last = (batch.episode == 0) & (batch.t == 4)
+    assert fall_last.any() and batch.relabelled[fall_last].any()
+    assert (batch.reward[fall_last] == -20.0).all() and (batch.done[fall_last] == 1).all()
+    success_last = (batch.episode == 1) & (batch.t == 3)
+    assert (batch.reward[success_last] == 0.0).all()  # a success stays one
+    others = ~fall_last & ~success_last
+    assert (batch.reward[others] >= -1.0).all()
+    plain = make_buffer("future")
+    plain.store_episode(*line_episode(5, terminated_last=True))
+    b = plain.sample(500)
+    assert (b.reward[(b.t == 4) & b.relabelled] == 0.0).all()  # without it: the final goal "won"
+    with pytest.raises(ValueError, match="fail_reward"):
+        make_buffer("future", fail_reward=1.0)
