@@ -30,6 +30,12 @@ the same run:
    episodes as JSON and ``--combine a.json b.json ...`` prints the table of saved ones, so the
    families can run in parallel processes).
 
+5. With ``--ablations <sweep_dir>`` (instead of 1-4): the table of the learned low level's
+   ablation sweep (``python -m experiments.train -m +sweep=learned``): per variant (observation,
+   demonstrations, residual) the last evaluation's success of each seed, mean and spread, the
+   teacher's success on the same task, and CPU / wall time per run; ``--docs <page.md>``
+   writes it between the page's ``<!-- learned-ablations:start -->`` / ``:end -->`` markers.
+
 Extra arguments are Hydra overrides of the ``train`` config, e.g. ``task=local``.
 """
 
@@ -356,6 +362,82 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
 
 
 # --------------------------------------------------------------------------- main
+VARIANTS = {  # variant -> (observation, demonstrations, policy), in the table's order
+    "rays_bcq": ("rays 2 x 16", "BC + Q-filter", "full"),
+    "none_bcq": ("none", "BC + Q-filter", "full"),
+    "patch_bcq": ("patch 2 x 9 x 9", "BC + Q-filter", "full"),
+    "rays_bc": ("rays 2 x 16", "BC", "full"),
+    "rays_nodemo": ("rays 2 x 16", "none", "full"),
+    "rays_residual": ("rays 2 x 16", "none", "residual over cmpc"),
+}
+ABLATIONS_START = "<!-- learned-ablations:start -->"
+ABLATIONS_END = "<!-- learned-ablations:end -->"
+
+
+def ablation_rows(sweep_dir: str | Path) -> list[dict]:
+    """Per variant of a ``+sweep=learned`` run: the last evaluation's success per seed, the
+    teacher's success (of its demonstrations), episodes, CPU and wall seconds per run.
+
+    Raises:
+        FileNotFoundError: no ``result.json`` under ``sweep_dir``.
+    """
+    import json
+
+    files = sorted(Path(sweep_dir).rglob("result.json"))
+    if not files:
+        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
+    rows: dict[str, dict] = {}
+    for f in files:
+        r = json.loads(f.read_text())
+        name = str(r["config"].get("variant") or "?")
+        row = rows.setdefault(name, {"variant": name, "seeds": {}, "cpu": [], "wall": [],
+                                     "episodes": r["total_episodes"], "teacher": None})
+        row["seeds"][int(r["config"]["seed"])] = float(r["success_per_epoch"][-1]["success_rate"])
+        row["cpu"].append(float(r.get("cpu_time_s") or float("nan")))
+        row["wall"].append(float(r["wall_time_s"]))
+        demos = r.get("demos") or {}
+        if demos.get("teacher_success") is not None:
+            row["teacher"] = float(demos["teacher_success"])
+    order = list(VARIANTS)
+    return sorted(rows.values(), key=lambda x: order.index(x["variant"])
+                  if x["variant"] in order else len(order))
+
+
+def ablation_table(rows: list[dict]) -> str:
+    """The markdown table of :func:`ablation_rows`."""
+    lines = ["| observation | demonstrations | policy | success (mean ± sd) | per seed | "
+             "episodes | CPU s / run | wall s / run |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        obs, demos, policy = VARIANTS.get(r["variant"], (r["variant"], "?", "?"))
+        vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
+        sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
+        lines.append(f"| {obs} | {demos} | {policy} | {vals.mean():.0%}{sd} | "
+                     f"{' / '.join(f'{v:.0%}' for v in vals)} | {r['episodes']} | "
+                     f"{np.nanmean(r['cpu']):.0f} | {np.mean(r['wall']):.0f} |")
+    teachers = sorted({r["teacher"] for r in rows if r["teacher"] is not None})
+    if teachers:
+        lines.append("")
+        shown = ", ".join(f"{t:.0%}" for t in teachers)
+        lines.append(f"The teacher (cmpc) on the same task: {shown} of its demonstration "
+                     f"episodes (3 chained hops each).")
+    return "\n".join(lines)
+
+
+def write_between(path: str | Path, table: str, start: str = ABLATIONS_START,
+                  end: str = ABLATIONS_END) -> None:
+    """Replaces the text between the markers ``start`` and ``end`` of ``path`` by ``table``.
+
+    Raises:
+        ValueError: the markers are missing or out of order (the file named).
+    """
+    path = Path(path)
+    text = path.read_text()
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{path}: no {start} ... {end} markers")
+    path.write_text(text[:i + len(start)] + "\n" + table + "\n" + text[j:])
+
+
 def main(argv: list[str] | None = None) -> int:
     import torch
 
@@ -377,8 +459,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--combine", nargs="+", default=None,
                         help="--suite: print the table of episodes saved by earlier runs")
     parser.add_argument("--seeds", type=int, default=1, help="--suite: run seeds")
+    parser.add_argument("--ablations", default=None,
+                        help="print the table of a +sweep=learned run directory")
+    parser.add_argument("--docs", default=None,
+                        help="--ablations: also write the table into this docs page")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
+    if args.ablations:
+        table = ablation_table(ablation_rows(args.ablations))
+        print(table)
+        if args.docs:
+            write_between(args.docs, table)
+        return 0
     if args.suite:
         fams = [x.strip() for x in args.families.split(",")] if args.families else None
         return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine, args.seeds)

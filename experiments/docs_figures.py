@@ -199,6 +199,79 @@ def learning_png(out: Path) -> list[Path]:
     return written
 
 
+def worst_turn(m) -> tuple[np.ndarray, float]:
+    """The course's most dangerous turn: the interior waypoint whose turn (degrees) is sharp
+    and whose nearest hole edge is closest beyond it, scored by ``turn / (1 mm + gap)``.
+
+    Returns:
+        ``((2,) the waypoint, m; its turn in degrees)``.
+    """
+    c = np.asarray(m.course, dtype=float)
+    a, b = c[1:-1] - c[:-2], c[2:] - c[1:-1]
+    cos = (a * b).sum(1) / np.maximum(np.hypot(*a.T) * np.hypot(*b.T), 1e-12)
+    turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    gap = m.geometry.hole_distance(c[1:-1])
+    gap = np.where(np.isfinite(gap), gap, 1.0)
+    k = int(np.argmax(turn / (1e-3 + gap)))
+    return c[1 + k], float(turn[k])
+
+
+def learned_turn_png(out: Path, board: str | None = None, half: float = 0.04) -> list[Path]:
+    """``learning/worst_turn.png``: the learned low level (``ddpg``) and the MPC (``cmpc``) on a
+    course run of a hard board, at its most dangerous turn (:func:`worst_turn`), side by side,
+    each trajectory coloured by speed (one scale), wall hits and falls marked."""
+    from experiments.charts import _speed_line
+    from experiments.evaluation import Setup, compare
+    from maze import Maze, render
+
+    plt = _agg()
+    if board is None:
+        board = "wooden_hard" if "wooden_hard" in Maze.names() else "wooden"
+    m = Maze.named(board)
+    setups = [Setup(controller="ddpg", planner="course"), Setup(controller="cmpc",
+                                                                planner="course")]
+    res = compare(setups, layouts=[m], seeds=[0], course=True, keep_episodes=True)
+    centre, turn = worst_turn(m)
+    epis = {name: r.episodes[0] for name, r in res.items()}
+    vmax = max(max((float(np.percentile(e.speeds, 99)) for e in epis.values()
+                    if len(e.speeds)), default=0.3), 0.05)
+    fig, axes = render.new_figure(2, size=4.0)
+    line = None
+    for ax, (name, epi) in zip(axes, epis.items(), strict=True):
+        rec = res[name].records[0]
+        render.draw_layout(ax, m, title=None)
+        if epi.paths:
+            ax.plot(*np.asarray(epi.paths[0]).T, color="0.6", lw=0.8, ls="--", zorder=2,
+                    label="plan")
+        if len(epi.executed) > 1:
+            line = _speed_line(epi.executed, epi.speeds, vmax)
+            ax.add_collection(line)
+        hits = [xy for _, kind, xy in epi.events if kind == "hit"]
+        if hits:
+            ax.scatter(*np.asarray(hits).T, marker="x", color="tab:red", s=18, zorder=5,
+                       label="wall hit")
+        falls = [xy for _, kind, xy in epi.events if kind in ("hole", "fell")]
+        if falls:
+            ax.scatter(*np.asarray(falls).T, marker="o", facecolor="none", color="k", s=60,
+                       zorder=6, label="fall")
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        done = "finished" if rec.get("success") else f"not finished ({rec.get('reason')})"
+        ax.set_title(f"{name}: {done}, {rec.get('wall_hits', 0)} hits", fontsize=8)
+        ax.legend(loc="lower left", fontsize=6, framealpha=0.8)
+    if line is not None:
+        fig.colorbar(line, ax=axes, shrink=0.8, label="ball speed (m/s)")
+    fig.suptitle(f"{board}: the turn of {turn:.0f} degrees at ({centre[0]:.3f}, "
+                 f"{centre[1]:.3f}) m", fontsize=9)
+    path = out / "learning" / "worst_turn.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return [path]
+
+
 # What each producer writes, relative to the output folder (a test checks that every picture
 # the handbook and the README show is one of these).
 OUTPUTS: dict[str, tuple[str, ...]] = {
@@ -208,6 +281,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "course": ("wooden_course.png",),
     "boards": ("boards/*.png",),
     "learning": ("learning/*_success.png",),
+    "turn": ("learning/worst_turn.png",),
     "vision": ("vision/*.png",),
     "results": ("results/*.png",),
 }
@@ -235,6 +309,7 @@ FIGURES: dict[str, Callable[[Path], list[Path]]] = {
     "course": wooden_course_png,
     "boards": boards_png,
     "learning": learning_png,
+    "turn": learned_turn_png,
     "vision": vision_png,
     "results": results_png,
 }

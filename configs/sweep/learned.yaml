@@ -1,7 +1,7 @@
 # @package _global_
 # Ablations of the learned low level on task=track (3 seeds each): observation none / rays /
 # patch (with BC + Q-filter demonstrations), demonstrations none / BC / BC + Q-filter (with rays),
-# and a residual over cmpc, each on a fixed budget of 160 training episodes (2 epochs of 10
+# and a residual over cmpc, each on a fixed budget of 80 training episodes (1 epoch of 10
 # cycles of 8), scored by its last evaluation (50 single hops of the task):
 #   python -m experiments.train -m +sweep=learned
 #   python -m experiments.bench_rl --ablations multirun/learned/<time>
@@ -14,10 +14,9 @@ progress: false
 final_eval_episodes: 0   # the score is the last epoch's evaluation
 task:
   demos:
-    file: outputs/demos/track_rays_80.npz   # shared by the seeds (collected once, then read)
-    episodes: 80
+    episodes: 80         # the file is the variant's (configs/variant/): shared by its seeds
   budget:
-    n_epochs: 2
+    n_epochs: 1
     n_eval_episodes: 50
 rl:
   replay:

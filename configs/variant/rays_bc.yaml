@@ -4,3 +4,6 @@ variant: rays_bc
 rl:
   agent:
     q_filter: false
+task:
+  demos:
+    file: outputs/demos/track_rays_80.npz
