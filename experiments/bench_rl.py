@@ -252,13 +252,38 @@ def evaluate_sb3(model, env, n_episodes: int, seed: int) -> float:
     return wins / max(n_episodes, 1)
 
 
-def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0
-              ) -> list[tuple[float, int, float]]:
+def prefill_sb3(model, episodes) -> int:
+    """Adds demonstration episodes (:mod:`rl.demos`) to an SB3 model's HER replay buffer, one
+    transition at a time as SB3's own collection does (the same observation, goal, action and
+    reward; the last step of each episode done); returns the transitions added."""
+    n = 0
+    for ep in episodes:
+        L = len(ep["action"])
+        for t in range(L):
+            last = t == L - 1
+            obs = {"observation": ep["obs"][t][None], "achieved_goal": ep["achieved_goal"][t][None],
+                   "desired_goal": ep["desired_goal"][t][None]}
+            nxt = {"observation": ep["obs"][t + 1][None],
+                   "achieved_goal": ep["achieved_goal"][t + 1][None],
+                   "desired_goal": ep["desired_goal"][t][None]}
+            done = bool(last)
+            info = {"TimeLimit.truncated": bool(last and not ep["terminated"][t])}
+            model.replay_buffer.add(obs, nxt, ep["action"][t][None],
+                                    np.array([ep["reward"][t]], dtype=np.float32),
+                                    np.array([done]), [info])
+            n += 1
+    return n
+
+
+def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0,
+              demos=None) -> list[tuple[float, int, float]]:
     """Trains SB3's ``algo`` (``DDPG`` or ``TD3``) with its HER replay buffer on the task's env
     (one env: the same wrappers, action repeat and layouts as ours) for ``total_steps`` agent
     steps; returns the evaluation history. The settings follow ours where both have them
     (network 256 x 256, learning rate, gamma, tau, batch 256, Gaussian noise, HER future with
-    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation)."""
+    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation).
+    ``demos`` (episodes of :mod:`rl.demos`) are put into its replay buffer before it learns:
+    the demonstrations budget of ours, as pre-filled replay (SB3 has no BC loss)."""
     sb3 = import_sb3()
     import torch
     from stable_baselines3 import HerReplayBuffer
@@ -284,6 +309,8 @@ def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: i
             replay_buffer_class=HerReplayBuffer,
             replay_buffer_kwargs={"n_sampled_goal": int(replay_cfg.k),
                                   "goal_selection_strategy": "future"})
+        if demos:
+            prefill_sb3(model, demos)
         cb = _EvalCallback(eval_env, every, n_eval, seed + 1)
         model.learn(total_timesteps=total_steps, callback=cb.callback)
     finally:
@@ -547,14 +574,27 @@ def main(argv: list[str] | None = None) -> int:
 
 def _peer(cfg, overrides: list[str], args) -> int:
     """Ours, then SB3 DDPG + HER and TD3 + HER on the same task and budget; curves and times."""
-    from rl import train
+    import tempfile
 
-    env, eval_env, agent, buffer, config, _ = _setup(copy.deepcopy(cfg))
+    from experiments.train import buffer_kwargs, task_demos
+    from rl import train
+    from rl.demos import read_demos
+
+    env, eval_env, agent, buffer, config, T = _setup(copy.deepcopy(cfg))
     per_epoch = config.n_cycles * config.n_episodes_per_cycle
     if args.peer_episodes is not None:
         config.n_epochs = max(1, -(-args.peer_episodes // per_epoch))
+    demos = None
     try:
-        result = train(env, agent, buffer, config, eval_env=eval_env)
+        with tempfile.TemporaryDirectory() as tmp:
+            demo_buffer, info = task_demos(cfg, agent, buffer, buffer_kwargs(cfg.rl)[1], T,
+                                           Path(tmp))
+            if info is not None:
+                demos = read_demos(info["file"])[1]
+                print(f"demonstrations: {info['episodes']} episodes, {info['transitions']} "
+                      f"transitions ({info['file']}); ours: a demonstration buffer with BC + "
+                      f"Q-filter, SB3: the same transitions pre-filled into its replay")
+        result = train(env, agent, buffer, config, eval_env=eval_env, demo_buffer=demo_buffer)
     finally:
         env.close()
         eval_env.close()
@@ -563,7 +603,8 @@ def _peer(cfg, overrides: list[str], args) -> int:
     rows = {"ours (DDPG+HER)": list(zip(result.wall_history, result.steps_history,
                                         result.success_history, strict=True))}
     for algo in ("DDPG", "TD3"):
-        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes)
+        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes,
+                                            demos=demos)
     repeat = int(cfg.task.get("action_repeat") or 1)
     print(f"SB3 side by side: task {cfg.task.name} ({cfg.task.env_id}), action repeat {repeat}, "
           f"chained hops {cfg.task.get('chain_hops') or 1}, budget {total} agent steps each, "
