@@ -114,8 +114,14 @@ def print_suite(results: dict, families: list[str], seeds: int) -> None:
 
 
 def course_runs(controllers, boards: list[str], episodes: int) -> tuple[dict, list[Target]]:
-    """``episodes`` course runs of each controller on each board (start placed by hand)."""
-    results = compare(_setups(controllers, "course"), layouts=boards, seeds=range(episodes),
+    """``episodes`` course runs of each controller on each board (start placed by hand); a
+    suite family (``hard``) stands for its boards. With ``ddpg`` beside ``cmpc``: the learned
+    level's targets on them (>= 90 % finished, 0 falls, median pace >= cmpc's)."""
+    from experiments.evaluation import resolve_layouts
+
+    mazes = resolve_layouts(boards)
+    boards = [m.name for m in mazes if m.course is not None]
+    results = compare(_setups(controllers, "course"), layouts=mazes, seeds=range(episodes),
                       course=True)
     record_pace = RECORD_M / RECORD_S
     print(f"\ncourse runs (+planner=course), {episodes} episodes each; the real-board record: "
@@ -133,6 +139,19 @@ def course_runs(controllers, boards: list[str], episodes: int) -> tuple[dict, li
             if s["median_pace_mps"] is not None:
                 checks.append(Target(f"{board} course: pace vs the record's", None,
                                      f"{s['median_pace_mps'] / record_pace:.2f} x"))
+    dd, cm = results.get("ddpg + course"), results.get("cmpc + course")
+    if dd is not None:
+        d = dd.summary
+        checks += [Target("ddpg courses: >= 90 % finished", (d["course_finished"] or 0) >= 0.9,
+                          fmt(d["course_finished"], ".0%")),
+                   Target("ddpg courses: 0 falls", d["falls"] == 0, str(d["falls"]))]
+        if cm is not None:
+            c = cm.summary
+            ok = None if c["median_pace_mps"] is None else (
+                d["median_pace_mps"] is not None and d["median_pace_mps"] >= c["median_pace_mps"])
+            checks.append(Target("ddpg courses: median pace >= cmpc's", ok,
+                                 f"{fmt(d['median_pace_mps'], '.3f')} vs "
+                                 f"{fmt(c['median_pace_mps'], '.3f')} m/s"))
     return results, checks
 
 

@@ -6,6 +6,8 @@ import fnmatch
 import re
 from pathlib import Path
 
+import numpy as np
+
 from experiments import docs_figures
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -35,3 +37,14 @@ def test_unknown_figures_are_refused_by_name(capsys):
     with pytest.raises(SystemExit):
         docs_figures.main(["--only", "nosuch"])
     assert "nosuch" in capsys.readouterr().err
+
+
+def test_the_worst_turn_is_the_sharp_one_beside_a_hole():
+    from maze import Maze
+
+    course = [(-0.1, -0.05), (-0.05, -0.04), (0.05, -0.04), (0.05, 0.05)]  # a slight, a 90 deg
+    m = Maze.from_geometry(size=(0.25, 0.15), holes=[(0.07, -0.06, 0.0075), (-0.05, 0.03, 0.0075)],
+                           course=course)
+    centre, turn = docs_figures.worst_turn(m)
+    np.testing.assert_allclose(centre, (0.05, -0.04))
+    assert 85 < turn < 95
