@@ -2,11 +2,12 @@
 
 The policy is goal-conditioned (a universal value function approximator): it reads the env's
 observation vector and a goal, here the current waypoint. The shipped policy,
-``checkpoints/ddpg_local_vel.pt``, is trained on short hops with velocity goals on boards of
-every kind by ``python -m experiments.train task=local_vel rl=ddpg_vel
-export=checkpoints/ddpg_local_vel.pt``; the reference's position-goal policy,
-``checkpoints/ddpg_local.pt`` (``task=local``), still loads with
-``controller.checkpoint=checkpoints/ddpg_local.pt``, and any other file the same way.
+``checkpoints/ddpg_track.pt``, sees the board around the ball (rays to walls and holes) and was
+trained from ``cmpc``'s demonstrations on velocity-goal hops on real-size boards with holes
+(``python -m experiments.train task=track rl=ddpg_demo``, docs/learning.md); the earlier
+velocity-goal policy ``checkpoints/ddpg_local_vel.pt`` (``task=local_vel``) and the reference's
+position-goal policy ``checkpoints/ddpg_local.pt`` (``task=local``) still load with
+``controller.checkpoint=<file>``, and any other file the same way.
 
 A checkpoint is checked before it acts: its checksum (:mod:`rl.checkpoint`), and its
 observation, goal and action sizes against the env's. A policy trained without the map acts on
@@ -49,7 +50,7 @@ import numpy as np
 from controllers.base import HISTORY, Controller, Physics
 from maze.observation import ObsLayout, Sensing
 
-DEFAULT_CHECKPOINT = "checkpoints/ddpg_local_vel.pt"
+DEFAULT_CHECKPOINT = "checkpoints/ddpg_track.pt"
 DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
 DEFAULT_MAX_HOP = 0.06  # m: farthest goal handed to a velocity-goal policy without a reference
 DEFAULT_CRUISE = 0.15  # m/s: speed of the intermediate goal on the way to a far waypoint
@@ -57,9 +58,11 @@ DEFAULT_BRAKE = 0.3  # m/s^2: braking behind that speed (the training task's goa
 DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approach starts
 DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
 DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
+DEFAULT_SIGHT_MARGIN = None  # m: off (see sight_margin)
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
-TRAIN_COMMAND = (f"python -m experiments.train task=local_vel rl=ddpg_vel "
-                 f"export={DEFAULT_CHECKPOINT}")
+TRAIN_COMMAND = f"python -m experiments.train task=track rl=ddpg_demo export={DEFAULT_CHECKPOINT}"
+VEL_COMMAND = ("python -m experiments.train task=local_vel rl=ddpg_vel "
+               "export=checkpoints/ddpg_local_vel.pt")
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
 
 
@@ -95,6 +98,13 @@ class DdpgController(Controller):
         creep_distance: metres from the episode's goal where the slow approach starts (0: off).
         creep_offset: metres short of the episode's goal of the slow approach's goal point.
         creep_speed: its speed towards the episode's goal, m/s.
+        sight_margin: with a moving reference, the goal is the farthest of its points up to
+            ``lead`` that the ball centre reaches on a straight line keeping its radius plus
+            this from walls and this outside holes (the hops of training are in such clear
+            sight; the reference's point 3 cm ahead at a turn is often not: the straight line
+            cuts the corner, over a hole); None (the default): the point at ``lead`` as it
+            is. (On ``boards/wooden_easy`` it did not prevent the fall the policies make: the
+            ball drifts 2 mm off a plan that passes 1.5 mm from a hole's edge.)
 
     Raises:
         MissingCheckpoint: no file at ``checkpoint``; the message says how to train one.
@@ -110,7 +120,8 @@ class DdpgController(Controller):
                  brake_accel: float = DEFAULT_BRAKE,
                  creep_distance: float = DEFAULT_CREEP_DISTANCE,
                  creep_offset: float = DEFAULT_CREEP_OFFSET,
-                 creep_speed: float = DEFAULT_CREEP_SPEED) -> None:
+                 creep_speed: float = DEFAULT_CREEP_SPEED,
+                 sight_margin: float | None = DEFAULT_SIGHT_MARGIN) -> None:
         super().__init__(physics)
         path = Path(checkpoint)
         if not path.is_file() and not path.is_absolute() and (ROOT / path).is_file():
@@ -118,7 +129,8 @@ class DdpgController(Controller):
         if not path.is_file():
             raise MissingCheckpoint(
                 f"ddpg controller: no policy checkpoint at {path}; train one with "
-                f"`{TRAIN_COMMAND}` or give another file with controller.checkpoint=<file.pt>"
+                f"`{TRAIN_COMMAND}` (the velocity-goal skill without the board's geometry: "
+                f"`{VEL_COMMAND}`) or give another file with controller.checkpoint=<file.pt>"
             )
         from rl.checkpoint import check_env_dims
         from rl.ddpg import DDPG
@@ -170,6 +182,11 @@ class DdpgController(Controller):
         self.cruise_speed, self.brake_accel = float(cruise_speed), float(brake_accel)
         self.creep_distance, self.creep_offset = float(creep_distance), float(creep_offset)
         self.creep_speed = float(creep_speed)
+        if sight_margin is not None and not (np.isfinite(sight_margin) and sight_margin >= 0):
+            raise ValueError(f"ddpg controller: sight_margin must be a number >= 0 or None, got "
+                             f"{sight_margin!r}")
+        self.sight_margin = None if sight_margin is None else float(sight_margin)
+        self.radius = physics.radius
         self.velocity_goals = self.agent.goal_dim == 4
         self._held: np.ndarray | None = None
         self._held_goal: np.ndarray | None = None
@@ -228,6 +245,12 @@ class DdpgController(Controller):
             ref_vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)
             far = np.flatnonzero(np.hypot(*(ref_pos - ball).T) >= self.lead)
             k = int(far[0]) if len(far) else len(ref_pos) - 1
+            if self.sight_margin is not None and self.geometry is not None and k > 0:
+                clear = np.asarray(self.geometry.segment_clear(
+                    np.broadcast_to(ball, (k + 1, 2)), ref_pos[:k + 1],
+                    self.radius + self.sight_margin, self.sight_margin), dtype=bool)
+                seen = np.flatnonzero(clear)
+                k = int(seen[-1]) if len(seen) else 0
             pos, vel = ref_pos[k], ref_vel[k]
         final = np.asarray(obs["desired_goal"], dtype=np.float64).reshape(-1)[:2]
         to_final = float(np.hypot(*(final - ball)))

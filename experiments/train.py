@@ -8,7 +8,12 @@ task of ``configs/task/``:
   Training episodes chain a few hops (``chain_hops``) so that later hops start from a moving
   ball; evaluation is the task itself, one hop from rest;
 - ``flat``: one policy for a whole maze, start to goal on ``Labyrinth-v0`` (the reference's flat
-  baseline, which made no progress; section 5.1).
+  baseline, which made no progress; section 5.1);
+- ``track``: the learned low level on real boards: velocity-goal hops on boards with holes
+  beside the turns and narrow lattice mazes, the board's local geometry in the observation
+  (``task.env.sensing``), demonstrations of the ``cmpc`` low level (``task.demos``, collected
+  into a file once and read afterwards; :func:`task_demos`) and, as an ablation, a residual over
+  ``cmpc`` (``task.residual``).
 
 Writes into the Hydra run directory (``outputs/train/<task>/<time>/``): TensorBoard events
 (``tb/``), checkpoints each epoch (``checkpoints/last.pt`` with its replay buffer, and
