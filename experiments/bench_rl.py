@@ -389,21 +389,35 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
 
 
 # --------------------------------------------------------------------------- main
-VARIANTS = {  # variant -> (observation, demonstrations, policy), in the table's order
-    "rays_bcq": ("rays 2 x 16", "BC + Q-filter", "full"),
-    "none_bcq": ("none", "BC + Q-filter", "full"),
-    "patch_bcq": ("patch 2 x 9 x 9", "BC + Q-filter", "full"),
-    "rays_bc": ("rays 2 x 16", "BC", "full"),
-    "rays_nodemo": ("rays 2 x 16", "none", "full"),
-    "rays_residual": ("rays 2 x 16", "none", "residual over cmpc"),
-}
+ORDER = ("rays 2 x 16", "none", "patch 2 x 9 x 9")  # observations, in the table's order
 ABLATIONS_START = "<!-- learned-ablations:start -->"
 ABLATIONS_END = "<!-- learned-ablations:end -->"
 
 
+def _variant(r: dict) -> tuple[str, str, str]:
+    """``(observation, demonstrations, policy)`` of a training run's ``result.json``, read
+    from what it ran with (not from its variant's name)."""
+    cfg = r["config"]
+    sensing = (cfg["task"].get("env") or {}).get("sensing") or {}
+    rays, patch = int(sensing.get("rays") or 0), int(sensing.get("patch") or 0)
+    obs = " + ".join([*([f"rays 2 x {rays}"] if rays else []),
+                      *([f"patch 2 x {patch} x {patch}"] if patch else [])]) or "none"
+    agent = r.get("agent") or {}
+    if not r.get("demos"):
+        demos = "none"
+    elif float(agent.get("bc_weight") or 0) == 0:
+        demos = "in replay only (no BC)"
+    else:
+        demos = "BC + Q-filter" if agent.get("q_filter", True) else "BC"
+    residual = cfg["task"].get("residual") or {}
+    policy = f"residual over {residual['base']}" if residual.get("base") else "full"
+    return obs, demos, policy
+
+
 def ablation_rows(sweep_dir: str | Path) -> list[dict]:
-    """Per variant of a ``+sweep=learned`` run: the last evaluation's success per seed, the
-    teacher's success (of its demonstrations), episodes, CPU and wall seconds per run.
+    """Per setting of a ``+sweep=learned`` run (observation, demonstrations, policy, as each
+    run ran): the last evaluation's success per seed, the teacher's success (of its
+    demonstrations), episodes, CPU and wall seconds per run.
 
     Raises:
         FileNotFoundError: no ``result.json`` under ``sweep_dir``.
@@ -413,21 +427,22 @@ def ablation_rows(sweep_dir: str | Path) -> list[dict]:
     files = sorted(Path(sweep_dir).rglob("result.json"))
     if not files:
         raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
-    rows: dict[str, dict] = {}
+    rows: dict[tuple, dict] = {}
     for f in files:
         r = json.loads(f.read_text())
-        name = str(r["config"].get("variant") or "?")
-        row = rows.setdefault(name, {"variant": name, "seeds": {}, "cpu": [], "wall": [],
-                                     "episodes": r["total_episodes"], "teacher": None})
+        key = _variant(r)
+        row = rows.setdefault(key, {"key": key, "seeds": {}, "cpu": [], "wall": [],
+                                    "episodes": r["total_episodes"], "teacher": None})
         row["seeds"][int(r["config"]["seed"])] = float(r["success_per_epoch"][-1]["success_rate"])
         row["cpu"].append(float(r.get("cpu_time_s") or float("nan")))
         row["wall"].append(float(r["wall_time_s"]))
         demos = r.get("demos") or {}
         if demos.get("teacher_success") is not None:
             row["teacher"] = float(demos["teacher_success"])
-    order = list(VARIANTS)
-    return sorted(rows.values(), key=lambda x: order.index(x["variant"])
-                  if x["variant"] in order else len(order))
+    demo_order = ("BC + Q-filter", "BC", "in replay only (no BC)", "none")
+    return sorted(rows.values(), key=lambda x: (
+        x["key"][2] != "full", ORDER.index(x["key"][0]) if x["key"][0] in ORDER else 9,
+        demo_order.index(x["key"][1]) if x["key"][1] in demo_order else 9))
 
 
 def ablation_table(rows: list[dict]) -> str:
@@ -435,11 +450,12 @@ def ablation_table(rows: list[dict]) -> str:
     lines = ["| observation | demonstrations | policy | success (mean ± sd) | per seed | "
              "episodes | CPU s / run | wall s / run |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        obs, demos, policy = VARIANTS.get(r["variant"], (r["variant"], "?", "?"))
+        obs, demos, policy = r["key"]
         vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
         sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
-        lines.append(f"| {obs} | {demos} | {policy} | {vals.mean():.0%}{sd} | "
-                     f"{' / '.join(f'{v:.0%}' for v in vals)} | {r['episodes']} | "
+        seeds = " / ".join(f"{v:.0%}" for v in vals)
+        lines.append(f"| {obs} | {demos} | {policy} | {vals.mean():.0%}{sd} | {seeds} "
+                     f"({len(vals)} seed{'s' if len(vals) > 1 else ''}) | {r['episodes']} | "
                      f"{np.nanmean(r['cpu']):.0f} | {np.mean(r['wall']):.0f} |")
     teachers = sorted({r["teacher"] for r in rows if r["teacher"] is not None})
     if teachers:

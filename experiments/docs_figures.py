@@ -178,7 +178,7 @@ def learning_png(out: Path) -> list[Path]:
     the curves their export recorded (``checkpoints/<policy>.json``)."""
     plt = _agg()
     written = []
-    for name in ("ddpg_local", "ddpg_local_vel"):
+    for name in ("ddpg_local", "ddpg_local_vel", "ddpg_track"):
         info = json.loads((ROOT / "checkpoints" / f"{name}.json").read_text())
         curve = info.get("success_per_epoch") or []
         if not curve:

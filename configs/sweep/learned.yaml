@@ -13,8 +13,6 @@ defaults:
 progress: false
 final_eval_episodes: 0   # the score is the last epoch's evaluation
 task:
-  demos:
-    episodes: 80         # the file is the variant's (configs/variant/): shared by its seeds
   budget:
     n_epochs: 1
     n_eval_episodes: 50

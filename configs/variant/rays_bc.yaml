@@ -6,4 +6,5 @@ rl:
     q_filter: false
 task:
   demos:
+    episodes: 80   # the demonstrations budget (here: the sweep file would win over a variant)
     file: outputs/demos/track_rays_80.npz

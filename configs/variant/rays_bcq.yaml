@@ -3,4 +3,5 @@
 variant: rays_bcq
 task:
   demos:
+    episodes: 80   # the demonstrations budget (here: the sweep file would win over a variant)
     file: outputs/demos/track_rays_80.npz

@@ -27,7 +27,8 @@ def test_every_picture_of_the_docs_and_the_readme_has_a_producer():
 
 def test_the_training_curves_are_drawn_from_the_shipped_records(tmp_path):
     written = docs_figures.learning_png(tmp_path)
-    assert [p.name for p in written] == ["ddpg_local_success.png", "ddpg_local_vel_success.png"]
+    assert [p.name for p in written] == ["ddpg_local_success.png", "ddpg_local_vel_success.png",
+                                         "ddpg_track_success.png"]
     assert all(p.stat().st_size > 5000 for p in written)
 
 
