@@ -202,9 +202,15 @@ def learning_png(out: Path) -> list[Path]:
     return written
 
 
-def worst_turn(m) -> tuple[np.ndarray, float]:
+def worst_turn(m, reached=None, near: float = 0.02) -> tuple[np.ndarray, float]:
     """The course's most dangerous turn: the interior waypoint whose turn (degrees) is sharp
     and whose nearest hole edge is closest beyond it, scored by ``turn / (1 mm + gap)``.
+
+    Args:
+        m: a maze with a course.
+        reached: optional ``(T, 2)`` tracks; only waypoints every track came within ``near``
+            metres of are candidates (all, when none is).
+        near: m.
 
     Returns:
         ``((2,) the waypoint, m; its turn in degrees)``.
@@ -215,7 +221,16 @@ def worst_turn(m) -> tuple[np.ndarray, float]:
     turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
     gap = m.geometry.hole_distance(c[1:-1])
     gap = np.where(np.isfinite(gap), gap, 1.0)
-    k = int(np.argmax(turn / (1e-3 + gap)))
+    score = turn / (1e-3 + gap)
+    if reached:
+        ok = np.ones(len(score), dtype=bool)
+        for track in reached:
+            t = np.asarray(track, dtype=float).reshape(-1, 2)
+            d = np.hypot(c[1:-1, None, 0] - t[None, :, 0], c[1:-1, None, 1] - t[None, :, 1])
+            ok &= d.min(axis=1) <= near
+        if ok.any():
+            score = np.where(ok, score, -np.inf)
+    k = int(np.argmax(score))
     return c[1 + k], float(turn[k])
 
 
@@ -234,8 +249,8 @@ def learned_turn_png(out: Path, board: str | None = None, half: float = 0.04) ->
     setups = [Setup(controller="ddpg", planner="course"), Setup(controller="cmpc",
                                                                 planner="course")]
     res = compare(setups, layouts=[m], seeds=[0], course=True, keep_episodes=True)
-    centre, turn = worst_turn(m)
     epis = {name: r.episodes[0] for name, r in res.items()}
+    centre, turn = worst_turn(m, [e.executed for e in epis.values()])
     vmax = max(max((float(np.percentile(e.speeds, 99)) for e in epis.values()
                     if len(e.speeds)), default=0.3), 0.05)
     fig, axes = render.new_figure(2, size=4.0)
@@ -263,7 +278,14 @@ def learned_turn_png(out: Path, board: str | None = None, half: float = 0.04) ->
         ax.set_ylabel("y (m)")
         done = "finished" if rec.get("success") else f"not finished ({rec.get('reason')})"
         ax.set_title(f"{name}: {done}, {rec.get('wall_hits', 0)} hits", fontsize=8)
-        ax.legend(loc="lower left", fontsize=6, framealpha=0.8)
+    handles: dict = {}
+    for ax in axes:
+        for hd, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, hd)
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=4, fontsize=7,
+               frameon=False, bbox_to_anchor=(0.45, -0.08))
     if line is not None:
         fig.colorbar(line, ax=axes, shrink=0.8, label="ball speed (m/s)")
     fig.suptitle(f"{board}: the turn of {turn:.0f} degrees at ({centre[0]:.3f}, "

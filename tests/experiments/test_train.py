@@ -89,7 +89,9 @@ def test_every_task_and_rl_option_composes_and_builds_its_env(compose_cfg):
             assert cfg.rl.replay.strategy in ("future", "next", "final", "none")
         train_env, eval_env = build_env(cfg.task), build_env(cfg.task, evaluation=True)
         try:
-            assert train_env.observation_space["observation"].shape == (16,)
+            layout = train_env.unwrapped.obs_layout
+            assert train_env.observation_space["observation"].shape == (layout.size,)
+            assert layout.size >= 16
             hops = cfg.task.get("chain_hops") or 1
             assert train_env.unwrapped.max_steps == cfg.task.max_episode_steps * hops
             assert eval_env.unwrapped.max_steps == cfg.task.max_episode_steps
@@ -355,3 +357,35 @@ def test_bench_rl_names_the_extra_when_sb3_is_missing(monkeypatch):
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # an uninstalled package
     with pytest.raises(ImportError, match=r"pip install -e \.\[bench\]"):
         bench_rl.main(["--peer", "sb3"])
+
+
+TINY_TRACK = [
+    "task=track", "rl=ddpg_demo", "task.layouts=[open]", "task.lattices=[]",
+    "task.boards=[{seed: 2000, count: 1, size: [0.276, 0.231], holes: [35, 50]}]",
+    "task.n_envs=2", "task.budget.n_epochs=1", "task.budget.n_cycles=1",
+    "task.budget.n_episodes_per_cycle=2", "task.budget.n_batches=2",
+    "task.budget.n_eval_episodes=2", "final_eval_episodes=0", "task.demos.episodes=2",
+    "rl.agent.hidden_sizes=[16,16]", "rl.replay.capacity=8", "rl.schedule.batch_size=16",
+    "rl.schedule.demo_batch_size=8", "progress=false",
+]
+
+
+@pytest.mark.slow
+def test_track_task_collects_demonstrations_once_and_refuses_a_file_of_another_layout(
+        compose_cfg, tmp_path):
+    demos = tmp_path / "demos.npz"
+    info = run_training(compose_cfg("train", [*TINY_TRACK, f"task.demos.file={demos}"]),
+                        tmp_path / "a")
+    assert info["demos"]["collected"] and info["demos"]["episodes"] == 2 and demos.is_file()
+    assert info["agent"]["bc_weight"] == 10.0
+    names = [n for n, _ in info["agent"]["obs_layout"]["extras"]]
+    assert names == ["wall_rays(50mm)", "hole_rays(50mm)"]
+    again = run_training(compose_cfg("train", [*TINY_TRACK, f"task.demos.file={demos}"]),
+                         tmp_path / "b")
+    assert not again["demos"]["collected"]  # read, not collected again
+    assert again["demos"]["transitions"] == info["demos"]["transitions"]
+    from rl.demos import DemoError
+
+    with pytest.raises(DemoError, match=rf"{demos} was recorded with another observation"):
+        run_training(compose_cfg("train", [*TINY_TRACK, f"task.demos.file={demos}",
+                                           "task.env.sensing.rays=8"]), tmp_path / "c")
