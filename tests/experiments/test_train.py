@@ -367,6 +367,7 @@ TINY_TRACK = [
     "task.budget.n_eval_episodes=2", "final_eval_episodes=0", "task.demos.episodes=2",
     "rl.agent.hidden_sizes=[16,16]", "rl.replay.capacity=8", "rl.schedule.batch_size=16",
     "rl.schedule.demo_batch_size=8", "progress=false",
+    "+task.demos.teacher_params.n_commands=100",  # a quick identification of the teacher
 ]
 
 
