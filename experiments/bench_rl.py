@@ -437,8 +437,8 @@ def ablation_rows(sweep_dir: str | Path) -> list[dict]:
         row["cpu"].append(float(r.get("cpu_time_s") or float("nan")))
         row["wall"].append(float(r["wall_time_s"]))
         demos = r.get("demos") or {}
-        if demos.get("teacher_success") is not None:
-            row["teacher"] = float(demos["teacher_success"])
+        if demos.get("teacher_success") is not None and key[2] == "full":
+            row["teacher"] = float(demos["teacher_success"])  # (not behind a residual wrapper)
     demo_order = ("BC + Q-filter", "BC", "in replay only (no BC)", "none")
     return sorted(rows.values(), key=lambda x: (
         x["key"][2] != "full", ORDER.index(x["key"][0]) if x["key"][0] in ORDER else 9,
