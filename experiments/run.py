@@ -11,6 +11,11 @@ follower and writes into the run directory:
 - ``episode.mp4`` with ``video=true``;
 - TensorBoard scalars (``run/...`` per episode, ``eval/...`` summary) under ``tb/``.
 
+Every file appears complete or not at all (:mod:`experiments.io`), ``metrics.json`` last; its
+wall-clock figures (set-up, graph build, solver times) go to ``timings.json``, so that the same
+seed gives bitwise the same ``metrics.json`` on an idle or a busy machine. A run that fails while
+writing (a full disk) takes its files away again and leaves ``error.txt``.
+
 The config is checked before anything is built (:func:`check_config`): a bad value (``episodes=0``,
 ``seed=abc``, ``maze=file`` without ``maze.path``) fails in one line naming the key, and no
 ``metrics.json`` is written, so ``experiments.report`` lists the run as failed.
@@ -28,12 +33,13 @@ import logging
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import hydra
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from experiments.config import ConfigError, boolean, integer, number
+from experiments.config import ConfigError, boolean, integer, number, one_line_errors
 from experiments.config import value as config_value
 
 log = logging.getLogger(__name__)
@@ -69,7 +75,8 @@ def layout_path(cfg_maze: DictConfig) -> str | None:
     """
     if OmegaConf.is_missing(cfg_maze, "path") or (
             cfg_maze.get("name") == "file" and not cfg_maze.get("path")):
-        raise ConfigError("maze=file needs maze.path=<file> (a .txt, .npy or .png layout)")
+        raise ConfigError("maze=file needs maze.path=<file> (a .txt, .npy or .png layout, or a "
+                          ".yaml board)")
     path = cfg_maze.get("path")
     return hydra.utils.to_absolute_path(str(path)) if path else None
 
@@ -89,6 +96,9 @@ def check_config(cfg: DictConfig) -> None:
         boolean(cfg, key, default=False)
     integer(cfg, "video_size", low=16, high=4096, default=256)
     number(cfg, "sim.max_tilt_deg", low=0.0, high=10.0, strict_low=True)
+    if cfg.get("planner") is not None:
+        number(cfg, "planner.clearance", low=0.0, strict_low=True, allow_none=True, default=None)
+        number(cfg, "planner.hole_clearance", low=0.0, allow_none=True, default=None)
     path = layout_path(cfg.maze)
     if path is not None and not Path(path).is_file():
         raise ConfigError(f"maze.path: no layout file at {path}")
@@ -136,8 +146,10 @@ def build_controller(cfg: DictConfig, env):
     try:
         factory = hydra.utils.get_object(str(target))
     except Exception as exc:  # Hydra wraps import errors in its own types
-        raise ConfigError(f"controller._target_={target}: cannot import it "
-                          f"({str(exc).splitlines()[0]})") from exc
+        # Hydra's first line is "Error loading '<target>':"; the cause follows it.
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        cause = "; ".join(lines[1:]) or (lines[0] if lines else type(exc).__name__)
+        raise ConfigError(f"controller._target_={target}: cannot import it ({cause})") from exc
     if not callable(factory):
         raise ConfigError(f"controller._target_={target}: not a class or function")
     try:
@@ -304,13 +316,10 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
         "layout": maze.name, "controller": ctl_name, "controller_setup_s": ctl_time,
         "planner": planner_info, "episodes": records, "summary": summary,
     }
-    (out / "metrics.json").write_text(json.dumps(result, indent=2, default=_json_default))
-    picture = draw_trajectories(out / "trajectory.png", maze, graph, records, episodes)
-    video_path = None
-    if frames:
-        from maze.render import write_video
-
-        video_path = write_video(frames, out / "episode.mp4", fps=VIDEO_FPS)
+    result, timings = split_timings(result, low)
+    picture, video_path = write_results(
+        out, result, timings, lambda p: draw_trajectories(p, maze, graph, records, episodes),
+        frames)
     if verbose:
         print(f"{maze.name} | controller {ctl_name} | planner "
               f"{planner_info['name'] if planner_info else 'none (flat)'} | sim {cfg.sim.ball}")
@@ -323,24 +332,81 @@ def run(cfg: DictConfig, out_dir: str | Path | None = None, verbose: bool = True
     return result
 
 
+def split_timings(result: dict[str, Any], low) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(metrics, timings)``: the wall-clock figures of a run (set-up, graph build, solver
+    times) apart from its results, so that ``metrics.json`` is bitwise the same for the same
+    seed on an idle or a busy machine; the controller's solver counters (solves, fallbacks to
+    its backup law) stay in the metrics as ``controller_stats``."""
+    metrics = dict(result)
+    timings: dict[str, Any] = {"controller_setup_s": metrics.pop("controller_setup_s", None)}
+    planner = metrics.get("planner")
+    if planner is not None:
+        planner = dict(planner)
+        stats = dict(planner.get("stats") or {})
+        timings["planner_build_s"] = planner.pop("build_s", None)
+        timings["planner_stats"] = {k: stats.pop(k) for k in list(stats) if "time" in k}
+        planner["stats"] = stats
+        metrics["planner"] = planner
+    solver = getattr(low, "solve_time_stats", None)
+    if isinstance(solver, dict):
+        metrics["controller_stats"] = {k: v for k, v in solver.items()
+                                       if k in ("solves", "fallbacks")}
+        timings["controller_solve"] = {k: v for k, v in solver.items()
+                                       if k not in ("solves", "fallbacks")}
+    return metrics, timings
+
+
+def write_results(out: Path, metrics: dict, timings: dict, draw, frames: list
+                  ) -> tuple[Path, Path | None]:
+    """Writes a run's files, each atomically, ``metrics.json`` last: the pictures, the video,
+    ``timings.json``, then ``metrics.json``, the mark of a complete run. When a write fails (a
+    full disk) the files already in place are taken away, ``error.txt`` says why and the error
+    is raised, so ``experiments.report`` counts the run as failed, never as a success.
+
+    Args:
+        out: the run folder.
+        metrics: the ``metrics.json`` content.
+        timings: the ``timings.json`` content (wall-clock figures).
+        draw: ``draw(path)`` writes ``trajectory.png`` at ``path``.
+        frames: video frames (none: no video).
+
+    Returns:
+        The picture and the video (or None).
+    """
+    from experiments.io import atomic_file, discard, write_error, write_json
+
+    done: list[Path] = []
+    try:
+        picture = out / "trajectory.png"
+        with atomic_file(picture, by_name=True) as tmp:
+            draw(tmp)
+        done.append(picture)
+        video_path = None
+        if frames:
+            from maze.render import write_video
+
+            video_path = out / "episode.mp4"
+            with atomic_file(video_path, by_name=True) as tmp:
+                write_video(frames, tmp, fps=VIDEO_FPS)
+            done.append(video_path)
+        done.append(write_json(out / "timings.json", timings))
+        write_json(out / "metrics.json", metrics)
+    except Exception as exc:
+        discard(done)
+        write_error(out, exc)
+        raise
+    return picture, video_path
+
+
 def _plain(node) -> dict:
     """A config mapping (or None) as a plain dict."""
     return {} if node is None else dict(OmegaConf.to_container(node, resolve=True))
 
 
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return str(value)
-
-
 @hydra.main(version_base="1.3", config_path="../configs", config_name="run")
 def main(cfg: DictConfig) -> None:
-    run(cfg)
+    with one_line_errors():
+        run(cfg)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maze.layout import Maze
 from maze.measure import segment_clearances
 from maze.numbers import plain
 from planners.cspace import CSpace
@@ -73,17 +74,24 @@ def _obstacle(geometry, wall_index: int, hole_index: int, which: str) -> str:
     return f"holes[{hole_index}]" if hole_index < n else f"square hole {hole_index - n}"
 
 
-def check_course(cspace: CSpace, course=None) -> list[CourseViolation]:
+def check_course(cspace: CSpace | Maze, course=None) -> list[CourseViolation]:
     """Every waypoint and segment of ``course`` that breaks a clearance of ``cspace``, with the
     obstacle it comes too close to (waypoints first, then segments, each in course order).
 
     Args:
-        cspace: the C-space (its clearances and exact geometry).
+        cspace: the C-space (its clearances and exact geometry), or a maze: then its C-space at
+            the layout's default clearances (:meth:`maze.Maze.clearances`).
         course: ``(M, 2)`` waypoints, metres; None for the layout's own course.
 
     Raises:
         ValueError: the layout has no course and none is given.
+        TypeError: ``cspace`` is neither a C-space nor a maze.
     """
+    if isinstance(cspace, Maze):
+        cspace = CSpace(cspace)
+    elif not isinstance(cspace, CSpace):
+        raise TypeError(f"check_course needs a planners.CSpace or a maze.Maze, got "
+                        f"{type(cspace).__name__}")
     c = _course_of(cspace, course)
     g = cspace.geometry
     out = []
