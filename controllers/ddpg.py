@@ -2,11 +2,12 @@
 
 The policy is goal-conditioned (a universal value function approximator): it reads the env's
 observation vector and a goal, here the current waypoint. The shipped policy,
-``checkpoints/ddpg_local_vel.pt``, is trained on short hops with velocity goals on boards of
-every kind by ``python -m experiments.train task=local_vel rl=ddpg_vel
-export=checkpoints/ddpg_local_vel.pt``; the reference's position-goal policy,
-``checkpoints/ddpg_local.pt`` (``task=local``), still loads with
-``controller.checkpoint=checkpoints/ddpg_local.pt``, and any other file the same way.
+``checkpoints/ddpg_track.pt``, sees the board around the ball (rays to walls and holes) and was
+trained from ``cmpc``'s demonstrations on velocity-goal hops on real-size boards with holes
+(``python -m experiments.train task=track rl=ddpg_demo``, docs/learning.md); the earlier
+velocity-goal policy ``checkpoints/ddpg_local_vel.pt`` (``task=local_vel``) and the reference's
+position-goal policy ``checkpoints/ddpg_local.pt`` (``task=local``) still load with
+``controller.checkpoint=<file>``, and any other file the same way.
 
 A checkpoint is checked before it acts: its checksum (:mod:`rl.checkpoint`), and its
 observation, goal and action sizes against the env's. A policy trained without the map acts on
@@ -25,6 +26,14 @@ waypoint) and kept until the ball reaches or passes it, so the ball brakes to re
 waypoint. A
 position-only policy gets that reference point, or the waypoint, as its ``(x, y)`` goal.
 
+A policy that sees the local geometry (its observation layout holds the blocks of a
+:class:`maze.observation.Sensing`: rays to walls and holes, or a patch) acts on an env that does
+not append them: the controller computes them itself on the board's geometry (the env's, or the
+one :meth:`DdpgController.set_geometry` gives, as the evaluation library does for every layout),
+with the one function the env uses. A *residual* policy (its checkpoint's ``extra["residual"]``:
+``{"base": "cmpc", "scale": s, "params": {...}}``) adds ``s`` times its action to the base low
+level's, which gets the same target and reference (Johannink et al. 2019, residual RL).
+
 The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
 within 1 cm *and* slow brakes as late as it can, inside the 1 cm disc, so it would enter the disc
 fast. Within ``creep_distance`` of that goal (when the waypoint or the reference's point is the
@@ -39,8 +48,9 @@ from pathlib import Path
 import numpy as np
 
 from controllers.base import HISTORY, Controller, Physics
+from maze.observation import ObsLayout, Sensing
 
-DEFAULT_CHECKPOINT = "checkpoints/ddpg_local_vel.pt"
+DEFAULT_CHECKPOINT = "checkpoints/ddpg_track.pt"
 DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
 DEFAULT_MAX_HOP = 0.06  # m: farthest goal handed to a velocity-goal policy without a reference
 DEFAULT_CRUISE = 0.15  # m/s: speed of the intermediate goal on the way to a far waypoint
@@ -48,9 +58,11 @@ DEFAULT_BRAKE = 0.3  # m/s^2: braking behind that speed (the training task's goa
 DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approach starts
 DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
 DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
+DEFAULT_SIGHT_MARGIN = None  # m: off (see sight_margin)
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
-TRAIN_COMMAND = (f"python -m experiments.train task=local_vel rl=ddpg_vel "
-                 f"export={DEFAULT_CHECKPOINT}")
+TRAIN_COMMAND = f"python -m experiments.train task=track rl=ddpg_demo export={DEFAULT_CHECKPOINT}"
+VEL_COMMAND = ("python -m experiments.train task=local_vel rl=ddpg_vel "
+               "export=checkpoints/ddpg_local_vel.pt")
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
 
 
@@ -86,6 +98,13 @@ class DdpgController(Controller):
         creep_distance: metres from the episode's goal where the slow approach starts (0: off).
         creep_offset: metres short of the episode's goal of the slow approach's goal point.
         creep_speed: its speed towards the episode's goal, m/s.
+        sight_margin: with a moving reference, the goal is the farthest of its points up to
+            ``lead`` that the ball centre reaches on a straight line keeping its radius plus
+            this from walls and this outside holes (the hops of training are in such clear
+            sight; the reference's point 3 cm ahead at a turn is often not: the straight line
+            cuts the corner, over a hole); None (the default): the point at ``lead`` as it
+            is. (On ``boards/wooden_easy`` it did not prevent the fall the policies make: the
+            ball drifts 2 mm off a plan that passes 1.5 mm from a hole's edge.)
 
     Raises:
         MissingCheckpoint: no file at ``checkpoint``; the message says how to train one.
@@ -101,7 +120,8 @@ class DdpgController(Controller):
                  brake_accel: float = DEFAULT_BRAKE,
                  creep_distance: float = DEFAULT_CREEP_DISTANCE,
                  creep_offset: float = DEFAULT_CREEP_OFFSET,
-                 creep_speed: float = DEFAULT_CREEP_SPEED) -> None:
+                 creep_speed: float = DEFAULT_CREEP_SPEED,
+                 sight_margin: float | None = DEFAULT_SIGHT_MARGIN) -> None:
         super().__init__(physics)
         path = Path(checkpoint)
         if not path.is_file() and not path.is_absolute() and (ROOT / path).is_file():
@@ -109,19 +129,41 @@ class DdpgController(Controller):
         if not path.is_file():
             raise MissingCheckpoint(
                 f"ddpg controller: no policy checkpoint at {path}; train one with "
-                f"`{TRAIN_COMMAND}` or give another file with controller.checkpoint=<file.pt>"
+                f"`{TRAIN_COMMAND}` (the velocity-goal skill without the board's geometry: "
+                f"`{VEL_COMMAND}`) or give another file with controller.checkpoint=<file.pt>"
             )
         from rl.checkpoint import check_env_dims
         from rl.ddpg import DDPG
 
         self.checkpoint = path
         payload = DDPG.read_checkpoint(path)  # checksum verified
+        self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
+        self.sensing = Sensing.from_layout(self.agent.layout, physics.radius)
+        self._sense = False  # whether this controller computes the sensing blocks itself
+        self.geometry = None
         if env is not None:
+            self.geometry = env.unwrapped.maze.geometry
+            env_layout = getattr(env.unwrapped, "obs_layout", None)
+            view = env
+            if self.sensing is not None and env_layout is not None and \
+                    Sensing.from_layout(env_layout) is None:
+                self._sense = True
+                view = _SensedView(env, self.sensing)
             with_map = bool(getattr(env.unwrapped, "include_map", False))
-            check_env_dims(path, payload["config"], env,
+            check_env_dims(path, payload["config"], view,
                            map_free_obs=MAP_FREE_OBS if with_map else None,
                            velocity_goal_ok=True)
-        self.agent = DDPG.from_checkpoint(path, rng=np.random.default_rng(0))
+        elif self.sensing is not None:
+            self._sense = True
+        residual = payload["extra"].get("residual")
+        self.base = None
+        self.residual_scale = 0.0
+        if residual:
+            from controllers import make_controller
+
+            self.base = make_controller(str(residual["base"]), env=env, physics=physics,
+                                        **dict(residual.get("params") or {}))
+            self.residual_scale = float(residual["scale"])
         if action_repeat is None:
             action_repeat = payload["extra"].get("action_repeat") or 1
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int | float) or \
@@ -140,6 +182,11 @@ class DdpgController(Controller):
         self.cruise_speed, self.brake_accel = float(cruise_speed), float(brake_accel)
         self.creep_distance, self.creep_offset = float(creep_distance), float(creep_offset)
         self.creep_speed = float(creep_speed)
+        if sight_margin is not None and not (np.isfinite(sight_margin) and sight_margin >= 0):
+            raise ValueError(f"ddpg controller: sight_margin must be a number >= 0 or None, got "
+                             f"{sight_margin!r}")
+        self.sight_margin = None if sight_margin is None else float(sight_margin)
+        self.radius = physics.radius
         self.velocity_goals = self.agent.goal_dim == 4
         self._held: np.ndarray | None = None
         self._held_goal: np.ndarray | None = None
@@ -147,8 +194,31 @@ class DdpgController(Controller):
         self._sub: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._age = 0
 
+    def set_geometry(self, geometry) -> None:
+        """The board the policy senses (and the base low level of a residual policy sees)."""
+        self.geometry = geometry
+        if self.base is not None and hasattr(self.base, "set_geometry"):
+            self.base.set_geometry(geometry)
+
+    def policy_observation(self, obs: dict) -> np.ndarray:
+        """The observation vector the policy reads: the env's, with the sensing blocks computed
+        here when the env does not append them (float32 ``(obs_dim,)``)."""
+        vec = np.asarray(obs["observation"], dtype=np.float32)
+        if self._sense:
+            if self.geometry is None:
+                raise ValueError(f"ddpg controller: the policy {self.checkpoint} senses the board "
+                                 f"({', '.join(n for n, _ in self.sensing.extras())}); give it "
+                                 f"the env or set_geometry(geometry)")
+            lay = self.agent.layout
+            ball = vec[lay.slice("ball")]
+            vec = np.concatenate([vec[:MAP_FREE_OBS],
+                                  self.sensing.features(self.geometry, ball)]).astype(np.float32)
+        return vec
+
     def reset(self, obs: dict) -> None:
         super().reset(obs)
+        if self.base is not None:
+            self.base.reset(obs)
         self._held, self._held_goal, self._held_target, self._age = None, None, None, 0
         self._sub = None
 
@@ -175,6 +245,12 @@ class DdpgController(Controller):
             ref_vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)
             far = np.flatnonzero(np.hypot(*(ref_pos - ball).T) >= self.lead)
             k = int(far[0]) if len(far) else len(ref_pos) - 1
+            if self.sight_margin is not None and self.geometry is not None and k > 0:
+                clear = np.asarray(self.geometry.segment_clear(
+                    np.broadcast_to(ball, (k + 1, 2)), ref_pos[:k + 1],
+                    self.radius + self.sight_margin, self.sight_margin), dtype=bool)
+                seen = np.flatnonzero(clear)
+                k = int(seen[-1]) if len(seen) else 0
             pos, vel = ref_pos[k], ref_vel[k]
         final = np.asarray(obs["desired_goal"], dtype=np.float64).reshape(-1)[:2]
         to_final = float(np.hypot(*(final - ball)))
@@ -216,7 +292,7 @@ class DdpgController(Controller):
         fresh = (self._held is None or self._age >= self.action_repeat
                  or (reference is None and not np.array_equal(target, self._held_target)))
         if fresh:
-            vec = np.asarray(obs["observation"], dtype=np.float32)
+            vec = self.policy_observation(obs)
             if vec.shape[0] != self.agent.obs_dim:
                 if self.agent.obs_dim != MAP_FREE_OBS or vec.shape[0] < MAP_FREE_OBS:
                     from rl.replay import CheckpointError
@@ -226,7 +302,39 @@ class DdpgController(Controller):
                         f"({self.agent.obs_dim},) does not match the env's {vec.shape}")
                 vec = vec[:MAP_FREE_OBS]  # a policy trained without the map
             action = self.agent.act(vec, goal, deterministic=True)
+            if self.base is not None:
+                ref = reference
+                if ref is None:
+                    from rl.demos import hop_reference
+
+                    lay = self.agent.layout
+                    v = lay.velocities(np.asarray(obs["observation"], float))[-1]
+                    ref = hop_reference(vec[lay.slice("ball")], float(np.hypot(*v)), goal[:2],
+                                        goal[2:4] if len(goal) >= 4 else np.zeros(2), 0.25, 0.3,
+                                        lay.dt, 30)
+                base = self.base.act(obs, target_xy, reference=ref)
+                action = np.asarray(base) + self.residual_scale * action
             self._held = np.clip(action, -1.0, 1.0).astype(np.float32)
             self._held_goal, self._held_target, self._age = goal, target, 0
         self._age += 1
         return self._held.copy()
+
+
+class _SensedView:
+    """An env as a policy that senses the board sees it: its observation with the sensing
+    blocks appended (for the size and layout checks of :func:`rl.checkpoint.check_env_dims`)."""
+
+    def __init__(self, env, sensing: Sensing) -> None:
+        import gymnasium as gym
+
+        base = env.unwrapped
+        lay = base.obs_layout
+        keep = tuple(e for e in lay.extras if e[0] != "map")
+        self.unwrapped = self
+        self.obs_layout = ObsLayout(lay.history, lay.dt, keep + sensing.extras())
+        space = env.observation_space
+        n = MAP_FREE_OBS + sensing.size
+        self.observation_space = {
+            "observation": gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32),
+            "desired_goal": space["desired_goal"]}
+        self.action_space = env.action_space

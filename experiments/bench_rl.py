@@ -30,6 +30,12 @@ the same run:
    episodes as JSON and ``--combine a.json b.json ...`` prints the table of saved ones, so the
    families can run in parallel processes).
 
+5. With ``--ablations <sweep_dir>`` (instead of 1-4): the table of the learned low level's
+   ablation sweep (``python -m experiments.train -m +sweep=learned``): per variant (observation,
+   demonstrations, residual) the last evaluation's success of each seed, mean and spread, the
+   teacher's success on the same task, and CPU / wall time per run; ``--docs <page.md>``
+   writes it between the page's ``<!-- learned-ablations:start -->`` / ``:end -->`` markers.
+
 Extra arguments are Hydra overrides of the ``train`` config, e.g. ``task=local``.
 """
 
@@ -307,13 +313,38 @@ def evaluate_sb3(model, env, n_episodes: int, seed: int) -> float:
     return wins / max(n_episodes, 1)
 
 
-def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0
-              ) -> list[tuple[float, int, float]]:
+def prefill_sb3(model, episodes) -> int:
+    """Adds demonstration episodes (:mod:`rl.demos`) to an SB3 model's HER replay buffer, one
+    transition at a time as SB3's own collection does (the same observation, goal, action and
+    reward; the last step of each episode done); returns the transitions added."""
+    n = 0
+    for ep in episodes:
+        L = len(ep["action"])
+        for t in range(L):
+            last = t == L - 1
+            obs = {"observation": ep["obs"][t][None], "achieved_goal": ep["achieved_goal"][t][None],
+                   "desired_goal": ep["desired_goal"][t][None]}
+            nxt = {"observation": ep["obs"][t + 1][None],
+                   "achieved_goal": ep["achieved_goal"][t + 1][None],
+                   "desired_goal": ep["desired_goal"][t][None]}
+            done = bool(last)
+            info = {"TimeLimit.truncated": bool(last and not ep["terminated"][t])}
+            model.replay_buffer.add(obs, nxt, ep["action"][t][None],
+                                    np.array([ep["reward"][t]], dtype=np.float32),
+                                    np.array([done]), [info])
+            n += 1
+    return n
+
+
+def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0,
+              demos=None) -> list[tuple[float, int, float]]:
     """Trains SB3's ``algo`` (``DDPG`` or ``TD3``) with its HER replay buffer on the task's env
     (one env: the same wrappers, action repeat and layouts as ours) for ``total_steps`` agent
     steps; returns the evaluation history. The settings follow ours where both have them
     (network 256 x 256, learning rate, gamma, tau, batch 256, Gaussian noise, HER future with
-    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation)."""
+    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation).
+    ``demos`` (episodes of :mod:`rl.demos`) are put into its replay buffer before it learns:
+    the demonstrations budget of ours, as pre-filled replay (SB3 has no BC loss)."""
     sb3 = import_sb3()
     import torch
     from stable_baselines3 import HerReplayBuffer
@@ -339,6 +370,8 @@ def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: i
             replay_buffer_class=HerReplayBuffer,
             replay_buffer_kwargs={"n_sampled_goal": int(replay_cfg.k),
                                   "goal_selection_strategy": "future"})
+        if demos:
+            prefill_sb3(model, demos)
         cb = _EvalCallback(eval_env, every, n_eval, seed + 1)
         model.learn(total_timesteps=total_steps, callback=cb.callback)
     finally:
@@ -417,6 +450,98 @@ def run_suite(checkpoint: str | None, quick: bool, families: list[str] | None,
 
 
 # --------------------------------------------------------------------------- main
+ORDER = ("rays 2 x 16", "none", "patch 2 x 9 x 9")  # observations, in the table's order
+ABLATIONS_START = "<!-- learned-ablations:start -->"
+ABLATIONS_END = "<!-- learned-ablations:end -->"
+
+
+def _variant(r: dict) -> tuple[str, str, str]:
+    """``(observation, demonstrations, policy)`` of a training run's ``result.json``, read
+    from what it ran with (not from its variant's name)."""
+    cfg = r["config"]
+    sensing = (cfg["task"].get("env") or {}).get("sensing") or {}
+    rays, patch = int(sensing.get("rays") or 0), int(sensing.get("patch") or 0)
+    obs = " + ".join([*([f"rays 2 x {rays}"] if rays else []),
+                      *([f"patch 2 x {patch} x {patch}"] if patch else [])]) or "none"
+    agent = r.get("agent") or {}
+    if not r.get("demos"):
+        demos = "none"
+    elif float(agent.get("bc_weight") or 0) == 0:
+        demos = "in replay only (no BC)"
+    else:
+        demos = "BC + Q-filter" if agent.get("q_filter", True) else "BC"
+    residual = cfg["task"].get("residual") or {}
+    policy = f"residual over {residual['base']}" if residual.get("base") else "full"
+    return obs, demos, policy
+
+
+def ablation_rows(sweep_dir: str | Path) -> list[dict]:
+    """Per setting of a ``+sweep=learned`` run (observation, demonstrations, policy, as each
+    run ran): the last evaluation's success per seed, the teacher's success (of its
+    demonstrations), episodes, CPU and wall seconds per run.
+
+    Raises:
+        FileNotFoundError: no ``result.json`` under ``sweep_dir``.
+    """
+    import json
+
+    files = sorted(Path(sweep_dir).rglob("result.json"))
+    if not files:
+        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
+    rows: dict[tuple, dict] = {}
+    for f in files:
+        r = json.loads(f.read_text())
+        key = _variant(r)
+        row = rows.setdefault(key, {"key": key, "seeds": {}, "cpu": [], "wall": [],
+                                    "episodes": r["total_episodes"], "teacher": None})
+        row["seeds"][int(r["config"]["seed"])] = float(r["success_per_epoch"][-1]["success_rate"])
+        row["cpu"].append(float(r.get("cpu_time_s") or float("nan")))
+        row["wall"].append(float(r["wall_time_s"]))
+        demos = r.get("demos") or {}
+        if demos.get("teacher_success") is not None and key[2] == "full":
+            row["teacher"] = float(demos["teacher_success"])  # (not behind a residual wrapper)
+    demo_order = ("BC + Q-filter", "BC", "in replay only (no BC)", "none")
+    return sorted(rows.values(), key=lambda x: (
+        x["key"][2] != "full", ORDER.index(x["key"][0]) if x["key"][0] in ORDER else 9,
+        demo_order.index(x["key"][1]) if x["key"][1] in demo_order else 9))
+
+
+def ablation_table(rows: list[dict]) -> str:
+    """The markdown table of :func:`ablation_rows`."""
+    lines = ["| observation | demonstrations | policy | success (mean ± sd) | per seed | "
+             "episodes | CPU s / run | wall s / run |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        obs, demos, policy = r["key"]
+        vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
+        sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
+        seeds = " / ".join(f"{v:.0%}" for v in vals)
+        lines.append(f"| {obs} | {demos} | {policy} | {vals.mean():.0%}{sd} | {seeds} "
+                     f"({len(vals)} seed{'s' if len(vals) > 1 else ''}) | {r['episodes']} | "
+                     f"{np.nanmean(r['cpu']):.0f} | {np.mean(r['wall']):.0f} |")
+    teachers = sorted({r["teacher"] for r in rows if r["teacher"] is not None})
+    if teachers:
+        lines.append("")
+        shown = ", ".join(f"{t:.0%}" for t in teachers)
+        lines.append(f"The teacher (cmpc) on the same task: {shown} of its demonstration "
+                     f"episodes (3 chained hops each).")
+    return "\n".join(lines)
+
+
+def write_between(path: str | Path, table: str, start: str = ABLATIONS_START,
+                  end: str = ABLATIONS_END) -> None:
+    """Replaces the text between the markers ``start`` and ``end`` of ``path`` by ``table``.
+
+    Raises:
+        ValueError: the markers are missing or out of order (the file named).
+    """
+    path = Path(path)
+    text = path.read_text()
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{path}: no {start} ... {end} markers")
+    path.write_text(text[:i + len(start)] + "\n" + table + "\n" + text[j:])
+
+
 def main(argv: list[str] | None = None) -> int:
     import torch
 
@@ -442,8 +567,18 @@ def main(argv: list[str] | None = None) -> int:
                              "run seeds (default 1)")
     parser.add_argument("--final-episodes", type=int, default=200,
                         help="episodes of the trained policy's final evaluation, per seed")
+    parser.add_argument("--ablations", default=None,
+                        help="print the table of a +sweep=learned run directory")
+    parser.add_argument("--docs", default=None,
+                        help="--ablations: also write the table into this docs page")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
+    if args.ablations:
+        table = ablation_table(ablation_rows(args.ablations))
+        print(table)
+        if args.docs:
+            write_between(args.docs, table)
+        return 0
     if args.suite:
         fams = [x.strip() for x in args.families.split(",")] if args.families else None
         return run_suite(args.checkpoint, args.quick, fams, args.save, args.combine,
@@ -542,14 +677,27 @@ def main(argv: list[str] | None = None) -> int:
 
 def _peer(cfg, overrides: list[str], args) -> int:
     """Ours, then SB3 DDPG + HER and TD3 + HER on the same task and budget; curves and times."""
-    from rl import train
+    import tempfile
 
-    env, eval_env, agent, buffer, config, _ = _setup(copy.deepcopy(cfg))
+    from experiments.train import buffer_kwargs, task_demos
+    from rl import train
+    from rl.demos import read_demos
+
+    env, eval_env, agent, buffer, config, T = _setup(copy.deepcopy(cfg))
     per_epoch = config.n_cycles * config.n_episodes_per_cycle
     if args.peer_episodes is not None:
         config.n_epochs = max(1, -(-args.peer_episodes // per_epoch))
+    demos = None
     try:
-        result = train(env, agent, buffer, config, eval_env=eval_env)
+        with tempfile.TemporaryDirectory() as tmp:
+            demo_buffer, info = task_demos(cfg, agent, buffer, buffer_kwargs(cfg.rl)[1], T,
+                                           Path(tmp))
+            if info is not None:
+                demos = read_demos(info["file"])[1]
+                print(f"demonstrations: {info['episodes']} episodes, {info['transitions']} "
+                      f"transitions ({info['file']}); ours: a demonstration buffer with BC + "
+                      f"Q-filter, SB3: the same transitions pre-filled into its replay")
+        result = train(env, agent, buffer, config, eval_env=eval_env, demo_buffer=demo_buffer)
     finally:
         env.close()
         eval_env.close()
@@ -558,7 +706,8 @@ def _peer(cfg, overrides: list[str], args) -> int:
     rows = {"ours (DDPG+HER)": list(zip(result.wall_history, result.steps_history,
                                         result.success_history, strict=True))}
     for algo in ("DDPG", "TD3"):
-        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes)
+        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes,
+                                            demos=demos)
     repeat = int(cfg.task.get("action_repeat") or 1)
     print(f"SB3 side by side: task {cfg.task.name} ({cfg.task.env_id}), action repeat {repeat}, "
           f"chained hops {cfg.task.get('chain_hops') or 1}, budget {total} agent steps each, "
