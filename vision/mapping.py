@@ -198,11 +198,14 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     # has no edge to see there (its top runs into the frame's side): unknown for the walls.
     # The same holds where a wall meets another: the walls are read twice, the second time
     # without the sides the first reading puts there.
-    blind = _frame_sides(view, raster, size, wall_height) | unknown_top | unknown_plate
+    frame_bands, across = _frame_sides(view, raster, size, wall_height)
+    blind = frame_bands | unknown_top | unknown_plate
     runs = {"min_run": max(4, int(round(1.5e-3 / px))), "min_size": max(2.0, 1e-3 / px)}
     wall_rects, _ = rectangles(fb, footprint, ~blind, **runs)
-    blind |= _wall_sides(view, raster, wall_rects, wall_height)
-    wall_rects, (xs, ys) = rectangles(fb, footprint, ~blind, **runs)
+    sides, side_across = _wall_sides(view, raster, wall_rects, wall_height, A)
+    across = np.where(across > 0, across, side_across)
+    blind |= sides
+    wall_rects, (xs, ys) = rectangles(fb, footprint, ~blind, across=across, **runs)
     discs, pit_mask = _holes(dark, fb | silhouette, hidden, px)
     pit_rects = np.zeros((0, 4))
     if pit_mask.any():
@@ -222,51 +225,105 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
 
 
 SIDE_MARGIN = 3  # px: next to its own wall a side's band keeps that wall's edge
+NORMALS = ((1, 0), (-1, 0), (0, 1), (0, -1))  # a face's outward normal, by across code - 1
 
 
-def _sides_seen(view: BoardView, raster: Raster, faces, wall_height: float) -> np.ndarray:
-    """``raster.shape`` bool: vertical faces (each given by its foot, ``((xa, ya), (xb, yb))``
-    metres, from the plate to ``wall_height``) as the image shows them on the plane of the
-    walls' tops: a band beside the face's top edge, as wide as its parallax, on the side the
-    camera sees (a face the camera does not see lands under its own wall's top)."""
+def _camera_centre(view: BoardView) -> np.ndarray:
+    """``(3,)`` the camera's centre in the board frame, metres (the projection's null space)."""
+    P = view.P
+    return -np.linalg.solve(P[:, :3], P[:, 3])
+
+
+def _sides_seen(view: BoardView, raster: Raster, faces, wall_height: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The vertical faces the camera sees (each given by its foot, ``((xa, ya), (xb, yb))``
+    metres, and its outward normal, one of :data:`NORMALS`; from the plate to ``wall_height``)
+    as the image shows them on the plane of the walls' tops: a band beside the face's top
+    edge, as wide as its parallax, on the camera's side. A face turned away from the camera
+    is not in the image (it lies under its own wall's top).
+
+    Returns:
+        ``raster.shape`` bool, the bands, and ``raster.shape`` int8, the across code of each
+        band's pixels for :func:`vision.rectangles.rectangles` (1 + the index of the face's
+        normal in :data:`NORMALS`: what a band hides continues from beyond it, away from
+        the face).
+    """
     out = np.zeros(raster.shape, np.uint8)
+    code = np.zeros(raster.shape, np.int8)
     res = raster.res
-    for (xa, ya), (xb, yb) in faces:
+    eye = _camera_centre(view)
+    for (xa, ya), (xb, yb), normal in faces:
+        nx, ny = normal
+        if (eye[0] - (xa + xb) / 2) * nx + (eye[1] - (ya + yb) / 2) * ny <= 0:
+            continue
         quad = np.array([[xa, ya, 0.0], [xb, yb, 0.0], [xb, yb, wall_height],
                          [xa, ya, wall_height]])
         xy = view.to_board(view.project(quad), wall_height)
-        pts = np.column_stack([(xy[:, 0] - raster.x0) / res, (raster.y0 - xy[:, 1]) / res])
-        cv2.fillConvexPoly(out, np.rint(pts * 16).astype(np.int32), 1, cv2.LINE_8, 4)
-    return out.astype(bool)
+        # Raster pixel j spans [j, j + 1]; OpenCV puts pixel j's centre at j.
+        pts = np.column_stack([(xy[:, 0] - raster.x0) / res, (raster.y0 - xy[:, 1]) / res]) - 0.5
+        band = np.zeros(raster.shape, np.uint8)
+        cv2.fillConvexPoly(band, np.rint(pts * 16).astype(np.int32), 1, cv2.LINE_8, 4)
+        out |= band
+        code[band > 0] = NORMALS.index(tuple(normal)) + 1
+    return out.astype(bool), code
 
 
-def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float) -> np.ndarray:
-    """The frame's four inner sides on the tops' plane (:func:`_sides_seen`)."""
+def _frame_sides(view: BoardView, raster: Raster, size, wall_height: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's inner sides on the tops' plane (:func:`_sides_seen`)."""
     hw, hh = size[0] / 2, size[1] / 2
-    return _sides_seen(view, raster, (((hw, -hh), (hw, hh)), ((-hw, -hh), (-hw, hh)),
-                                      ((-hw, hh), (hw, hh)), ((-hw, -hh), (hw, -hh))),
-                       wall_height)
+    return _sides_seen(view, raster, (((-hw, -hh), (-hw, hh), (1, 0)),
+                                      ((hw, -hh), (hw, hh), (-1, 0)),
+                                      ((-hw, -hh), (hw, -hh), (0, 1)),
+                                      ((-hw, hh), (hw, hh), (0, -1))), wall_height)
 
 
-def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height: float
-                ) -> np.ndarray:
-    """The sides of walls ``rects`` (raster units ``(c0, r0, c1, r1)``) on the tops' plane,
-    each without the :data:`SIDE_MARGIN` next to its own wall: where a wall meets another (a
-    T-junction), the other's top edge runs into this one's side and cannot be seen there."""
-    out = np.zeros(raster.shape, bool)
+def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height: float,
+                A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The sides of walls ``rects`` (raster units ``(c0, r0, c1, r1)``) on the tops' plane
+    (:func:`_sides_seen`), each without the :data:`SIDE_MARGIN` next to its own wall except
+    where another wall's top leans into it.
+
+    Where a wall meets another (a T-junction), the other's top edge runs into this one's side
+    and cannot be seen there: the tops' plane shows this wall's side, the plate's plane the
+    other's top leaning away from the camera. Next to its own wall a band must stay known (that
+    wall's own edge is measured there), except in the spots the walls' tops lean into on the
+    plate's plane (the tops carried from their plane to the plate's by the two homographies).
+
+    Args:
+        rects: walls of a first reading.
+        A: ``(3, 3)`` raster pixel -> board metres.
+    """
     res = raster.res
     m = SIDE_MARGIN
+    walls = np.zeros(raster.shape, np.uint8)
+    for c0, r0, c1, r1 in np.asarray(rects, float).reshape(-1, 4):
+        walls[int(round(r0)):int(round(r1)), int(round(c0)):int(round(c1))] = 1
+    # A plate-plane raster pixel -> the image pixel it samples -> the tops' plane raster pixel.
+    M = np.linalg.inv(view.homography(wall_height) @ A) @ (view.homography(0.0) @ A)
+    leaning = cv2.warpPerspective(walls, M, (raster.shape[1], raster.shape[0]),
+                                  flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
+    out = np.zeros(raster.shape, bool)
+    code = np.zeros(raster.shape, np.int8)
     for c0, r0, c1, r1 in np.asarray(rects, float).reshape(-1, 4):
         x0, x1 = raster.x0 + c0 * res, raster.x0 + c1 * res
         y0, y1 = raster.y0 - r1 * res, raster.y0 - r0 * res
-        band = _sides_seen(view, raster, (((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)),
-                                          ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))),
-                           wall_height)
+        band, bcode = _sides_seen(view, raster, (((x1, y0), (x1, y1), (1, 0)),
+                                                 ((x0, y0), (x0, y1), (-1, 0)),
+                                                 ((x0, y1), (x1, y1), (0, 1)),
+                                                 ((x0, y0), (x1, y0), (0, -1))), wall_height)
         i0, i1 = max(int(np.floor(r0)) - m, 0), int(np.ceil(r1)) + m
         j0, j1 = max(int(np.floor(c0)) - m, 0), int(np.ceil(c1)) + m
-        band[i0:i1, j0:j1] = False
+        # Next to its own wall only where another wall's top leans in (not its own: a band
+        # rasterised a hair into the wall must not hide the wall's own edge).
+        near = leaning[i0:i1, j0:j1].copy()
+        a0, a1 = max(int(round(r0)) - 1, 0), int(round(r1)) + 1
+        b0, b1 = max(int(round(c0)) - 1, 0), int(round(c1)) + 1
+        near[a0 - i0:a1 - i0, b0 - j0:b1 - j0] = False
+        band[i0:i1, j0:j1] &= near
+        code[band & (code == 0)] = bcode[band & (code == 0)]
         out |= band
-    return out
+    return out, np.where(out, code, 0).astype(np.int8)
 
 
 # ---------------------------------------------------------------------------- checks

@@ -101,7 +101,8 @@ def _segments(rows: np.ndarray, x: np.ndarray, min_run: int) -> list[tuple[float
 
 def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = None,
                min_run: int = 8, min_size: float = 2.0,
-               guides: tuple[np.ndarray, np.ndarray] | None = None
+               guides: tuple[np.ndarray, np.ndarray] | None = None,
+               across: np.ndarray | None = None
                ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Cover ``binary`` with few axis-aligned rectangles whose edges sit at sub-pixel lines.
 
@@ -113,6 +114,10 @@ def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = 
         min_run: pixels of edge a line needs.
         min_size: connected parts narrower than this (pixels) are dropped.
         guides: extra ``(x_lines, y_lines)`` (raster units) to cut the grid at as well.
+        across: ``(rows, cols)`` int8, for unknown pixels the direction their content is
+            continued from: 1 from larger columns, 2 from smaller columns, 3 from smaller
+            rows, 4 from larger rows, 0 from any inside neighbour. A grid cell unknown whole
+            takes the state of the first known cell that way.
 
     Returns:
         ``(K, 4)`` float rectangles ``(c0, r0, c1, r1)`` in raster units (column and row
@@ -147,7 +152,24 @@ def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = 
     if hidden.any():
         seen_in = np.pad(cells & ~hidden, 1)
         beside = seen_in[:-2, 1:-1] | seen_in[2:, 1:-1] | seen_in[1:-1, :-2] | seen_in[1:-1, 2:]
-        cells |= hidden & beside
+        code = np.zeros(cells.shape, np.int8)
+        if across is not None:
+            votes = [box_sum(np.pad((across == k).astype(np.float64), ((1, 0), (1, 0))
+                                    ).cumsum(0).cumsum(1)) for k in range(1, 5)]
+            share = np.stack(votes)
+            code = np.where(share.max(axis=0) > 0, share.argmax(axis=0) + 1, 0).astype(np.int8)
+        out = cells.copy()
+        for i, j in zip(*np.nonzero(hidden), strict=True):
+            if code[i, j] == 0:
+                out[i, j] = beside[i, j]
+                continue
+            di, dj = STEPS[int(code[i, j])]
+            a, b = i + di, j + dj
+            while 0 <= a < cells.shape[0] and 0 <= b < cells.shape[1] and hidden[a, b]:
+                a, b = a + di, b + dj
+            out[i, j] = bool(0 <= a < cells.shape[0] and 0 <= b < cells.shape[1]
+                             and cells[a, b])
+        cells = out
     # Specks narrower than min_size are noise; a thin rectangle of a larger wall (a wall's end
     # a pixel beyond its neighbour's) is not: the test is on connected parts, not rectangles.
     parts, n = ndimage.label(cells)
@@ -161,6 +183,7 @@ def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = 
     return np.column_stack([xs[c0], ys[r0], xs[c1], ys[r1]]), (xs, ys)
 
 
+STEPS = {1: (0, 1), 2: (0, -1), 3: (-1, 0), 4: (1, 0)}  # across code -> (row, col) step
 THIN_PX = 2.0  # px: a grid cell narrower than this is judged on its midline, not its pixels
 
 
