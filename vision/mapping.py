@@ -282,7 +282,7 @@ def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height:
                 A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The sides of walls ``rects`` (raster units ``(c0, r0, c1, r1)``) on the tops' plane
     (:func:`_sides_seen`), each without the :data:`SIDE_MARGIN` next to its own wall except
-    where another wall's top leans into it.
+    where another wall's top leans into it, and without the walls' tops farther out.
 
     Where a wall meets another (a T-junction), the other's top edge runs into this one's side
     and cannot be seen there: the tops' plane shows this wall's side, the plate's plane the
@@ -321,6 +321,10 @@ def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height:
         b0, b1 = max(int(round(c0)) - 1, 0), int(round(c1)) + 1
         near[a0 - i0:a1 - i0, b0 - j0:b1 - j0] = False
         band[i0:i1, j0:j1] &= near
+        # Farther out, a wall's top is always seen: a nub standing in the band is no side.
+        far = walls > 0
+        far[i0:i1, j0:j1] = False
+        band &= ~far
         code[band & (code == 0)] = bcode[band & (code == 0)]
         out |= band
     return out, np.where(out, code, 0).astype(np.int8)
