@@ -147,30 +147,53 @@ def test_see_board_keeps_its_working(strips, frames):
 @pytest.fixture(scope="module")
 def wooden_seen():
     """The wooden board (passages 0.3-0.4 mm a side) through the benchmark's realistic camera
-    (3 x 3 rays per pixel, lens blur, read and photon noise) and the map read off it."""
+    (3 x 3 rays per pixel, lens blur, read and photon noise), seen from +x+y so that the side
+    of the wall at x = 49 mm faces the camera where another wall's top runs into it, the
+    frame and the map read off it."""
     from experiments.bench_vision import MAP_CAMERA as REAL_CAMERA
 
     true = Maze.named("wooden")
-    img, _ = render(true, {**REAL_CAMERA, **POSES["from -y"]})
-    return true, map_from_image(img, true.size_m)
+    img, _ = render(true, {**REAL_CAMERA, **POSES["from +x+y"]})
+    return true, img, map_from_image(img, true.size_m)
 
 
 def test_wall_edges_and_holes_to_a_fraction_of_a_millimetre(wooden_seen):
     from vision.accuracy import edge_errors, hole_errors
 
-    true, seen = wooden_seen
+    true, _, seen = wooden_seen
     e = edge_errors(true, seen)
-    assert e.mean < 0.06 * MM and e.worst < 0.3 * MM
+    assert e.mean < 0.06 * MM and e.worst < 0.15 * MM
     h = hole_errors(true, seen)
     assert np.isfinite(h.centre).all() and h.phantoms == 0
     assert h.centre.max() < 0.2 * MM and np.abs(h.radius).max() < 0.1 * MM
 
 
 @pytest.mark.slow
+def test_a_t_junction_is_read_to_a_tenth_of_a_millimetre(wooden_seen):
+    """The wall from (49, -77) to (58, -73) mm runs into the side of the wall at x = 44.5-49
+    mm, which faces the camera: the image holds no edge at the corner (the tops' plane shows
+    the side, the plate's plane the leaning top), and no wall may be seen there."""
+    import shapely
+
+    from vision.accuracy import edge_errors
+
+    true, img, seen = wooden_seen
+    corner = np.array([0.049, -0.077])
+    e = edge_errors(true, seen)
+    near = np.linalg.norm(e.points - corner, axis=1) < 2 * MM
+    assert near.sum() >= 30 and e.true_to_seen[near].max() < 0.15 * MM
+    seen_walls = shapely.union_all(shapely.box(*seen.geometry.walls.T))
+    pocket = shapely.box(0.0491, -0.0795, 0.0515, -0.0771)  # the free corner beside both walls
+    assert seen_walls.intersection(pocket).area < (0.1 * MM) * (2.4 * MM)
+    again = map_from_image(img.copy(), true.size_m)  # the same frame, the same map
+    assert np.array_equal(again.geometry.walls, seen.geometry.walls)
+
+
+@pytest.mark.slow
 def test_plans_with_a_fifth_of_a_millimetre_to_spare_hold_on_the_truth(wooden_seen):
     from vision.accuracy import plan_validity
 
-    true, seen = wooden_seen
+    true, _, seen = wooden_seen
     v = plan_validity(true, seen, np.random.default_rng(0), pairs=50, extra=2e-4)
     assert v.pairs == 50 and v.through_passages >= 10
     assert v.valid >= 49
