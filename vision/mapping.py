@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+import shapely
 
 from maze.camera import WALL_HEIGHT, fiducials
 from maze.geometry import FRAME_THICKNESS, STEEL_BALL_RADIUS, Raster
@@ -305,13 +306,13 @@ def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height:
                                   flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP) > 0
     out = np.zeros(raster.shape, bool)
     code = np.zeros(raster.shape, np.int8)
+    union = shapely.union_all(shapely.box(*_to_metres(rects, raster).T)) if len(rects) else None
     for c0, r0, c1, r1 in np.asarray(rects, float).reshape(-1, 4):
         x0, x1 = raster.x0 + c0 * res, raster.x0 + c1 * res
         y0, y1 = raster.y0 - r1 * res, raster.y0 - r0 * res
-        band, bcode = _sides_seen(view, raster, (((x1, y0), (x1, y1), (1, 0)),
-                                                 ((x0, y0), (x0, y1), (-1, 0)),
-                                                 ((x0, y1), (x1, y1), (0, 1)),
-                                                 ((x0, y0), (x1, y0), (0, -1))), wall_height)
+        faces = _exposed((((x1, y0), (x1, y1), (1, 0)), ((x0, y0), (x0, y1), (-1, 0)),
+                          ((x0, y1), (x1, y1), (0, 1)), ((x0, y0), (x1, y0), (0, -1))), union)
+        band, bcode = _sides_seen(view, raster, faces, wall_height)
         i0, i1 = max(int(np.floor(r0)) - m, 0), int(np.ceil(r1)) + m
         j0, j1 = max(int(np.floor(c0)) - m, 0), int(np.ceil(c1)) + m
         # Next to its own wall only where another wall's top leans in (not its own: a band
@@ -328,6 +329,21 @@ def _wall_sides(view: BoardView, raster: Raster, rects: np.ndarray, wall_height:
         code[band & (code == 0)] = bcode[band & (code == 0)]
         out |= band
     return out, np.where(out, code, 0).astype(np.int8)
+
+
+def _exposed(faces, union, eps: float = 1e-7) -> list:
+    """The parts of faces (``((xa, ya), (xb, yb), normal)``, metres) not covered by another
+    wall of ``union`` (a wall built against a face hides that part of it)."""
+    out = []
+    for a, b, n in faces:
+        off = eps * np.asarray(n, float)
+        line = shapely.LineString([np.add(a, off), np.add(b, off)])
+        rest = line.difference(union) if union is not None else line
+        for part in shapely.get_parts(rest):
+            if isinstance(part, shapely.LineString) and part.length > eps:
+                (pa, pb) = np.asarray(part.coords)[[0, -1]] - off
+                out.append((tuple(pa), tuple(pb), n))
+    return out
 
 
 # ---------------------------------------------------------------------------- checks
