@@ -171,7 +171,9 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     near_top = cv2.dilate(tops.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     top_soft = classes.coverage * (tops | ((classes.label == SIDE) & near_top))
     dark_soft = classes.coverage * (classes.label == HOLE)
-    other = (classes.label == OTHER).astype(np.float32)
+    # The goal pad lies flat on the plate: where it is seen, no wall is (it is plate for the
+    # walls). The ball stands above the walls' tops and may hide them: unknown.
+    other = ((classes.label == OTHER) & ~_goal_mask(image)).astype(np.float32)
 
     raster = Raster.over(size, resolution)
     A = np.array([[resolution, 0, raster.x0 + resolution / 2],
@@ -649,11 +651,15 @@ def _find_ball(image: np.ndarray, view: BoardView, region: np.ndarray, radius: f
     return None if det is None else det.position
 
 
+def _goal_mask(image: np.ndarray) -> np.ndarray:
+    """``(H, W)`` bool: pixels of the green goal pad's colour."""
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+    return (hsv[..., 0] >= 45) & (hsv[..., 0] <= 85) & (hsv[..., 1] >= 120) & (hsv[..., 2] >= 60)
+
+
 def _find_goal(image: np.ndarray, view: BoardView, region: np.ndarray) -> np.ndarray | None:
     """The green goal pad's centre on the plate, or None."""
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
-    mask = ((hsv[..., 0] >= 45) & (hsv[..., 0] <= 85) & (hsv[..., 1] >= 120)
-            & (hsv[..., 2] >= 60) & region).astype(np.uint8)
+    mask = (_goal_mask(image) & region).astype(np.uint8)
     n, _, stats, cents = cv2.connectedComponentsWithStats(mask, 8)
     if n < 2:
         return None

@@ -116,8 +116,9 @@ def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = 
         guides: extra ``(x_lines, y_lines)`` (raster units) to cut the grid at as well.
         across: ``(rows, cols)`` int8, for unknown pixels the direction their content is
             continued from: 1 from larger columns, 2 from smaller columns, 3 from smaller
-            rows, 4 from larger rows, 0 from any inside neighbour. A grid cell unknown whole
-            takes the state of the first known cell that way.
+            rows, 4 from larger rows, 0: inside only between known inside cells on both
+            sides. A grid cell unknown whole takes the state of the first known cell that
+            way; without ``across`` it is inside when a known neighbour is.
 
     Returns:
         ``(K, 4)`` float rectangles ``(c0, r0, c1, r1)`` in raster units (column and row
@@ -159,16 +160,25 @@ def rectangles(binary: np.ndarray, soft: np.ndarray, valid: np.ndarray | None = 
             share = np.stack(votes)
             code = np.where(share.max(axis=0) > 0, share.argmax(axis=0) + 1, 0).astype(np.int8)
         out = cells.copy()
-        for i, j in zip(*np.nonzero(hidden), strict=True):
-            if code[i, j] == 0:
-                out[i, j] = beside[i, j]
-                continue
-            di, dj = STEPS[int(code[i, j])]
+
+        def seen_from(i: int, j: int, k: int) -> bool:
+            """The first known cell from ``(i, j)`` in direction ``k``: inside?"""
+            di, dj = STEPS[k]
             a, b = i + di, j + dj
             while 0 <= a < cells.shape[0] and 0 <= b < cells.shape[1] and hidden[a, b]:
                 a, b = a + di, b + dj
-            out[i, j] = bool(0 <= a < cells.shape[0] and 0 <= b < cells.shape[1]
-                             and cells[a, b])
+            return bool(0 <= a < cells.shape[0] and 0 <= b < cells.shape[1] and cells[a, b])
+
+        for i, j in zip(*np.nonzero(hidden), strict=True):
+            if across is None:
+                out[i, j] = beside[i, j]
+            elif code[i, j] == 0:
+                # Under the ball or the goal pad (on free plate): a wall only where one runs
+                # through, known on both sides.
+                out[i, j] = (seen_from(i, j, 1) and seen_from(i, j, 2)) or (
+                    seen_from(i, j, 3) and seen_from(i, j, 4))
+            else:
+                out[i, j] = seen_from(i, j, int(code[i, j]))
         cells = out
     # Specks narrower than min_size are noise; a thin rectangle of a larger wall (a wall's end
     # a pixel beyond its neighbour's) is not: the test is on connected parts, not rectangles.
