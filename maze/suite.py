@@ -44,8 +44,9 @@ Usage::
     python -m maze.suite --measure            # the metric boards' figures, one table
     python -m maze.suite --pictures DIR       # a picture of every metric board into DIR
 
-The board measurements (:func:`passages`, :func:`board_problems`, :func:`board_figures`, ...)
-live in :mod:`maze.measure`; they are importable from here as before.
+The board measurements (:func:`passages`, ...) live in :mod:`maze.measure`, the checks of a
+whole board (:func:`board_problems`, :func:`board_figures`) in :mod:`maze.soundness`; both are
+importable from here as before.
 """
 
 from __future__ import annotations
@@ -73,18 +74,20 @@ from maze.measure import (  # noqa: F401  (the measurements, importable from the
     NARROW,
     TIGHT,
     Passage,
-    board_figures,
-    board_problems,
     course_length,
     holes_near_turns,
     passages,
-    placed,
     polyline_distance,
     ray_distance,
-    same_region,
     segment_widths,
     turn_angles,
     widths_along,
+)
+from maze.soundness import (  # noqa: F401  (importable from the suite as before)
+    board_figures,
+    board_problems,
+    placed,
+    same_region,
 )
 
 VERSION = 3  # bumped whenever a layout of the suite changes

@@ -12,7 +12,6 @@ from maze.measure import (
     BALL_DIAMETER,
     BALL_RADIUS,
     TIGHT,
-    board_problems,
     course_length,
     holes_near_turns,
     passages,
@@ -20,6 +19,7 @@ from maze.measure import (
     segment_widths,
     widths_along,
 )
+from maze.soundness import board_problems
 from maze.suite import write_pictures
 
 R = BALL_RADIUS

@@ -12,12 +12,12 @@ from maze.geometry import STEEL_BALL_RADIUS
 from maze.measure import (
     BALL_DIAMETER,
     TIGHT,
-    board_problems,
     course_length,
     holes_near_turns,
     passages,
     segment_widths,
 )
+from maze.soundness import board_problems
 
 # sha256 (first 16 hex digits) of the wall grids, start and goal as generate() made them before
 # walls could be thicker than one cell: wall=1 must keep every layout cell for cell.

@@ -11,8 +11,6 @@ from maze.measure import (
     BALL_DIAMETER,
     BALL_RADIUS,
     TIGHT,
-    board_figures,
-    board_problems,
     course_length,
     course_room,
     holes_near_turns,
@@ -22,6 +20,7 @@ from maze.measure import (
     segment_widths,
     turn_angles,
 )
+from maze.soundness import board_figures, board_problems
 
 
 @pytest.fixture(scope="module")
@@ -89,11 +88,13 @@ def test_figures_summarise_the_board(wooden):
 
 
 def test_the_suite_still_exports_the_measurements():
-    from maze import measure, suite
+    from maze import measure, soundness, suite
 
-    for name in ("passages", "widths_along", "board_problems", "board_figures", "ray_distance",
-                 "course_length", "same_region", "placed", "Passage", "NARROW"):
+    for name in ("passages", "widths_along", "ray_distance", "course_length", "Passage",
+                 "NARROW"):
         assert getattr(suite, name) is getattr(measure, name)
+    for name in ("board_problems", "board_figures", "same_region", "placed"):
+        assert getattr(suite, name) is getattr(soundness, name)
 
 
 def _corridor_board():

@@ -1,0 +1,2 @@
+name: wooden_hard
+path: null
