@@ -21,6 +21,7 @@ nav:
   - Vision: vision.md
   - Planners: planners.md
   - Control: control.md
+  - Sim to real: sim2real.md
   - Learning: learning.md
   - Experiments: experiments.md
   - Benchmarks: benchmarks.md

@@ -426,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--seeds must be at least 1, got {args.seeds}")
     families = [f.strip() for f in args.families.split(",") if f.strip()]
     t_start, c_start = time.perf_counter(), time.process_time()
-    print(f"control benchmark ({load()}): suite {suite.VERSION} families "
+    print(f"control benchmark ({load()}): suite v{suite.VERSION}, families "
           f"{', '.join(families)}{' (quick)' if args.quick else ''}, start to goal, {args.seeds} "
           f"seed(s), the env's default time limits, planner {args.planner}")
     setups = _setups(chosen, args.planner)

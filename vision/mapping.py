@@ -183,7 +183,9 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     dark_soft = classes.coverage * (classes.label == HOLE)
     # The goal pad lies flat on the plate: where it is seen, no wall is (it is plate for the
     # walls). The ball stands above the walls' tops and may hide them: unknown.
-    other = ((classes.label == OTHER) & ~_goal_mask(image)).astype(np.float32)
+    # A hole beside the goal may lie partly under the pad: for the holes the pad is unknown.
+    goal_px = (classes.label == OTHER) & _goal_mask(image)
+    other = ((classes.label == OTHER) & ~goal_px).astype(np.float32)
 
     raster = Raster.over(size, resolution)
     A = np.array([[resolution, 0, raster.x0 + resolution / 2],
@@ -219,10 +221,11 @@ def see_board(image: np.ndarray, size: tuple[float, float], *, wall_height: floa
     across = np.where(across > 0, across, side_across)
     blind |= sides
     wall_rects, (xs, ys) = rectangles(fb, footprint, ~blind, across=across, **runs)
-    discs, pit_mask = _holes(dark, fb | silhouette, hidden, px)
+    hidden_holes = hidden | (warp(goal_px.astype(np.float32), 0.0) > 0.1)
+    discs, pit_mask = _holes(dark, fb | silhouette, hidden_holes, px)
     pit_rects = np.zeros((0, 4))
     if pit_mask.any():
-        pit_rects, _ = rectangles(pit_mask, np.where(pit_mask, 1.0, dark), ~hidden,
+        pit_rects, _ = rectangles(pit_mask, np.where(pit_mask, 1.0, dark), ~hidden_holes,
                                   min_run=max(4, int(round(1e-3 / px))),
                                   min_size=max(2.0, 1e-3 / px), guides=(xs, ys))
     walls = _to_metres(wall_rects, raster)
