@@ -310,6 +310,8 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "turn": ("learning/worst_turn.png",),
     "vision": ("vision/*.png",),
     "results": ("results/*.png",),
+    "corridor": ("control/racing_line.png", "control/overshoot.png"),
+    "sim2real": ("sim2real/success_vs_level.png",),
 }
 
 
@@ -325,6 +327,26 @@ def results_png(out: Path) -> list[Path]:
     return sorted((out / "results").glob("*.png"))
 
 
+def corridor_png(out: Path) -> list[Path]:
+    """``control/racing_line.png`` and ``control/overshoot.png``: the corridor and the racing
+    line against the taut plan on ``wooden_hard``, and cmpc before and after at its worst turn
+    (two course runs, about a minute)."""
+    target = out / "control"
+    _command("experiments.corridor_figure", "--out", str(target.resolve()))
+    return [target / "racing_line.png", target / "overshoot.png"]
+
+
+def sim2real_png(out: Path) -> list[Path]:
+    """``sim2real/success_vs_level.png``: success against the level of every perturbation
+    (``bench sim2real --quick``: three layouts, the middle level; about 15 minutes)."""
+    target = out / "sim2real"
+    _command("experiments.bench", "sim2real", "--quick", "--no-recovery", "--no-model",
+             "--out", str(target.resolve()))
+    for extra in ("results.json", "robustness.txt"):
+        (target / extra).unlink(missing_ok=True)  # the run's tables stay in its log
+    return [target / "success_vs_level.png"]
+
+
 FIGURES: dict[str, Callable[[Path], list[Path]]] = {
     "gif": wooden_gif,
     "planners": planners_png,
@@ -335,6 +357,8 @@ FIGURES: dict[str, Callable[[Path], list[Path]]] = {
     "turn": learned_turn_png,
     "vision": vision_png,
     "results": results_png,
+    "corridor": corridor_png,
+    "sim2real": sim2real_png,
 }
 
 

@@ -63,6 +63,24 @@ def check_size(width, height) -> tuple[int, int]:
     return out[0], out[1]
 
 
+def check_image_size(key: str, value) -> tuple[int, int]:
+    """An option ``key`` that is a ``(width, height)`` in pixels, checked by :func:`check_size`.
+
+    Raises:
+        ValueError: naming ``key`` and the value.
+    """
+    try:
+        size = tuple(value)
+    except TypeError:
+        raise ValueError(f"{key} must be (width, height) in pixels, got {value!r}") from None
+    if len(size) != 2:
+        raise ValueError(f"{key} must be (width, height) in pixels, got {value!r}")
+    try:
+        return check_size(*size)
+    except ValueError as exc:
+        raise ValueError(f"{key}={plain(size)}: {exc}") from None
+
+
 # ---------------------------------------------------------------------------- fiducials
 @dataclass(frozen=True)
 class Fiducials:

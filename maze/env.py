@@ -217,19 +217,9 @@ class LabyrinthEnv(gym.Env):
             raise ValueError(
                 f"unknown render_mode {render_mode!r}; use one of {self.metadata['render_modes']}"
             )
-        from maze.camera import check_size
+        from maze.camera import check_image_size
 
-        try:
-            size = tuple(render_size)
-        except TypeError:
-            raise ValueError(f"render_size must be (width, height) in pixels, got "
-                             f"{render_size!r}") from None
-        if len(size) != 2:
-            raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
-        try:
-            self.render_size = check_size(*size)
-        except ValueError as exc:
-            raise ValueError(f"render_size={plain(tuple(size))}: {exc}") from None
+        self.render_size = check_image_size("render_size", render_size)
         if board_kwargs is not None and not isinstance(board_kwargs, dict):
             raise ValueError(f"board_kwargs must be a dict, got {board_kwargs!r}")
         self.max_tilt = float(np.deg2rad(max_tilt_deg))

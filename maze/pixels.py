@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from maze.camera import check_size
+from maze.camera import check_image_size
 from maze.env import LabyrinthEnv
 
 DEFAULT_SIZE = (64, 64)  # (width, height) pixels: small, as visual RL uses them
@@ -43,17 +43,7 @@ class LabyrinthPixelsEnv(LabyrinthEnv):
         if kwargs.get("include_map"):
             raise ValueError("LabyrinthPixels-v0: include_map is not used (the picture shows "
                              "the board); leave it out")
-        try:
-            size = tuple(image_size)
-        except TypeError:
-            raise ValueError(f"image_size must be (width, height) in pixels, got "
-                             f"{image_size!r}") from None
-        if len(size) != 2:
-            raise ValueError(f"image_size must be (width, height) in pixels, got {image_size!r}")
-        try:
-            self.image_size = check_size(*size)
-        except ValueError as exc:
-            raise ValueError(f"image_size={size!r}: {exc}") from None
+        self.image_size = check_image_size("image_size", image_size)
         if isinstance(frames, bool) or not isinstance(frames, int | np.integer) or \
                 not 1 <= frames <= 8:
             raise ValueError(f"frames must be an integer from 1 to 8, got {frames!r}")
