@@ -142,7 +142,7 @@ def _unrepeated(task):
 def _vector(task, n: int, mode: str):
     from omegaconf import OmegaConf
 
-    from experiments.train import build_vector_env
+    from experiments.training import build_vector_env
 
     plain = OmegaConf.to_container(task, resolve=True)
     plain.update(action_repeat=1, chain_hops=1, n_envs=n, vector=mode)
@@ -151,7 +151,7 @@ def _vector(task, n: int, mode: str):
 
 def _setup(cfg, seed: int = 0):
     """(train env, eval env, agent, buffer, TrainConfig, max agent steps) of a config."""
-    from experiments.train import (
+    from experiments.training import (
         agent_kwargs,
         agent_steps,
         buffer_kwargs,
@@ -350,7 +350,7 @@ def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: i
     from stable_baselines3 import HerReplayBuffer
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from experiments.train import build_env
+    from experiments.training import build_env
 
     agent_cfg, replay_cfg = cfg.rl.agent, cfg.rl.replay
     env = build_env(cfg.task)
@@ -596,7 +596,7 @@ def main(argv: list[str] | None = None) -> int:
         return _peer(cfg, overrides, args)
 
     from experiments.evaluation import Target, load, report
-    from experiments.train import build_env
+    from experiments.training import build_env
 
     n = int(cfg.task.get("n_envs") or 1)
     repeat = int(cfg.task.get("action_repeat") or 1)
@@ -679,7 +679,7 @@ def _peer(cfg, overrides: list[str], args) -> int:
     """Ours, then SB3 DDPG + HER and TD3 + HER on the same task and budget; curves and times."""
     import tempfile
 
-    from experiments.train import buffer_kwargs, task_demos
+    from experiments.training import buffer_kwargs, task_demos
     from rl import train
     from rl.demos import read_demos
 

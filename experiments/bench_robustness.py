@@ -13,7 +13,7 @@ one was due, or a wrong result), errors that name the problem (%; an error that 
 as ``np.float64(...)`` does not count). Targets: at least 170 cases,
 0 kills, 0 silent, 100 % named.
 
-The categories ``faults``, ``concurrency`` and ``caches`` (:mod:`experiments.bench_faults`) kill
+The categories ``faults``, ``concurrency`` and ``caches`` (:mod:`experiments.faults`) kill
 real runs and trainings at every write point, fill the disk at each write, start runs in the
 same second and damage caches; ``--markdown docs/robustness.md`` writes the table's page.
 """
@@ -39,7 +39,7 @@ from typing import Any
 CATEGORIES = ("layouts", "boards", "env arguments", "planners", "controllers", "checkpoints",
               "CLI overrides", "files", "caches", "faults", "concurrency")
 # Cases of these categories run real entry points against references measured once, before the
-# cases are forked (experiments.bench_faults).
+# cases are forked (experiments.faults).
 NEEDS_REFERENCES = ("faults", "concurrency")
 TIMEOUT_S = 60.0  # a case still running after this counts as a kill (a hang)
 
@@ -510,9 +510,9 @@ def cases() -> list[Case]:
              _cli("experiments.plan", "+planner=convex", "n_pairs=-1"), ("n_pairs", "-1")),
     ]
     out += _more_cases()
-    from experiments import bench_faults
+    from experiments import faults
 
-    out += bench_faults.cases(Case, {c: c for c in CATEGORIES})
+    out += faults.cases(Case, {c: c for c in CATEGORIES})
     return out
 
 
@@ -738,7 +738,7 @@ def _no_training(tmp: Path) -> str | None:
 
 
 def _train_exports(tmp: Path) -> bool:
-    from experiments.bench_faults import TRAIN, entry
+    from experiments.faults import TRAIN, entry
 
     export = tmp / "policy.pt"
     code = entry("experiments.train", *TRAIN, "final_eval_episodes=0", f"export={export}",
@@ -752,7 +752,7 @@ def _one_line(tmp: Path, override: str) -> bool:
     import contextlib
     import io
 
-    from experiments.bench_faults import entry
+    from experiments.faults import entry
 
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
@@ -979,9 +979,9 @@ def _warm_up(table: list[Case]) -> None:
         _env().close()
         _graph()
     if any(c.category in NEEDS_REFERENCES for c in table):
-        from experiments import bench_faults
+        from experiments import faults
 
-        bench_faults.references()
+        faults.references()
 
 
 def run_all(table: list[Case], jobs: int = 1) -> list[Outcome]:
@@ -1007,9 +1007,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     # The cases' own imports, once, before forking.
     import controllers  # noqa: F401
-    import experiments.plan  # noqa: F401
-    import experiments.run  # noqa: F401
-    import experiments.train  # noqa: F401
+    import experiments.faults  # noqa: F401
+    import experiments.results  # noqa: F401
+    import experiments.runner  # noqa: F401
+    import experiments.training  # noqa: F401
     import maze  # noqa: F401
     import planners  # noqa: F401
     import rl  # noqa: F401

@@ -11,9 +11,10 @@ writes, for the first layout (the reference's figures) and all layouts (its appe
   :mod:`controllers.knn`: (a) ball paths under random commands, (b) the induced accelerations,
   (c) cluster accelerations, (d) cluster commands;
 - 4.8 / 4.10 / 4.11 trajectories of the direction, knn and pid controllers (and mpc, and ddpg when
-  its checkpoint exists) behind the convex planner, from ``experiments.run``;
+  its checkpoint exists) behind the convex planner, from :func:`experiments.runner.run`;
 - 4.12-4.14 training curves of a ``python -m experiments.train`` run given with ``--tb``
-  (through ``experiments.report_training``), else a note;
+  (:func:`experiments.tensorboard.plot`, as ``experiments.report_training`` draws them),
+  else a note;
 
 and ``index.md`` with one line per figure.
 """
@@ -327,7 +328,7 @@ def trajectory_figures(figs: FigureSet, layout: str, controllers: Sequence[str],
     from hydra.core.global_hydra import GlobalHydra
 
     from controllers import MissingCheckpoint
-    from experiments.run import run
+    from experiments.runner import run
 
     for name in controllers:
         GlobalHydra.instance().clear()
@@ -356,15 +357,10 @@ def training_figures(figs: FigureSet, run_dir: str | Path | None) -> None:
     if run_dir is None:
         figs.note("4.12-4.14 (training curves): skipped; give --tb <train run dir>")
         return
+    from experiments.tensorboard import plot, read_scalars
+
     try:
-        from experiments import report_training
-        read, plot = report_training.read_scalars, report_training.plot
-    except (ImportError, AttributeError) as exc:
-        figs.note(f"4.12-4.14 (training curves): skipped, experiments.report_training "
-                  f"unavailable ({exc})")
-        return
-    try:
-        written = plot(read(run_dir), figs.out / "_training", title=Path(run_dir).name)
+        written = plot(read_scalars(run_dir), figs.out / "_training", title=Path(run_dir).name)
     except FileNotFoundError as exc:
         figs.note(f"4.12-4.14 (training curves): skipped ({exc})")
         return

@@ -19,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 import planners
 from experiments.config import ConfigError, integer, number
 from experiments.io import atomic_file, write_text
-from experiments.run import layout_path
+from experiments.runner import layout_path
 from maze import Maze
 
 log = logging.getLogger(__name__)

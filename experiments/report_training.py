@@ -27,59 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.charts import TRAINING_PLOTS, training_curves
+from experiments.charts import TRAINING_PLOTS
+from experiments.tensorboard import NoEvents, plot, read_scalars
 
 PLOTS = TRAINING_PLOTS
-
-
-class NoEvents(FileNotFoundError):
-    """A directory without TensorBoard event files."""
-
-
-def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """All scalars of the event files under ``run_dir``: ``tag -> (steps (N,), values (N,))``.
-
-    Files are read in the order they were begun (their first event's time; a resumed run appends
-    a second file); a step logged twice keeps its last value.
-
-    Raises:
-        NoEvents: no ``events.out.tfevents.*`` file under ``run_dir``.
-    """
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    run_dir = Path(run_dir)
-    files = sorted(run_dir.rglob("events.out.tfevents.*"))
-    if not files:
-        raise NoEvents(f"{run_dir}: no TensorBoard event files (events.out.tfevents.*) in it; "
-                       f"give the directory of a `python -m experiments.train` run")
-    accs = []
-    for path in files:
-        acc = EventAccumulator(str(path), size_guidance={"scalars": 0})
-        acc.Reload()
-        try:
-            first = acc.FirstEventTimestamp()
-        except ValueError:  # a file without events
-            first = float("inf")
-        accs.append((first, str(path), acc))
-    merged: dict[str, dict[int, float]] = {}
-    # in the order they were begun (a name's counter may pass from 9 to 10 within a second)
-    for _, _, acc in sorted(accs, key=lambda a: (a[0], a[1])):
-        for tag in acc.Tags()["scalars"]:
-            series = merged.setdefault(tag, {})
-            for event in acc.Scalars(tag):
-                series[int(event.step)] = float(event.value)
-    return {tag: (np.array(sorted(s)), np.array([s[k] for k in sorted(s)]))
-            for tag, s in merged.items()}
-
-
-def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
-         title: str = "") -> list[Path]:
-    """Writes the PNGs of :data:`PLOTS` whose tags are present; returns their paths
-    (:func:`experiments.charts.training_curves`)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    return training_curves(scalars, out_dir, title=title)
+# Reading the events and drawing the curves is library code (experiments.tensorboard),
+# re-exported here for code that imported it from this entry point.
+__all__ = ["END", "PLOTS", "START", "NoEvents", "ablation_rows", "ablation_table", "main", "plot",
+           "read_scalars", "replace_between_markers"]
 
 
 START, END = "<!-- ablations:start -->", "<!-- ablations:end -->"

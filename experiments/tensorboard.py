@@ -11,6 +11,10 @@ whichever folder TensorBoard is pointed at (``make tensorboard`` over ``outputs/
 :func:`write_hparams` puts the config's values (flattened: ``controller.name``,
 ``sim.max_tilt_deg``, ``task.budget.n_epochs``, ...) and the run's headline figures into the
 HParams plugin's table, so runs compare side by side in TensorBoard's HPARAMS tab.
+
+:func:`read_scalars` reads a run's scalars back from its event files (a resumed training's too)
+and :func:`plot` draws a training's curves from them (``python -m experiments.report_training``,
+``python -m experiments.figures --tb``).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import re
 from collections.abc import Mapping
 from pathlib import Path
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.+=-]+")
@@ -92,3 +97,65 @@ def write_hparams(log_dir: str | Path, params: dict, metrics: dict) -> None:
             fw.add_summary(summary)
         for k, v in values.items():
             writer.add_scalar(k, v, 0)
+
+
+# ---------------------------------------------------------------------------- reading events
+class NoEvents(FileNotFoundError):
+    """A directory without TensorBoard event files."""
+
+
+def read_scalars(run_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """All scalars of the event files under ``run_dir``: ``tag -> (steps (N,), values (N,))``.
+
+    Files are read in the order they were begun (their first event's time; a resumed run appends
+    a second file); a step logged twice keeps its last value.
+
+    Raises:
+        NoEvents: no ``events.out.tfevents.*`` file under ``run_dir``.
+    """
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run_dir = Path(run_dir)
+    files = sorted(run_dir.rglob("events.out.tfevents.*"))
+    if not files:
+        raise NoEvents(f"{run_dir}: no TensorBoard event files (events.out.tfevents.*) in it; "
+                       f"give the directory of a `python -m experiments.train` run")
+    accs = []
+    for path in files:
+        acc = EventAccumulator(str(path), size_guidance={"scalars": 0})
+        acc.Reload()
+        try:
+            first = acc.FirstEventTimestamp()
+        except ValueError:  # a file without events
+            first = float("inf")
+        accs.append((first, str(path), acc))
+    merged: dict[str, dict[int, float]] = {}
+    # in the order they were begun (a name's counter may pass from 9 to 10 within a second)
+    for _, _, acc in sorted(accs, key=lambda a: (a[0], a[1])):
+        for tag in acc.Tags()["scalars"]:
+            series = merged.setdefault(tag, {})
+            for event in acc.Scalars(tag):
+                series[int(event.step)] = float(event.value)
+    return {tag: (np.array(sorted(s)), np.array([s[k] for k in sorted(s)]))
+            for tag, s in merged.items()}
+
+
+def plot(scalars: dict[str, tuple[np.ndarray, np.ndarray]], out_dir: str | Path,
+         title: str = "") -> list[Path]:
+    """Writes the PNGs of :data:`experiments.charts.TRAINING_PLOTS` whose tags are present
+    (:func:`experiments.charts.training_curves`).
+
+    Args:
+        scalars: ``tag -> (steps (N,), values (N,))``, as :func:`read_scalars` returns them.
+        out_dir: the folder of the PNGs (made when missing).
+        title: a title over each figure.
+
+    Returns:
+        The paths of the PNGs written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from experiments.charts import training_curves
+
+    return training_curves(scalars, out_dir, title=title)

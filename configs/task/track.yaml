@@ -37,7 +37,7 @@ action_repeat: 5
 chain_hops: 3
 n_envs: 8
 vector: sync
-demos:                   # experiments.train.task_demos: the teacher's episodes (null: none)
+demos:                   # experiments.training.task_demos: the teacher's episodes (null: none)
   file: null             # a .npz; null: collected into the run folder
   episodes: 160          # kept episodes (each up to 3 chained hops)
   teacher: cmpc          # a controller name: the low level that demonstrates

@@ -11,7 +11,7 @@ import pytest
 from controllers import make_controller
 from controllers.base import Physics
 from controllers.dynamics import CACHE_ENV, SamplePlan, load_or_collect
-from experiments.bench_faults import damage
+from experiments.faults import damage
 
 PLAN = SamplePlan(n_commands=6, hold_steps=12, settle_steps=2)
 

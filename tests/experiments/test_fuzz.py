@@ -13,8 +13,7 @@ from hypothesis import strategies as st
 from omegaconf.errors import OmegaConfBaseException
 
 import planners
-from experiments import run as run_entry
-from experiments import train as train_entry
+from experiments import runner, training
 from experiments.config import ConfigError
 from maze import Maze
 
@@ -109,7 +108,7 @@ def test_run_options_are_accepted_only_when_valid(compose_cfg, key, text):
 
     value = OmegaConf.select(cfg, key)
     try:
-        run_entry.check_config(cfg)
+        runner.check_config(cfg)
     except ConfigError as err:
         assert key in str(err) and "\n" not in str(err)
         assert not RUN_KEYS[key](value), f"{key}={value!r} is valid but was refused"
@@ -127,10 +126,10 @@ def test_train_options_are_accepted_only_when_valid(compose_cfg, key, text):
 
     value = OmegaConf.select(cfg, key)
     try:
-        train_entry.check_config(cfg)
-        train_entry.train_config(cfg)
-        kwargs = train_entry.agent_kwargs(cfg.rl)
-        train_entry.buffer_kwargs(cfg.rl)
+        training.check_config(cfg)
+        training.train_config(cfg)
+        kwargs = training.agent_kwargs(cfg.rl)
+        training.buffer_kwargs(cfg.rl)
         from rl import DDPG
 
         DDPG(16, 2, 2, **{**kwargs, "hidden_sizes": (4,)})

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from hydra.errors import ConfigCompositionException
 
-from experiments.run import build_env
+from experiments.runner import build_env
 from maze import Maze
 from maze.perturb import KEYS
 

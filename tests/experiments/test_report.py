@@ -1,4 +1,5 @@
-"""experiments.report: gathering runs, failed runs, spreads over seeds, bad input."""
+"""experiments.report and its library experiments.results: gathering runs, failed runs,
+spreads over seeds, bad input."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ import pytest
 from hydra.core.utils import JobReturn, JobStatus
 from omegaconf import OmegaConf
 
-from experiments import report
+from experiments import report, results
 from experiments.callbacks import RecordFailure
-from experiments.run import run
+from experiments.runner import run
 from maze import Maze
 
 TINY = ["controller=direction", "+planner=convex", "maze=rooms", "episodes=3",
@@ -56,7 +57,7 @@ def sweep_dir(tmp_path_factory):
 
 
 def test_collect_lists_finished_and_crashed_runs(sweep_dir):
-    runs, episodes = report.collect([sweep_dir])
+    runs, episodes = results.collect([sweep_dir])
     assert list(runs["run"]) == ["0", "1", "2"]  # the experiments.plan folder is not a run
     assert list(runs["status"]) == ["ok", "ok", "failed"]
     crashed = runs.iloc[2]
@@ -69,7 +70,7 @@ def test_collect_lists_finished_and_crashed_runs(sweep_dir):
 
 
 def test_path_ratio_is_never_shorter_than_the_shortest_path(sweep_dir):
-    _, episodes = report.collect([sweep_dir])
+    _, episodes = results.collect([sweep_dir])
     ok = episodes[episodes["success"]]
     assert len(ok) >= 2
     # The ball can't beat the shortest collision-free path (a pixel of raster slack allowed).
@@ -79,8 +80,8 @@ def test_path_ratio_is_never_shorter_than_the_shortest_path(sweep_dir):
 
 
 def test_summary_is_mean_and_spread_over_seeds(sweep_dir):
-    runs, episodes = report.collect([sweep_dir])
-    table = report.summary_table(runs, episodes)
+    runs, episodes = results.collect([sweep_dir])
+    table = results.summary_table(runs, episodes)
     row = table[(table["planner"] == "convex") & (table["controller"] == "direction")].iloc[0]
     per_seed = runs.iloc[:2]["success_rate"].to_numpy(float)  # one layout: a run is a seed
     assert row["seeds"] == 2 and row["runs"] == 3 and row["failed_runs"] == 1
@@ -92,7 +93,7 @@ def test_summary_is_mean_and_spread_over_seeds(sweep_dir):
 
 
 def test_markdown_and_files(sweep_dir, tmp_path):
-    paths = report.write_report([sweep_dir], out=tmp_path)
+    paths = results.write_report([sweep_dir], out=tmp_path)
     text = paths["results.md"].read_text()
     assert "| convex | direction |" in text
     failed = text.split("## Failed runs")[1]
@@ -106,19 +107,19 @@ def test_a_folder_without_runs_is_refused_by_name(tmp_path, capsys):
     empty = tmp_path / "nothing_here"
     empty.mkdir()
     (empty / "notes.txt").write_text("not a run")
-    with pytest.raises(report.NoRuns, match="nothing_here: no runs found"):
-        report.collect([empty])
+    with pytest.raises(results.NoRuns, match="nothing_here: no runs found"):
+        results.collect([empty])
     with pytest.raises(ValueError, match="missing_dir: no such directory"):
-        report.collect([tmp_path / "missing_dir"])
+        results.collect([tmp_path / "missing_dir"])
     with pytest.raises(SystemExit) as exit_:
         report.main([str(empty)])
     assert exit_.value.code == 2 and "nothing_here: no runs found" in capsys.readouterr().err
 
 
 def test_cell_format():
-    assert report._cell(0.5, 0.1, "pct") == "50% ± 10"
-    assert report._cell(math.nan, 0.0, ".2f") == "–"
-    assert report._cell(1.234, 0.0, ".2f") == "1.23"
+    assert results._cell(0.5, 0.1, "pct") == "50% ± 10"
+    assert results._cell(math.nan, 0.0, ".2f") == "–"
+    assert results._cell(1.234, 0.0, ".2f") == "1.23"
 
 
 def test_incomplete_runs_are_listed_apart_and_a_cut_picture_does_not_stop_the_report(

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 from torch.utils.tensorboard import SummaryWriter
 
-from experiments.report_training import NoEvents, main, plot, read_scalars
-from experiments.train import run_training
+from experiments.report_training import main
+from experiments.tensorboard import NoEvents, plot, read_scalars
+from experiments.training import run_training
 from tests.experiments.test_train import TINY
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -7,7 +7,7 @@ from hydra.errors import MissingConfigException
 
 import planners
 from controllers import MissingCheckpoint, available
-from experiments.run import run
+from experiments.runner import run
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 # Our named controllers; controller=external runs a policy given by _target_ (tested below).
@@ -202,7 +202,7 @@ QUICK = ["controller=direction", "maze=open", "episodes=1", "max_steps=30", "pro
 def test_a_full_disk_leaves_a_failed_run_that_no_report_counts(compose_cfg, tmp_path, fault):
     """The write points of a run: trajectory.png (1-4), timings.json (5-8), metrics.json
     (9-12), each begin / torn / written / replaced (maze.files); ENOSPC half-way through one."""
-    from experiments import report
+    from experiments import results
     from maze.files import inject
 
     out = tmp_path / "run"
@@ -216,10 +216,10 @@ def test_a_full_disk_leaves_a_failed_run_that_no_report_counts(compose_cfg, tmp_
     else:
         assert error.read_text().startswith("OSError: [Errno 28] No space left on device")
     if fault.endswith("+"):  # nothing of the run on disk (outside Hydra): no run to count
-        with pytest.raises(report.NoRuns):
-            report.collect([tmp_path])
+        with pytest.raises(results.NoRuns):
+            results.collect([tmp_path])
         return
-    runs, episodes = report.collect([tmp_path])
+    runs, episodes = results.collect([tmp_path])
     assert list(runs["status"]) == ["failed"] and "No space left" in runs["error"][0]
     assert episodes.empty
 

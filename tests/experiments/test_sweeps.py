@@ -13,8 +13,8 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
-from experiments import report
-from experiments.run import run
+from experiments.results import write_report
+from experiments.runner import run
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIGS = REPO / "configs"
@@ -81,7 +81,7 @@ def tiny_sweep(base: Path) -> Path:
     assert proc.returncode != 0, proc.stdout + proc.stderr
     assert "/nonexistent.txt" in proc.stderr
     (out / "launch.log").write_text(proc.stdout + proc.stderr)
-    report.write_report([out])
+    write_report([out])
     _SWEEPS[base] = out
     return out
 

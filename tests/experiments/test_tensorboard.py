@@ -52,7 +52,7 @@ def test_a_trainings_name_has_task_rl_and_seed():
 
 @pytest.mark.slow
 def test_a_run_writes_its_hparams_and_scalars_under_its_name(compose_cfg, tmp_path):
-    from experiments.run import run
+    from experiments.runner import run
 
     cfg = compose_cfg("run", ["+planner=convex", "controller=pid", "episodes=1", "seed=4",
                               "progress=false"])
@@ -72,7 +72,7 @@ def test_a_run_writes_its_hparams_and_scalars_under_its_name(compose_cfg, tmp_pa
 
 @pytest.mark.slow
 def test_a_training_writes_its_hparams(compose_cfg, tmp_path):
-    from experiments.train import run_training
+    from experiments.training import run_training
 
     cfg = compose_cfg("train", [
         "task=local", "task.layouts=[open]", "task.generated=[]", "task.budget.n_epochs=1",

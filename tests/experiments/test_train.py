@@ -9,7 +9,8 @@ import pytest
 import torch
 from hydra.errors import ConfigCompositionException
 
-from experiments.train import ConfigError, MultiLayoutEnv, build_env, export_policy, run_training
+from experiments.config import ConfigError
+from experiments.training import MultiLayoutEnv, build_env, export_policy, run_training
 from rl import DDPG
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -141,8 +142,8 @@ def test_export_is_smaller_and_acts_like_the_best_checkpoint(compose_cfg, tmp_pa
 
 
 def test_chained_hops_give_new_goals_to_a_moving_ball():
-    from experiments.train import ChainedHops
     from maze.env import LabyrinthLocalEnv
+    from maze.wrappers import ChainedHops
 
     env = ChainedHops(LabyrinthLocalEnv("open", max_steps=300), hops=3, hop_steps=100)
     finished = []  # episodes whose three hops all succeeded: a crude PD controller fails some
@@ -175,8 +176,8 @@ def test_chained_hops_give_new_goals_to_a_moving_ball():
 
 
 def test_chained_hop_times_out_after_its_own_step_limit():
-    from experiments.train import ChainedHops
     from maze.env import LabyrinthLocalEnv
+    from maze.wrappers import ChainedHops
 
     env = ChainedHops(LabyrinthLocalEnv("open", max_steps=300), hops=3, hop_steps=40)
     env.reset(seed=0)
@@ -264,9 +265,13 @@ def test_bad_training_options_are_named_before_anything_is_built(compose_cfg, tm
 
 def test_the_wrappers_and_export_are_library_code_reexported_here():
     import experiments.train as entry
+    import experiments.training as library
     import maze.wrappers
     import rl
 
+    for name in entry.__all__:  # the command re-exports its library: old imports keep working
+        if name != "main":
+            assert getattr(entry, name) is getattr(library, name), name
     assert entry.MultiLayoutEnv is maze.wrappers.MultiLayoutEnv
     assert entry.ActionRepeat is maze.wrappers.ActionRepeat
     assert entry.ChainedHops is maze.wrappers.ChainedHops
@@ -312,7 +317,7 @@ def test_velocity_task_resume_continues_exactly_with_a_vector_env(compose_cfg, t
 
 
 def test_training_layouts_cover_cell_sizes_corridors_and_boards_but_not_the_suite(compose_cfg):
-    from experiments.train import build_layouts
+    from experiments.training import build_layouts
     from maze import suite
 
     layouts = build_layouts(compose_cfg("train", ["task=local_vel"]).task)

@@ -215,7 +215,7 @@ def kill_run(name: str, phase: str) -> Callable[[Path], Any]:
     the reference's) or nothing a report counts."""
 
     def run(tmp: Path):
-        from experiments import report
+        from experiments.results import collect
         from maze.files import inject
 
         n = _point("run", name, 1, phase)
@@ -227,7 +227,7 @@ def kill_run(name: str, phase: str) -> Callable[[Path], Any]:
 
         if not _killed(in_child(go)):
             raise RuntimeError(f"the run was not killed at write point {n}")
-        runs, episodes = report.collect([tmp])
+        runs, episodes = collect([tmp])
         metrics = out / "metrics.json"
         if metrics.is_file():
             ok = (metrics.read_bytes() == references()["run_metrics"]
@@ -424,21 +424,18 @@ def concurrent_heal(n: int) -> Callable[[Path], Any]:
 
 
 def concurrent_reports(n: int) -> Callable[[Path], Any]:
-    """``n`` reports written into one folder at once: every file complete."""
+    """``n`` reports written into one folder at once (each process writes the whole report of
+    ``experiments.report``, :func:`experiments.results.write_report`): every file complete."""
 
     def run(tmp: Path):
-        import contextlib
-        import io
-
         import pandas as pd
 
-        from experiments import report
+        from experiments.results import write_report
 
         shutil.copytree(references()["root"] / "run", tmp / "sweep" / "0")
 
         def write():
-            with contextlib.redirect_stdout(io.StringIO()):
-                return report.main([str(tmp / "sweep")])
+            write_report([tmp / "sweep"])
 
         codes = at_once(n, write)
         runs = pd.read_csv(tmp / "sweep" / "results.csv")

@@ -1,0 +1,611 @@
+"""The training library behind ``python -m experiments.train``: a ``train`` config to objects.
+
+From a composed ``train`` config (``configs/train.yaml`` with a ``task`` and an ``rl`` entry) it
+builds the task's layouts (:func:`build_layouts`), its env and vector env (:func:`build_env`,
+:func:`build_vector_env`), the keyword arguments of the agent, the replay buffer and the
+training loop (:func:`agent_kwargs`, :func:`buffer_kwargs`, :func:`train_config`), checks the
+options and the memory a training needs before anything is built (:func:`check_config`,
+:func:`check_memory`), collects or reads the task's demonstrations (:func:`task_demos`) and runs
+a whole training into a folder (:func:`run_training`). The command line is
+:mod:`experiments.train`; benchmarks and tests build their envs and agents here.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import math
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import hydra
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from experiments.config import ConfigError, boolean, integer
+from experiments.io import check_writable, write_json
+from maze.wrappers import ActionRepeat, ChainedHops, MultiLayoutEnv
+from rl.export import export_policy
+from rl.train import final_evaluation
+
+log = logging.getLogger(__name__)
+
+
+# --------------------------------------------------------------------------- config -> objects
+def agent_steps(task: DictConfig) -> int:
+    """Longest training episode in agent steps: ``max_episode_steps`` env steps per hop, times
+    ``chain_hops``, over the action repeat."""
+    env_steps = int(task.max_episode_steps) * int(task.get("chain_hops") or 1)
+    return -(-env_steps // int(task.get("action_repeat") or 1))
+
+
+BALL_DIAMETER = 0.0127  # m: the steel ball, unit of corridor widths in task.lattices
+MIN_WALL = 0.004  # m: drawn walls at least this thick (a physics step's travel, PHYSICS.md)
+
+
+def build_layouts(task: DictConfig) -> list:
+    """The task's layouts: built-in names (``layouts``), seeded 2 cm grids (``generated``),
+    lattice mazes drawn at other cell sizes and corridor widths (``lattices``) and metric
+    boards with holes (``boards``). None of them is a layout of the generalisation suite
+    (``maze.suite``): give seeds it does not use (it uses 0 for grids and 1-6 for boards)."""
+    from maze import Maze, generate
+    from maze.generate import board
+
+    out = [Maze.named(str(name)) for name in task.get("layouts") or []]
+    for spec in task.get("generated") or []:
+        spec = _spec("task.generated", spec, {"kind", "size", "seed", "count"})
+        for i in range(int(spec.get("count", 1))):
+            size = int(spec["size"])
+            out.append(generate(str(spec["kind"]), size, size, seed=int(spec["seed"]) + i))
+    for spec in task.get("lattices") or []:
+        out += _lattice_layouts(_spec("task.lattices", spec, {"kind", "n", "seed", "count",
+                                                              "cells_mm", "corridors_d"}))
+    for spec in task.get("boards") or []:
+        spec = _spec("task.boards", spec, {"seed", "count", "size", "holes"})
+        for i in range(int(spec.get("count", 1))):
+            holes = tuple(int(h) for h in spec.get("holes", (24, 48)))
+            out.append(board(seed=int(spec["seed"]) + i,
+                                      size=tuple(float(v) for v in spec["size"]),
+                                      n_holes=holes))
+    if not out:
+        raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
+    return out
+
+
+def _spec(section: str, spec, known: set[str]) -> dict:
+    spec = dict(spec)
+    unknown = set(spec) - known
+    if unknown:
+        raise ConfigError(f"{section}: unknown key(s) {sorted(unknown)}; known: "
+                          f"{', '.join(sorted(known))}")
+    return spec
+
+
+def _lattice_layouts(spec: dict) -> list:
+    """One carved lattice per seed drawn at every cell size and corridor width of ``spec``
+    (corridors the whole number of cells nearest ``corridor_d`` ball diameters, never under
+    1.1; walls the fewest cells that make 4 mm)."""
+    from maze.generate import carve, lattice_maze
+
+    out = []
+    n = int(spec.get("n", 5))
+    kind = str(spec.get("kind", "backtracker"))
+    for i in range(int(spec.get("count", 1))):
+        seed = int(spec["seed"]) + i
+        lat = carve(kind, n, n, np.random.default_rng(seed))
+        for cell_mm in spec["cells_mm"]:
+            cell = float(cell_mm) / 1000.0
+            for d in spec["corridors_d"]:
+                width = max(1, round(float(d) * BALL_DIAMETER / cell))
+                while width * cell < 1.1 * BALL_DIAMETER:
+                    width += 1
+                wall = max(1, math.ceil(MIN_WALL / cell - 1e-9))
+                name = f"{kind}-n{n}-s{seed}-c{cell_mm:g}mm-w{float(d):g}d"
+                out.append(lattice_maze(lat, width, wall, cell, name, {"train": True},
+                                        centred=True))
+    return out
+
+
+def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots: int = 1
+              ) -> gym.Env:
+    """The task's env: its env id with ``task.env`` kwargs, over the task's layouts.
+
+    Args:
+        task: the ``task`` config.
+        evaluation: the evaluation env: single hops, no ``chain_hops`` (the task as defined).
+        slot: with ``n_slots`` > 1, the env of one of several envs stepped together
+            (:func:`build_vector_env`): it plays the layouts ``slot::n_slots`` (all of them
+            when there are fewer layouts than slots), so the envs share the layouts out.
+        n_slots: envs stepped together.
+    """
+    import maze as _maze  # noqa: F401  (registers the env ids)
+
+    kwargs = _plain(task.get("env"))
+    if kwargs.get("collision_penalty") or kwargs.get("success_speed") is not None:
+        # Hindsight rewards are recomputed from goals alone (info={}), so a reward or success that
+        # needs the step's info would differ between stored and relabelled transitions.
+        raise ConfigError("task.env: collision_penalty and success_speed are not supported for "
+                          "training with hindsight relabelling (rewards come from goals only)")
+    hops = 1 if evaluation else int(task.get("chain_hops") or 1)
+    kwargs["max_steps"] = int(task.max_episode_steps) * hops
+    layouts = build_layouts(task)
+    weights = task.get("weights")
+    if n_slots > 1 and len(layouts) > n_slots:
+        keep = list(range(slot % n_slots, len(layouts), n_slots))
+        layouts = [layouts[i] for i in keep]
+        weights = [weights[i] for i in keep] if weights is not None else None
+    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for m in layouts]
+    if hops > 1:
+        envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
+    env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
+    repeat = int(task.get("action_repeat") or 1)
+    env = ActionRepeat(env, repeat) if repeat > 1 else env
+    spec = residual_spec(task)
+    if spec is not None:  # the policy corrects a base low level (rl.residual)
+        from rl.residual import ResidualAction
+
+        env = ResidualAction(env, teacher_of(env, spec["base"], spec.get("params"), repeat),
+                             float(spec["scale"]))
+    return env
+
+
+def residual_spec(task: DictConfig) -> dict | None:
+    """``task.residual`` (``base``: a controller name, ``scale``, ``params``), or None."""
+    spec = task.get("residual")
+    if spec is None or not spec.get("base"):
+        return None
+    return _spec("task.residual", _plain(spec), {"base", "scale", "params"})
+
+
+def teacher_of(env: gym.Env, name: str, params: dict | None, repeat: int,
+               max_speed: float = 0.25, max_accel: float = 0.3):
+    """A low level by name as a policy of the task's env (:class:`rl.demos.TeacherPolicy`)."""
+    from controllers import make_controller
+    from rl.demos import TeacherPolicy
+
+    first = getattr(env.unwrapped, "envs", [env])[0]
+    low = make_controller(str(name), env=first, **dict(params or {}))
+    return TeacherPolicy(low, env, hold=repeat, max_speed=max_speed, max_accel=max_accel)
+
+
+def _slot_env(task: dict, slot: int, n_slots: int) -> gym.Env:
+    """One env of a vector env (module level, so an asynchronous vector env can pickle it)."""
+    return build_env(OmegaConf.create(task), slot=slot, n_slots=n_slots)
+
+
+def build_vector_env(task: DictConfig):
+    """The task's training env: ``task.n_envs`` envs stepped together behind Gymnasium's vector
+    API (``task.vector``: ``sync`` in this process, ``async`` one worker process per env,
+    ``sharded`` one worker process per core with several envs each,
+    :class:`rl.vector.ShardedVectorEnv`), or one env when ``task.n_envs`` is 1 (or absent)."""
+    import functools
+
+    from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
+
+    n = int(task.get("n_envs") or 1)
+    if n == 1:
+        return build_env(task)
+    mode = str(task.get("vector") or "sync")
+    if mode not in ("sync", "async", "sharded"):
+        raise ConfigError(f"task.vector: must be sync, async or sharded, got {mode!r}")
+    plain = OmegaConf.to_container(task, resolve=True)
+    fns = [functools.partial(_slot_env, plain, i, n) for i in range(n)]
+    if mode == "sharded":  # a worker process per core, several envs each (rl.vector)
+        from rl.vector import ShardedVectorEnv
+
+        return ShardedVectorEnv(fns)
+    if mode == "async":
+        return AsyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, context="spawn",
+                              observation_mode="different")
+    # "different": the envs play different layouts, so their observation bounds differ
+    return SyncVectorEnv(fns, autoreset_mode=AutoresetMode.SAME_STEP, observation_mode="different")
+
+
+def _plain(node) -> dict:
+    return {} if node is None else dict(OmegaConf.to_container(node, resolve=True))
+
+
+def _checked(section: str, values: dict, fn, skip: Sequence[str]) -> dict:
+    """``values`` if every key is a keyword of ``fn`` (minus ``skip``) and each value has the
+    kind of its default (true / false, a finite number, a list of integers), else a
+    ConfigError naming the option."""
+    params = inspect.signature(fn).parameters
+    known = sorted(k for k in params if k not in skip and k != "self")
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise ConfigError(f"{section}: unknown option(s) {unknown}; known: {', '.join(known)}")
+    for key, v in values.items():
+        default = params[key].default
+        where = f"{section}.{key}" if "/" not in section else key
+        if isinstance(default, bool):
+            ok, want = isinstance(v, bool), "true or false"
+        elif isinstance(default, int | float):
+            ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+            if ok and isinstance(default, int) and not isinstance(default, bool):
+                ok = float(v).is_integer()
+            want = "an integer" if isinstance(default, int) else "a finite number"
+        elif isinstance(default, tuple):
+            ok = isinstance(v, list | tuple) and len(v) > 0 and all(
+                isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in v)
+            want = "a list of positive integers"
+        else:
+            continue
+        if not ok and not (v is None and "None" in str(params[key].annotation)):
+            raise ConfigError(f"{where}: must be {want}, got {v!r}")
+    return values
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Checks the top-level options of a ``train`` config before anything is built.
+
+    Raises:
+        ConfigError: naming the option and the bad value.
+    """
+    integer(cfg, "seed", low=0, allow_none=True)
+    integer(cfg, "num_threads", low=1, allow_none=True)
+    boolean(cfg, "progress")
+    integer(cfg, "final_eval_episodes", low=0)
+    integer(cfg, "task.max_episode_steps", low=1)
+    for key in ("task.action_repeat", "task.chain_hops", "task.n_envs"):
+        integer(cfg, key, low=1, allow_none=True, default=None)
+    for key, low in (("n_epochs", 1), ("n_cycles", 1), ("n_episodes_per_cycle", 1),
+                     ("n_batches", 0), ("n_eval_episodes", 0)):
+        integer(cfg, f"task.budget.{key}", low=low, default=None, allow_none=True)
+    integer(cfg, "rl.schedule.batch_size", low=1, default=None, allow_none=True)
+    resume = cfg.get("resume")
+    if resume is not None:
+        path = Path(hydra.utils.to_absolute_path(str(resume)))
+        if not path.is_file():
+            raise ConfigError(f"resume: no checkpoint at {path} (give a run's "
+                              f"checkpoints/last.pt)")
+    init = cfg.get("init")
+    if init is not None:
+        path = Path(hydra.utils.to_absolute_path(str(init)))
+        if not path.is_file():
+            raise ConfigError(f"init: no policy checkpoint at {path}")
+    export = cfg.get("export")
+    if export is not None and not str(export).endswith(".pt"):
+        raise ConfigError(f"export: must be a .pt file path, got {export!r}")
+    if export is not None:  # a folder that cannot be written fails now, not after training
+        try:
+            check_writable(hydra.utils.to_absolute_path(str(export)), "export")
+        except OSError as err:
+            raise ConfigError(str(err)) from err
+
+
+def agent_kwargs(rl: DictConfig) -> dict[str, Any]:
+    """Keyword arguments of :class:`rl.DDPG` from the ``rl.agent`` section."""
+    from rl import DDPG
+
+    kw = _checked("rl.agent", _plain(rl.agent), DDPG.__init__,
+                  ("obs_dim", "goal_dim", "action_dim", "rng"))
+    if "hidden_sizes" in kw:
+        kw["hidden_sizes"] = tuple(int(h) for h in kw["hidden_sizes"])
+    return kw
+
+
+def buffer_kwargs(rl: DictConfig) -> tuple[int, dict[str, Any]]:
+    """``(capacity, kwargs)`` of :class:`rl.HerReplayBuffer` from the ``rl.replay`` section."""
+    from rl import HerReplayBuffer
+
+    kw = _checked("rl.replay", _plain(rl.replay), HerReplayBuffer.__init__,
+                  ("max_episode_steps", "obs_dim", "goal_dim", "action_dim", "compute_reward",
+                   "rng"))
+    if "capacity" not in kw:
+        raise ConfigError("rl.replay.capacity (episodes) is required")
+    return int(kw.pop("capacity")), kw
+
+
+def train_config(cfg: DictConfig):
+    """The :class:`rl.TrainConfig` of a composed ``train`` config."""
+    from rl import TrainConfig
+
+    values = {**_plain(cfg.task.budget), **_plain(cfg.rl.schedule)}
+    values.update(seed=cfg.seed, num_threads=cfg.num_threads, progress=bool(cfg.progress))
+    _checked("task.budget / rl.schedule", values, TrainConfig, ())
+    try:
+        return TrainConfig(**values)
+    except ValueError as err:
+        raise ConfigError(f"task.budget / rl.schedule: {err}") from err
+
+
+# --------------------------------------------------------------------------- memory
+def _memory_now() -> tuple[int, int]:
+    """``(virtual, resident)`` bytes of this process (Linux ``/proc/self/statm``; 0, 0
+    elsewhere)."""
+    try:
+        with open("/proc/self/statm") as f:
+            vm, rss = f.read().split()[:2]
+    except OSError:
+        return 0, 0
+    page = os.sysconf("SC_PAGE_SIZE")
+    return int(vm) * page, int(rss) * page
+
+
+def memory_available() -> list[tuple[str, str, int]]:
+    """The limits a process's memory meets now, as ``(kind, name, bytes left)``: ``kind`` is
+    ``"virtual"`` (address-space limits, compared with virtual size) or ``"resident"``
+    (physical memory: the memory cgroup's limit, the machine's available memory)."""
+    import resource
+
+    vm, _ = _memory_now()
+    out = []
+    for name, which in (("RLIMIT_AS (ulimit -v)", resource.RLIMIT_AS),
+                        ("RLIMIT_DATA (ulimit -d)", resource.RLIMIT_DATA)):
+        soft = resource.getrlimit(which)[0]
+        if soft != resource.RLIM_INFINITY:
+            out.append(("virtual", name, soft - vm))
+    for limit_file, usage_file in (("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+                                   ("/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                    "/sys/fs/cgroup/memory/memory.usage_in_bytes")):
+        try:
+            limit = Path(limit_file).read_text().strip()
+            usage = int(Path(usage_file).read_text().strip())
+        except (OSError, ValueError):
+            continue
+        if limit.isdigit() and int(limit) < 1 << 60:
+            out.append(("resident", "the memory cgroup's limit", int(limit) - usage))
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                out.append(("resident", "the machine's available memory",
+                            int(line.split()[1]) * 1024))
+    except (OSError, ValueError, IndexError):
+        pass
+    return out
+
+
+def check_memory(task: DictConfig, eval_env_bytes: tuple[int, int], replay_bytes: int,
+                 worker_bytes: tuple[int, int]) -> dict[str, float]:
+    """Refuses a training whose envs and replay buffer would not fit in memory, before they are
+    built (PyBullet aborts the process, without a Python exception, when an allocation fails).
+
+    The training envs' memory is estimated from the evaluation env's (built first, over all of
+    the task's layouts): each of the ``task.n_envs`` envs holds its share of the layouts, and
+    with ``task.vector=async`` each runs in a worker process that also imports this package.
+
+    Args:
+        task: the ``task`` config.
+        eval_env_bytes: ``(virtual, resident)`` growth of this process while the evaluation env
+            was built.
+        replay_bytes: the replay buffer's arrays.
+        worker_bytes: ``(virtual, resident)`` of a process with this package imported.
+
+    Returns:
+        The estimate: ``envs_mb``, ``replay_mb``, ``total_mb`` (resident) and
+        ``total_virtual_mb``.
+
+    Raises:
+        ConfigError: naming ``task.n_envs``, the estimate and the limit it exceeds.
+    """
+    n = int(task.get("n_envs") or 1)
+    n_layouts = max(len(build_layouts(task)), 1)
+    shares = sum(len(range(i % n, n_layouts, n)) if n_layouts > n else n_layouts
+                 for i in range(n)) / n_layouts
+    workers = n if n > 1 and str(task.get("vector") or "sync") == "async" else 0
+    need = {kind: shares * eval_env_bytes[k] + workers * worker_bytes[k] + replay_bytes
+            for k, kind in enumerate(("virtual", "resident"))}
+    mb = 2.0 ** 20
+    estimate = {"envs_mb": (need["resident"] - replay_bytes) / mb, "replay_mb": replay_bytes / mb,
+                "total_mb": need["resident"] / mb, "total_virtual_mb": need["virtual"] / mb}
+    for kind, name, left in memory_available():
+        if need[kind] > 0.9 * left:
+            per_env = eval_env_bytes[1 if kind == "resident" else 0] * (shares / n) / mb
+            raise ConfigError(
+                f"task.n_envs={n}: the training needs about {need[kind] / 2**30:.1f} GB "
+                f"{'of address space' if kind == 'virtual' else 'of memory'} ({n} envs of "
+                f"about {per_env:.0f} MB each, measured on the evaluation env"
+                + (f", {workers} worker processes" if workers else "")
+                + f", and a replay buffer of {replay_bytes / mb:.0f} MB), but {name} leaves "
+                f"{max(left, 0) / 2**30:.1f} GB; lower task.n_envs or rl.replay.capacity")
+    return estimate
+
+
+def replay_bytes(capacity: int, max_episode_steps: int, dims: tuple[int, int, int]) -> int:
+    """Bytes of a :class:`rl.HerReplayBuffer`'s arrays (float32 observations, goals, actions and
+    rewards, bool flags)."""
+    obs, goal, action = dims
+    T = int(max_episode_steps)
+    per_episode = 4 * ((T + 1) * (obs + goal) + T * (goal + action + 1)) + T + 8
+    return int(capacity) * per_episode
+
+
+# --------------------------------------------------------------------------- the run
+def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = None
+                 ) -> dict[str, Any]:
+    """Trains as ``cfg`` says; writes events, checkpoints and ``result.json`` into ``out_dir``.
+
+    Args:
+        cfg: a composed ``train`` config.
+        out_dir: the run directory.
+        command: the command line that started the run (recorded in ``result.json``).
+
+    Returns:
+        The ``result.json`` content.
+    """
+    import torch
+
+    from rl import DDPG, make_agent_and_buffer, train
+
+    check_config(cfg)
+    config = train_config(cfg)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    agent_kw = agent_kwargs(cfg.rl)
+    capacity, replay_kw = buffer_kwargs(cfg.rl)
+    T = agent_steps(cfg.task)
+    before = _memory_now()
+    eval_env = build_env(cfg.task, evaluation=True)
+    grown = tuple(max(a - b, 0) for a, b in zip(_memory_now(), before, strict=True))
+    try:
+        from rl.train import env_dims
+
+        memory = check_memory(cfg.task, grown, replay_bytes(capacity, T, env_dims(eval_env)),
+                              before)
+        log.info("memory estimate: %.0f MB (envs %.0f MB, replay %.0f MB)",
+                 memory["total_mb"], memory["envs_mb"], memory["replay_mb"])
+        env = build_vector_env(cfg.task)
+    except BaseException:
+        eval_env.close()
+        raise
+    try:
+        seed = int(cfg.seed) if cfg.seed is not None else None
+        agent, buffer = make_agent_and_buffer(env, seed, capacity=capacity, max_episode_steps=T,
+                                              agent_kwargs=agent_kw, buffer_kwargs=replay_kw)
+        init = cfg.get("init")
+        if init and not cfg.get("resume"):
+            # Fine-tuning: start from a policy's networks and normalisers (shapes checked).
+            init_path = Path(hydra.utils.to_absolute_path(str(init)))
+            agent.load(init_path)  # (its noise generator's state too: deterministic)
+            log.info("starting from the policy %s", init_path)
+        resume = cfg.get("resume")
+        if resume:
+            resume = hydra.utils.to_absolute_path(str(resume))
+        t0, c0 = time.perf_counter(), time.process_time()
+        demo_buffer, demo_info = task_demos(cfg, agent, buffer, replay_kw, T, out)
+        from experiments.tensorboard import run_name
+
+        tb_dir = out / "tb" / run_name(cfg)
+        result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=tb_dir,
+                       checkpoint_dir=out / "checkpoints", resume=resume,
+                       demo_buffer=demo_buffer)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        n_final = int(cfg.final_eval_episodes)
+        final = None
+        if result.best_checkpoint is not None and result.best_checkpoint.is_file() and n_final:
+            threads = torch.get_num_threads()
+            if config.num_threads is not None:
+                torch.set_num_threads(config.num_threads)
+            best = DDPG.from_checkpoint(result.best_checkpoint, rng=np.random.default_rng(0))
+            final = final_evaluation(best, eval_env, n_final, T, seed=(seed or 0) + 1000,
+                                     progress=config.progress)
+            torch.set_num_threads(threads)
+    finally:
+        env.close()
+        eval_env.close()
+    per_epoch = config.n_cycles * config.n_episodes_per_cycle
+    info = {
+        "task": str(cfg.task.name),
+        "command": command,
+        "config": OmegaConf.to_container(cfg, resolve=True),
+        "wall_time_s": wall,
+        "cpu_time_s": cpu,
+        "demos": demo_info,
+        "resumed_from": resume or None,
+        "init_from": str(cfg.get("init")) if cfg.get("init") else None,
+        "epochs_trained": result.epochs_trained,
+        "budget_spent": result.budget_spent,
+        "action_repeat": int(cfg.task.get("action_repeat") or 1),
+        "total_agent_steps": result.total_env_steps,
+        "total_episodes": result.total_episodes,
+        "success_per_epoch": [
+            {"epoch": i + 1, "episodes": (i + 1) * per_epoch, "success_rate": s}
+            for i, s in enumerate(result.success_history)
+        ],
+        "best_success": result.best_success,
+        "episodes_to_90": next((r["episodes"] for r in _curve(result, per_epoch)
+                                if r["success_rate"] >= 0.9), None),
+        "final_evaluation": final,
+        "agent": agent.config(),
+        "replay": buffer.config(),
+        "machine": {"python": sys.version.split()[0], "torch": torch.__version__,
+                    "platform": platform.platform(), "torch_threads": config.num_threads},
+    }
+    from experiments.tensorboard import hparams, write_hparams
+
+    write_hparams(tb_dir, hparams(cfg), {
+        "best_success": result.best_success, "total_agent_steps": result.total_env_steps,
+        "wall_time_s": wall, **({"final_success": final["success_rate"]} if final else {})})
+    if cfg.get("export"):
+        path = Path(hydra.utils.to_absolute_path(str(cfg.export)))
+        best = result.best_checkpoint
+        if best is not None and best.is_file():
+            export_policy(best, path, info,
+                          action_repeat=int(cfg.task.get("action_repeat") or 1),
+                          residual=residual_spec(cfg.task))
+            info["exported_to"] = str(path)
+            log.info("exported the best policy to %s%s", path, "" if final is not None else
+                     " (final_eval_episodes=0: its .json has no final evaluation)")
+        else:
+            info["export_skipped"] = f"export={path}: skipped, the run has no best.pt"
+            log.warning("%s", info["export_skipped"])
+    # result.json last: a run folder with it is a finished run.
+    write_json(out / "result.json", info)
+    return info
+
+
+DEMO_KEYS = {"file", "episodes", "teacher", "teacher_params", "successes_only", "seed",
+             "max_speed", "max_accel"}
+
+
+def task_demos(cfg: DictConfig, agent, buffer, replay_kw: dict, max_steps: int, out: Path):
+    """The demonstration buffer of ``task.demos`` (None without): the file's episodes when it
+    exists (refused by name when it does not fit the task's env), else the teacher's episodes on
+    the task's own training env, saved to the file first (delete it to collect anew, e.g. from a
+    better teacher).
+
+    ``task.demos``: ``file`` (a ``.npz``; null: ``<run>/demos.npz``), ``episodes``, ``teacher``
+    (a controller name, default ``cmpc``), ``teacher_params``, ``successes_only``, ``seed``,
+    ``max_speed`` / ``max_accel`` (the teacher's reference to each hop's goal).
+
+    Returns:
+        ``(buffer or None, record for result.json)``.
+    """
+    from rl import HerReplayBuffer
+    from rl.demos import boards_of, collect_demos, fill_buffer, load_demos, save_demos
+
+    spec = cfg.task.get("demos")
+    if spec is None or not spec.get("episodes"):
+        return None, None
+    spec = _spec("task.demos", _plain(spec), DEMO_KEYS)
+    path = Path(hydra.utils.to_absolute_path(str(spec["file"]))) if spec.get("file") else \
+        out / "demos.npz"
+    env = build_env(cfg.task)
+    try:
+        layout = env.unwrapped.obs_layout
+        boards = boards_of(env)
+        repeat = int(cfg.task.get("action_repeat") or 1)
+        dims = dict(obs_layout=layout, goal_dim=agent.goal_dim, action_dim=agent.action_dim,
+                    action_repeat=repeat)
+        c0, t0 = time.process_time(), time.perf_counter()
+        if path.is_file():
+            meta, episodes = load_demos(path, boards=boards, **dims)
+            record = {"file": str(path), "collected": False, **meta.get("extra", {})}
+        else:
+            name = str(spec.get("teacher", "cmpc"))
+            teacher = teacher_of(env, name, spec.get("teacher_params"), repeat,
+                                 float(spec.get("max_speed", 0.25)),
+                                 float(spec.get("max_accel", 0.3)))
+            episodes, stats = collect_demos(env, teacher, int(spec["episodes"]), max_steps,
+                                            seed=int(spec.get("seed", 10_000)),
+                                            successes_only=bool(spec.get("successes_only",
+                                                                         False)))
+            extra = {"teacher_success": stats["success_rate"], "played": stats["played"],
+                     "collect_cpu_s": time.process_time() - c0,
+                     "collect_wall_s": time.perf_counter() - t0}
+            save_demos(path, episodes, boards=boards, teacher=name, extra=extra, **dims)
+            record = {"file": str(path), "collected": True, **extra}
+    finally:
+        env.close()
+    demo_buffer = HerReplayBuffer(len(episodes), max_steps, agent.obs_dim, agent.goal_dim,
+                                  agent.action_dim, buffer.compute_reward,
+                                  rng=np.random.default_rng([int(cfg.seed or 0), 17]),
+                                  **replay_kw)
+    record["transitions"] = fill_buffer(demo_buffer, agent, episodes)
+    record["episodes"] = len(episodes)
+    log.info("demonstrations: %d episodes, %d transitions from %s", len(episodes),
+             record["transitions"], path)
+    return demo_buffer, record
+
+
+def _curve(result, per_epoch: int) -> list[dict]:
+    return [{"episodes": (i + 1) * per_epoch, "success_rate": s}
+            for i, s in enumerate(result.success_history)]
+
+
