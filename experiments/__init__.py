@@ -1,5 +1,9 @@
 """Entry points (run, train, plan, report, figures, bench) over one evaluation library.
 
+Each command is a thin command line over a library module of its own (``runner`` behind
+``run``, ``training`` behind ``train``, ``results`` behind ``report``, ``tensorboard`` behind
+``report_training``); the commands import libraries only, never one another.
+
 The evaluation API is importable from the package itself (loaded on first use, so that
 ``import experiments`` stays light)::
 
