@@ -30,6 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from experiments.config import ConfigError, boolean, integer
 from experiments.io import check_writable, write_json
+from maze.constants import MIN_WALL, STEEL_BALL_DIAMETER
 from maze.wrappers import ActionRepeat, ChainedHops, MultiLayoutEnv
 from rl.export import export_policy
 from rl.train import final_evaluation
@@ -45,8 +46,7 @@ def agent_steps(task: DictConfig) -> int:
     return -(-env_steps // int(task.get("action_repeat") or 1))
 
 
-BALL_DIAMETER = 0.0127  # m: the steel ball, unit of corridor widths in task.lattices
-MIN_WALL = 0.004  # m: drawn walls at least this thick (a physics step's travel, PHYSICS.md)
+BALL_DIAMETER = STEEL_BALL_DIAMETER  # m: the unit of corridor widths in task.lattices
 
 
 def build_layouts(task: DictConfig) -> list:

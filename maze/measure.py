@@ -27,15 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from maze.constants import STEEL_BALL_DIAMETER
 from maze.geometry import EPS, STEEL_BALL_RADIUS, Geometry, point_segment_distance
 
 BALL_RADIUS = STEEL_BALL_RADIUS  # m: boards are measured for the classic steel ball
-BALL_DIAMETER = 2.0 * STEEL_BALL_RADIUS  # m
+BALL_DIAMETER = STEEL_BALL_DIAMETER  # m
 COURSE_WALL_MARGIN = 1e-4  # m: a sound course keeps the ball radius plus this from walls
 COURSE_HOLE_CLEARANCE = 5e-4  # m: a sound course keeps this outside every hole's edge
 HOLE_REACH = 0.03  # m: a hole "beside the route" has its centre within this of the course
 MIN_HOLE_GAP = 0.0  # m: least floor between two holes' edges on a sound board (no overlap)
-MIN_WALL = 0.004  # m: walls at least this thick (a physics step's travel, PHYSICS.md)
 NARROW = (0.0132, 0.0137)  # m: a passage 0.5-1 mm wider than the ball
 TIGHT = (BALL_DIAMETER + 0.0004, BALL_DIAMETER + 0.0008)  # m: 0.2-0.4 mm a side
 TURN_REACH = 0.005  # m: a hole "at a turn" has its edge within this of the turn's corner
