@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from maze.constants import STEEL_BALL_DIAMETER
+from maze.constants import MIN_WALL, STEEL_BALL_DIAMETER  # noqa: F401  (MIN_WALL: importable here)
 from maze.geometry import EPS, STEEL_BALL_RADIUS, Geometry, point_segment_distance
 
 BALL_RADIUS = STEEL_BALL_RADIUS  # m: boards are measured for the classic steel ball
