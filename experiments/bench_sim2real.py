@@ -79,6 +79,9 @@ CONTROLLERS: dict[str, tuple[str, dict]] = {
     "cmpc-id": ("cmpc", {"model_fit": "identified"}),
     "mpc": ("mpc", {}),
     "ddpg": ("ddpg", {}),
+    # the same task trained with randomised physics (the low levels of several perturbations,
+    # docs/sim2real.md), measured at levels it never saw
+    "ddpg-dr": ("ddpg", {"checkpoint": "checkpoints/ddpg_track_dr.pt"}),
 }
 ADAPTIVE, PLAIN = "cmpc-id+adapt", "cmpc-id"
 MODEL_FIT = "identified"  # the cmpc model of the recovery test

@@ -337,10 +337,13 @@ def corridor_png(out: Path) -> list[Path]:
 
 
 def sim2real_png(out: Path) -> list[Path]:
-    """``sim2real/success_vs_level.png``: success against the level of every perturbation
-    (``bench sim2real --quick``: three layouts, the middle level; about 15 minutes)."""
+    """``sim2real/success_vs_level.png``: cmpc's success against the level of every
+    perturbation on ``wooden`` and ``wooden_easy`` behind ``convex``, with and without online
+    adaptation (``bench sim2real``, three levels; about 12 minutes of CPU on 2 cores)."""
     target = out / "sim2real"
-    _command("experiments.bench", "sim2real", "--quick", "--no-recovery", "--no-model",
+    _command("experiments.bench", "sim2real", "--layouts", "boards/wooden_easy,boards/wooden",
+             "--levels", "low,middle,high", "--controllers", "cmpc-id+adapt,cmpc-id",
+             "--no-course", "--no-recovery", "--no-model", "--jobs", "2",
              "--out", str(target.resolve()))
     for extra in ("results.json", "robustness.txt"):
         (target / extra).unlink(missing_ok=True)  # the run's tables stay in its log
