@@ -483,14 +483,10 @@ def ablation_rows(sweep_dir: str | Path) -> list[dict]:
     Raises:
         FileNotFoundError: no ``result.json`` under ``sweep_dir``.
     """
-    import json
+    from experiments.results import training_results
 
-    files = sorted(Path(sweep_dir).rglob("result.json"))
-    if not files:
-        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
     rows: dict[tuple, dict] = {}
-    for f in files:
-        r = json.loads(f.read_text())
+    for r in training_results(sweep_dir):
         key = _variant(r)
         row = rows.setdefault(key, {"key": key, "seeds": {}, "cpu": [], "wall": [],
                                     "episodes": r["total_episodes"], "teacher": None})
@@ -534,12 +530,13 @@ def write_between(path: str | Path, table: str, start: str = ABLATIONS_START,
     Raises:
         ValueError: the markers are missing or out of order (the file named).
     """
+    from experiments.results import replace_between
+
     path = Path(path)
-    text = path.read_text()
-    i, j = text.find(start), text.find(end)
-    if i < 0 or j < i:
-        raise ValueError(f"{path}: no {start} ... {end} markers")
-    path.write_text(text[:i + len(start)] + "\n" + table + "\n" + text[j:])
+    try:
+        path.write_text(replace_between(path.read_text(), table, start, end))
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -48,14 +48,10 @@ def ablation_rows(sweep_dir: str | Path) -> list[dict]:
     Raises:
         FileNotFoundError: no ``result.json`` under ``sweep_dir``.
     """
-    import json
+    from experiments.results import training_results
 
-    files = sorted(Path(sweep_dir).rglob("result.json"))
-    if not files:
-        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
     rows: dict[tuple, dict] = {}
-    for f in files:
-        r = json.loads(f.read_text())
+    for r in training_results(sweep_dir):
         cfg = r["config"]
         key = (cfg["rl"]["replay"]["strategy"], int(cfg["task"].get("action_repeat") or 1),
                int(cfg["task"].get("chain_hops") or 1))
@@ -92,10 +88,9 @@ def replace_between_markers(text: str, table: str) -> str:
     Raises:
         ValueError: the markers are missing or out of order.
     """
-    i, j = text.find(START), text.find(END)
-    if i < 0 or j < i:
-        raise ValueError(f"no {START} ... {END} markers in the file")
-    return text[:i + len(START)] + "\n" + table + "\n" + text[j:]
+    from experiments.results import replace_between
+
+    return replace_between(text, table, START, END)
 
 
 def main(argv: list[str] | None = None) -> int:

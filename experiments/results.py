@@ -603,3 +603,30 @@ def write_report(roots: Sequence[str | Path], out: str | Path | None = None,
     paths["results.md"] = write_text(out / "results.md", to_markdown(
         runs, episodes, [str(r) for r in roots], figures))
     return paths
+
+
+# ---------------------------------------------------------------------------- training sweeps
+def training_results(sweep_dir: str | Path) -> list[dict]:
+    """The ``result.json`` of every training run under ``sweep_dir`` (a ``-m`` sweep of
+    ``experiments.train``), in path order.
+
+    Raises:
+        FileNotFoundError: no ``result.json`` under ``sweep_dir``.
+    """
+    files = sorted(Path(sweep_dir).rglob("result.json"))
+    if not files:
+        raise FileNotFoundError(f"{sweep_dir}: no result.json of a training run under it")
+    return [json.loads(f.read_text()) for f in files]
+
+
+def replace_between(text: str, table: str, start: str, end: str) -> str:
+    """``text`` with the part between the markers ``start`` and ``end`` replaced by ``table``
+    (a generated table kept inside a docs page).
+
+    Raises:
+        ValueError: the markers are missing or out of order.
+    """
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"no {start} ... {end} markers")
+    return text[:i + len(start)] + "\n" + table + "\n" + text[j:]
