@@ -49,33 +49,60 @@ def agent_steps(task: DictConfig) -> int:
 BALL_DIAMETER = STEEL_BALL_DIAMETER  # m: the unit of corridor widths in task.lattices
 
 
+# The groups of a task's layouts, in the order build_layouts gives them: each is the config
+# section the layouts come from (a curriculum's stages weight these groups).
+LAYOUT_GROUPS = ("layouts", "generated", "lattices", "boards")
+
+
 def build_layouts(task: DictConfig) -> list:
     """The task's layouts: built-in names (``layouts``), seeded 2 cm grids (``generated``),
     lattice mazes drawn at other cell sizes and corridor widths (``lattices``) and metric
     boards with holes (``boards``). None of them is a layout of the generalisation suite
     (``maze.suite``): give seeds it does not use (it uses 0 for grids and 1-6 for boards)."""
+    return [m for _, m in build_layout_groups(task)]
+
+
+def build_layout_groups(task: DictConfig) -> list[tuple[str, Any]]:
+    """The task's layouts as :func:`build_layouts` gives them, each with its group (the config
+    section it comes from, one of ``LAYOUT_GROUPS``)."""
     from maze import Maze, generate
     from maze.generate import board
 
-    out = [Maze.named(str(name)) for name in task.get("layouts") or []]
+    out = [("layouts", Maze.named(str(name))) for name in task.get("layouts") or []]
     for spec in task.get("generated") or []:
         spec = _spec("task.generated", spec, {"kind", "size", "seed", "count"})
         for i in range(int(spec.get("count", 1))):
             size = int(spec["size"])
-            out.append(generate(str(spec["kind"]), size, size, seed=int(spec["seed"]) + i))
+            out.append(("generated",
+                        generate(str(spec["kind"]), size, size, seed=int(spec["seed"]) + i)))
     for spec in task.get("lattices") or []:
-        out += _lattice_layouts(_spec("task.lattices", spec, {"kind", "n", "seed", "count",
-                                                              "cells_mm", "corridors_d"}))
+        out += [("lattices", m) for m in _lattice_layouts(
+            _spec("task.lattices", spec, {"kind", "n", "seed", "count", "cells_mm",
+                                          "corridors_d"}))]
     for spec in task.get("boards") or []:
         spec = _spec("task.boards", spec, {"seed", "count", "size", "holes"})
         for i in range(int(spec.get("count", 1))):
             holes = tuple(int(h) for h in spec.get("holes", (24, 48)))
-            out.append(board(seed=int(spec["seed"]) + i,
-                                      size=tuple(float(v) for v in spec["size"]),
-                                      n_holes=holes))
+            out.append(("boards", board(seed=int(spec["seed"]) + i,
+                                        size=tuple(float(v) for v in spec["size"]),
+                                        n_holes=holes)))
     if not out:
         raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
     return out
+
+
+def slot_layouts(groups: Sequence[str], slot: int, n_slots: int, by_group: bool = False
+                 ) -> list[int]:
+    """The indices of the layouts one of ``n_slots`` envs stepped together holds: every
+    ``n_slots``-th from ``slot`` (all of them when there are no more layouts than envs). With
+    ``by_group`` the groups are shared out each on its own, so every env holds at least one
+    layout of every group (what a curriculum that weights groups needs)."""
+    parts = ([[i for i, g in enumerate(groups) if g == name] for name in dict.fromkeys(groups)]
+             if by_group else [list(range(len(groups)))])
+    out: list[int] = []
+    for part in parts:
+        out += part[slot % n_slots::n_slots] if n_slots > 1 and len(part) > n_slots else part
+    return sorted(out)
 
 
 def _spec(section: str, spec, known: set[str]) -> dict:
@@ -134,16 +161,20 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
                           "training with hindsight relabelling (rewards come from goals only)")
     hops = 1 if evaluation else int(task.get("chain_hops") or 1)
     kwargs["max_steps"] = int(task.max_episode_steps) * hops
-    layouts = build_layouts(task)
+    grouped = build_layout_groups(task)
     weights = task.get("weights")
-    if n_slots > 1 and len(layouts) > n_slots:
-        keep = list(range(slot % n_slots, len(layouts), n_slots))
-        layouts = [layouts[i] for i in keep]
+    staged = not evaluation and task.get("curriculum") is not None  # (rl.curriculum)
+    if n_slots > 1:
+        keep = slot_layouts([g for g, _ in grouped], slot, n_slots, by_group=staged)
+        grouped = [grouped[i] for i in keep]
         weights = [weights[i] for i in keep] if weights is not None else None
-    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for m in layouts]
+    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for _, m in grouped]
     if hops > 1:
         envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
-    env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
+    if staged:  # a curriculum sets the weights of groups: always a MultiLayoutEnv
+        env = MultiLayoutEnv(envs, weights=weights, groups=[g for g, _ in grouped])
+    else:
+        env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
     repeat = int(task.get("action_repeat") or 1)
     env = ActionRepeat(env, repeat) if repeat > 1 else env
     spec = residual_spec(task)
@@ -258,6 +289,7 @@ def check_config(cfg: DictConfig) -> None:
                      ("n_batches", 0), ("n_eval_episodes", 0)):
         integer(cfg, f"task.budget.{key}", low=low, default=None, allow_none=True)
     integer(cfg, "rl.schedule.batch_size", low=1, default=None, allow_none=True)
+    curriculum_of(cfg.task)
     resume = cfg.get("resume")
     if resume is not None:
         path = Path(hydra.utils.to_absolute_path(str(resume)))
@@ -277,6 +309,98 @@ def check_config(cfg: DictConfig) -> None:
             check_writable(hydra.utils.to_absolute_path(str(export)), "export")
         except OSError as err:
             raise ConfigError(str(err)) from err
+
+
+CURRICULUM_KEYS = ("weights", "goal", "advance_at")
+
+
+def curriculum_of(task: DictConfig):
+    """The :class:`rl.Curriculum` of ``task.curriculum`` (None when null), checked.
+
+    ``task.curriculum`` is a list of stages, from open hops to the hard boards, each
+    ``{weights: {group: w, ...}, goal: {...}, advance_at: success}``: ``weights`` the relative
+    frequency of each group of the task's layouts (``LAYOUT_GROUPS``: ``layouts``,
+    ``generated``, ``lattices``, ``boards``; groups not named are not played), ``goal``
+    (optional) how hops are drawn in the stage (``min_goal_dist``, ``max_goal_dist`` in m,
+    ``goal_speed`` ``[low, high]`` in m/s, ``moving_goal_share``; what it does not name is as in
+    ``task.env``), ``advance_at`` the evaluation success in ``[0, 1]`` at which the next stage
+    begins (the last stage may omit it).
+
+    Raises:
+        ConfigError: naming the stage (``task.curriculum[i]``) and the key.
+    """
+    from maze.env import HOP_KEYS, LabyrinthLocalEnv, hop_ranges
+    from rl import Curriculum, Stage
+
+    spec = task.get("curriculum")
+    if spec is None:
+        return None
+    stages = OmegaConf.to_container(spec, resolve=True) if OmegaConf.is_config(spec) else spec
+    if not isinstance(stages, list) or not stages:
+        raise ConfigError(f"task.curriculum: must be a list of stages ({{weights: {{group: w}}, "
+                          f"goal: {{...}}, advance_at: success}}) or null, got {stages!r}")
+    present = {g for g in LAYOUT_GROUPS if task.get(g)}
+    local = str(task.get("env_id")) == "LabyrinthLocal-v0"
+    env = _plain(task.get("env"))
+    params = inspect.signature(LabyrinthLocalEnv.__init__).parameters
+    defaults = {k: env.get(k, params[k].default) for k in HOP_KEYS}
+    out = []
+    for i, stage in enumerate(stages):
+        where = f"task.curriculum[{i}]"
+        if not isinstance(stage, dict):
+            raise ConfigError(f"{where}: must be a mapping of {', '.join(CURRICULUM_KEYS)}, got "
+                              f"{stage!r}")
+        unknown = sorted(set(stage) - set(CURRICULUM_KEYS))
+        if unknown:
+            raise ConfigError(f"{where}: unknown key(s) {unknown}; known: "
+                              f"{', '.join(CURRICULUM_KEYS)}")
+        weights = stage.get("weights")
+        if not isinstance(weights, dict) or not weights:
+            raise ConfigError(f"{where}.weights: must map groups ({', '.join(LAYOUT_GROUPS)}) to "
+                              f"weights, got {weights!r}")
+        for group, w in weights.items():
+            if group not in LAYOUT_GROUPS:
+                raise ConfigError(f"{where}.weights.{group}: unknown group; groups: "
+                                  f"{', '.join(LAYOUT_GROUPS)}")
+            if isinstance(w, bool) or not isinstance(w, int | float) or not math.isfinite(w):
+                raise ConfigError(f"{where}.weights.{group}: must be a finite number, got {w!r}")
+            if w < 0:
+                raise ConfigError(f"{where}.weights.{group}: must be >= 0, got {w!r}")
+            if w > 0 and group not in present:
+                raise ConfigError(f"{where}.weights.{group}: the task has no layouts in this "
+                                  f"group (task.{group} is empty)")
+        if sum(weights.values()) <= 0:
+            raise ConfigError(f"{where}.weights: all weights are 0 ({weights}); give a group a "
+                              f"positive weight")
+        advance = stage.get("advance_at")
+        if advance is None and i < len(stages) - 1:
+            raise ConfigError(f"{where}.advance_at: needed (only the last stage may omit it)")
+        if advance is not None and (isinstance(advance, bool)
+                                    or not isinstance(advance, int | float)
+                                    or not 0.0 <= advance <= 1.0):
+            raise ConfigError(f"{where}.advance_at: must be a success rate in [0, 1], got "
+                              f"{advance!r}")
+        goal = stage.get("goal") or {}
+        if not isinstance(goal, dict):
+            raise ConfigError(f"{where}.goal: must be a mapping, got {goal!r}")
+        for key in goal:
+            if key not in HOP_KEYS:
+                raise ConfigError(f"{where}.goal.{key}: unknown key; known: "
+                                  f"{', '.join(HOP_KEYS)}")
+        if goal and not local:
+            raise ConfigError(f"{where}.goal: hop settings need env_id LabyrinthLocal-v0, not "
+                              f"{task.get('env_id')}")
+        hops = {}
+        if local:
+            try:
+                lo, hi, speed, share = hop_ranges(**{**defaults, **goal})
+            except ValueError as err:
+                raise ConfigError(f"{where}.goal: {err}") from err
+            hops = {"min_goal_dist": lo, "max_goal_dist": hi, "goal_speed": speed,
+                    "moving_goal_share": share}
+        out.append(Stage({g: float(w) for g, w in weights.items()}, hops,
+                         None if advance is None else float(advance)))
+    return Curriculum(out)
 
 
 def agent_kwargs(rl: DictConfig) -> dict[str, Any]:
@@ -385,9 +509,10 @@ def check_memory(task: DictConfig, eval_env_bytes: tuple[int, int], replay_bytes
         ConfigError: naming ``task.n_envs``, the estimate and the limit it exceeds.
     """
     n = int(task.get("n_envs") or 1)
-    n_layouts = max(len(build_layouts(task)), 1)
-    shares = sum(len(range(i % n, n_layouts, n)) if n_layouts > n else n_layouts
-                 for i in range(n)) / n_layouts
+    groups = [g for g, _ in build_layout_groups(task)]
+    n_layouts = max(len(groups), 1)
+    staged = task.get("curriculum") is not None
+    shares = sum(len(slot_layouts(groups, i, n, by_group=staged)) for i in range(n)) / n_layouts
     workers = n if n > 1 and str(task.get("vector") or "sync") == "async" else 0
     need = {kind: shares * eval_env_bytes[k] + workers * worker_bytes[k] + replay_bytes
             for k, kind in enumerate(("virtual", "resident"))}
@@ -435,6 +560,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
 
     check_config(cfg)
     config = train_config(cfg)
+    curriculum = curriculum_of(cfg.task)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     agent_kw = agent_kwargs(cfg.rl)
@@ -474,7 +600,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         tb_dir = out / "tb" / run_name(cfg)
         result = train(env, agent, buffer, config, eval_env=eval_env, log_dir=tb_dir,
                        checkpoint_dir=out / "checkpoints", resume=resume,
-                       demo_buffer=demo_buffer)
+                       demo_buffer=demo_buffer, curriculum=curriculum)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         n_final = int(cfg.final_eval_episodes)
         final = None
@@ -512,6 +638,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         "episodes_to_90": next((r["episodes"] for r in _curve(result, per_epoch)
                                 if r["success_rate"] >= 0.9), None),
         "final_evaluation": final,
+        "curriculum": _curriculum_record(curriculum, len(result.success_history)),
         "agent": agent.config(),
         "replay": buffer.config(),
         "machine": {"python": sys.version.split()[0], "torch": torch.__version__,
@@ -602,6 +729,21 @@ def task_demos(cfg: DictConfig, agent, buffer, replay_kw: dict, max_steps: int, 
     log.info("demonstrations: %d episodes, %d transitions from %s", len(episodes),
              record["transitions"], path)
     return demo_buffer, record
+
+
+def _curriculum_record(curriculum, n_epochs: int) -> dict | None:
+    """What ``result.json`` says of a curriculum: its stages, the epoch (from 1) each stage
+    that trained began with, the stage of every epoch and the stage a resumed run goes on in."""
+    if curriculum is None:
+        return None
+    return {
+        "stages": [{"weights": dict(s.weights), "goal": {k: list(v) if isinstance(v, tuple)
+                                                         else v for k, v in s.hops.items()},
+                    "advance_at": s.advance_at} for s in curriculum.stages],
+        "stage_began": [e for e in curriculum.began if e <= n_epochs],
+        "stage_per_epoch": [curriculum.stage_of(e) for e in range(1, n_epochs + 1)],
+        "next_stage": curriculum.stage,
+    }
 
 
 def _curve(result, per_epoch: int) -> list[dict]:

@@ -715,6 +715,32 @@ def free_map(maze: Maze, cell: float) -> np.ndarray:
     return free.reshape(rows, 4, cols, 4).mean(axis=(1, 3)).astype(np.float32)
 
 
+HOP_KEYS = ("min_goal_dist", "max_goal_dist", "goal_speed", "moving_goal_share")
+
+
+def hop_ranges(min_goal_dist, max_goal_dist, goal_speed, moving_goal_share
+               ) -> tuple[float, float, tuple[float, float], float]:
+    """The hop settings of :class:`LabyrinthLocalEnv` (the names of ``HOP_KEYS``) checked:
+    ``(min_goal_dist, max_goal_dist, (speed_low, speed_high), moving_goal_share)`` in metres,
+    m/s and a share in ``[0, 1]``, or a ValueError naming the setting."""
+    share = _positive("moving_goal_share", moving_goal_share, allow_zero=True)
+    if share > 1.0:
+        raise ValueError(f"moving_goal_share must lie in [0, 1], got {moving_goal_share!r}")
+    try:
+        v_lo, v_hi = (float(v) for v in goal_speed)
+    except (TypeError, ValueError):
+        raise ValueError(f"goal_speed must be (low, high) in m/s, got {goal_speed!r}") from None
+    if not (math.isfinite(v_lo) and math.isfinite(v_hi) and 0 <= v_lo <= v_hi):
+        raise ValueError(f"goal_speed must be (low, high) with 0 <= low <= high, got "
+                         f"{goal_speed!r}")
+    lo = _positive("min_goal_dist", min_goal_dist)
+    hi = _positive("max_goal_dist", max_goal_dist)
+    if lo > hi:
+        raise ValueError(
+            f"need min_goal_dist <= max_goal_dist, got {min_goal_dist}, {max_goal_dist}")
+    return lo, hi, (v_lo, v_hi), share
+
+
 class LabyrinthLocalEnv(LabyrinthEnv):
     """Short hops in line of sight (``LabyrinthLocal-v0``): the low-level skill.
 
@@ -767,26 +793,12 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         if axis_share > 1.0:
             raise ValueError(f"axis_share must lie in [0, 1], got {axis_share!r}")
         self.axis_share = axis_share
-        share = _positive("moving_goal_share", moving_goal_share, allow_zero=True)
-        if share > 1.0:
-            raise ValueError(f"moving_goal_share must lie in [0, 1], got {moving_goal_share!r}")
-        try:
-            v_lo, v_hi = (float(v) for v in goal_speed)
-        except (TypeError, ValueError):
-            raise ValueError(f"goal_speed must be (low, high) in m/s, got {goal_speed!r}"
-                             ) from None
-        if not (math.isfinite(v_lo) and math.isfinite(v_hi) and 0 <= v_lo <= v_hi):
-            raise ValueError(f"goal_speed must be (low, high) with 0 <= low <= high, got "
-                             f"{goal_speed!r}")
+        lo, hi, (v_lo, v_hi), share = hop_ranges(min_goal_dist, max_goal_dist, goal_speed,
+                                                 moving_goal_share)
         self.moving_goal_share = share
         self.goal_speed = (v_lo, v_hi)
         self.goal_accel = _positive("goal_accel", goal_accel)
         self.goal_turn = math.radians(_positive("goal_turn_deg", goal_turn_deg, allow_zero=True))
-        lo = _positive("min_goal_dist", min_goal_dist)
-        hi = _positive("max_goal_dist", max_goal_dist)
-        if lo > hi:
-            raise ValueError(
-                f"need min_goal_dist <= max_goal_dist, got {min_goal_dist}, {max_goal_dist}")
         margin = _positive("margin", margin, allow_zero=True)
         super().__init__(maze=maze, max_steps=max_steps, **kwargs)
         self.min_goal_dist, self.max_goal_dist = lo, hi
@@ -796,13 +808,40 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         self.place_clearance = max(self.place_clearance, self.clearance)
         self.place_hole_clearance = max(self.place_hole_clearance, self.hole_clearance)
         self._region_parts()  # fail now, not at the first reset, on a board with no room
+        self._check_reach(lo)
+
+    def _check_reach(self, min_goal_dist: float) -> None:
         w, h = self.maze.size_m
         reach = math.hypot(max(w - 2 * self.clearance, 0.0), max(h - 2 * self.clearance, 0.0))
-        if lo > reach:
+        if min_goal_dist > reach:
             raise ValueError(
-                f"min_goal_dist={lo:.4g} m is longer than any hop on {self.maze.name!r} "
-                f"({w:.4g} x {h:.4g} m: two points where the ball fits are at most "
-                f"{reach:.4g} m apart)")
+                f"min_goal_dist={min_goal_dist:.4g} m is longer than any hop on "
+                f"{self.maze.name!r} ({w:.4g} x {h:.4g} m: two points where the ball fits are at "
+                f"most {reach:.4g} m apart)")
+
+    def set_hops(self, min_goal_dist: float | None = None, max_goal_dist: float | None = None,
+                 goal_speed: tuple[float, float] | None = None,
+                 moving_goal_share: float | None = None) -> None:
+        """Changes how the next hops are drawn (a training curriculum's stages); None keeps a
+        setting. Checked as in the constructor, all together before any is changed.
+
+        Args:
+            min_goal_dist: shortest hop, metres.
+            max_goal_dist: longest hop, metres.
+            goal_speed: ``(low, high)`` speed of a goal passed at speed, m/s.
+            moving_goal_share: share of goals passed at speed, in ``[0, 1]``.
+
+        Raises:
+            ValueError: naming the setting (or a shortest hop longer than the layout allows).
+        """
+        lo, hi, speed, share = hop_ranges(
+            self.min_goal_dist if min_goal_dist is None else min_goal_dist,
+            self.max_goal_dist if max_goal_dist is None else max_goal_dist,
+            self.goal_speed if goal_speed is None else goal_speed,
+            self.moving_goal_share if moving_goal_share is None else moving_goal_share)
+        self._check_reach(lo)
+        self.min_goal_dist, self.max_goal_dist = lo, hi
+        self.goal_speed, self.moving_goal_share = speed, share
 
     def _draw_start(self) -> np.ndarray:
         return self.free_point()

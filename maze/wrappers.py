@@ -11,7 +11,8 @@ distances, ``np_random``, ``compute_reward``) and of the layout only ``Maze.segm
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -31,15 +32,21 @@ class MultiLayoutEnv(gym.Env):
     Args:
         envs: the envs, one per layout (unwrapped goal envs of ``maze.env``); closed with this one.
         weights: relative frequency of each layout; uniform when None.
+        groups: a group name for each layout (e.g. the config section it came from), so that
+            :meth:`set_mix` can weight groups of layouts; None: no groups.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, envs: Sequence[gym.Env], weights: Sequence[float] | None = None) -> None:
+    def __init__(self, envs: Sequence[gym.Env], weights: Sequence[float] | None = None,
+                 groups: Sequence[str] | None = None) -> None:
         super().__init__()
         if not envs:
             raise ValueError("MultiLayoutEnv needs at least one env")
         self.envs = list(envs)
+        if groups is not None and len(groups) != len(self.envs):
+            raise ValueError(f"groups: {len(groups)} names for {len(self.envs)} layouts")
+        self.groups = None if groups is None else [str(g) for g in groups]
         shapes = {e.observation_space["observation"].shape for e in self.envs}
         if len(shapes) != 1:
             raise ValueError(f"the layouts' observation shapes differ: {sorted(shapes)} (a map in "
@@ -73,6 +80,37 @@ class MultiLayoutEnv(gym.Env):
     @property
     def layout_names(self) -> list[str]:
         return [e.unwrapped.maze.name for e in self.envs]
+
+    def set_mix(self, group_weights: Mapping[str, float] | None = None,
+                hops: Mapping[str, Any] | None = None) -> None:
+        """Changes what the next episodes play (a training curriculum's stage).
+
+        Args:
+            group_weights: relative frequency of each group of layouts (``groups``), shared
+                evenly among the group's layouts here; groups not named get 0. None keeps the
+                weights.
+            hops: hop settings for every layout's env
+                (:meth:`maze.env.LabyrinthLocalEnv.set_hops` keywords). None keeps them.
+
+        Raises:
+            ValueError: without groups, for a negative weight, or when no layout here gets a
+                positive weight.
+        """
+        if group_weights is not None:
+            if self.groups is None:
+                raise ValueError("set_mix: this env was built without layout groups")
+            bad = {g: w for g, w in group_weights.items() if not float(w) >= 0}
+            if bad:
+                raise ValueError(f"set_mix: negative group weights {plain(bad)}")
+            count = {g: self.groups.count(g) for g in set(self.groups)}
+            w = np.array([float(group_weights.get(g, 0.0)) / count[g] for g in self.groups])
+            if w.sum() <= 0:
+                raise ValueError(f"set_mix: no layout here ({sorted(count)}) gets a positive "
+                                 f"weight from {plain(dict(group_weights))}")
+            self.weights = w / w.sum()
+        if hops:
+            for env in self.envs:
+                env.unwrapped.set_hops(**hops)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

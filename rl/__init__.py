@@ -7,6 +7,7 @@ import gymnasium as gym
 
 from rl.checkpoint import check_env_dims, content_digest
 from rl.collect import VectorCollector, make_vector_env
+from rl.curriculum import Curriculum, Stage
 from rl.ddpg import DDPG, CheckpointError, polyak_update
 from rl.export import export_policy
 from rl.normalizer import Normalizer
@@ -21,9 +22,11 @@ __all__ = [
     "DDPG",
     "Batch",
     "CheckpointError",
+    "Curriculum",
     "HerReplayBuffer",
     "Normalizer",
     "PointMassGoalEnv",
+    "Stage",
     "TrainConfig",
     "TrainResult",
     "VectorCollector",

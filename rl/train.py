@@ -19,7 +19,8 @@ the resumed agent, which ``last.pt`` records as the best. Every file is written 
 Scalars are logged against the total number of training env steps: ``eval/success_rate``,
 ``eval/episode_length``, ``charts/episode_length`` (mean training episode length of the epoch),
 ``charts/episodes_per_epoch``, ``charts/SPS`` (training env steps per wall-clock second,
-updates included), ``losses/actor`` and ``losses/critic`` (epoch means).
+updates included), ``losses/actor`` and ``losses/critic`` (epoch means), and with a curriculum
+(:mod:`rl.curriculum`) ``curriculum/stage`` (the stage the epoch trained in).
 
 The training env may be one env or a ``gymnasium.vector.VectorEnv`` of several
 (:mod:`rl.collect`): then each cycle collects its episodes from all envs at once, one batched
@@ -45,6 +46,7 @@ from tqdm.auto import tqdm
 from maze.files import atomic_write, remove_stale_temps
 from rl.checkpoint import file_digest
 from rl.collect import VectorCollector, env_rng_states, set_env_rng_states
+from rl.curriculum import Curriculum
 from rl.ddpg import DDPG
 from rl.replay import CheckpointError, HerReplayBuffer
 
@@ -123,6 +125,8 @@ class TrainResult:
             the start of this call.
         episodes_history: training episodes collected at each epoch's end.
         steps_history: training agent steps at each epoch's end.
+        stage_began: with a curriculum, the epoch (from 1) each stage reached began with (all
+            epochs of the run; a stage reached after the last epoch is listed too).
     """
 
     success_history: list[float] = field(default_factory=list)
@@ -136,6 +140,7 @@ class TrainResult:
     wall_history: list[float] = field(default_factory=list)
     episodes_history: list[int] = field(default_factory=list)
     steps_history: list[int] = field(default_factory=list)
+    stage_began: list[int] = field(default_factory=list)
 
 
 def env_dims(env: gym.Env) -> tuple[int, int, int]:
@@ -294,6 +299,7 @@ def train(
     checkpoint_dir: str | Path | None = None,
     resume: str | Path | None = None,
     demo_buffer: HerReplayBuffer | None = None,
+    curriculum: Curriculum | None = None,
 ) -> TrainResult:
     """Trains ``agent`` on ``env`` with hindsight replay from ``buffer``.
 
@@ -316,6 +322,9 @@ def train(
             transitions per gradient step beside the replay minibatch (the agent's
             ``bc_weight`` sets their behaviour-cloning loss). Not saved with ``last.pt``: a
             resumed run is given the same file again.
+        curriculum: stages of the training envs' mix (:mod:`rl.curriculum`), advanced after
+            each epoch's evaluation; the evaluation env keeps its own. Its stage is saved in
+            ``last.pt`` and restored on resume (a checkpoint without one resumes in stage 0).
 
     Returns:
         The per-epoch evaluation history and counters.
@@ -328,6 +337,8 @@ def train(
     eval_env = eval_env if eval_env is not None else env
     T = buffer.max_episode_steps
     seed = config.seed
+    if curriculum is not None:
+        curriculum.apply(env)
     env.reset(seed=seed)
     if eval_env is not env:
         eval_env.reset(seed=seed + 1 if seed is not None else None)
@@ -342,6 +353,7 @@ def train(
     if resume is not None:
         last_extra = _resume(Path(resume), agent, buffer, env, eval_env, config, result)
         start_epoch = int(last_extra["epochs_done"])
+        _resume_stage(Path(resume), last_extra, curriculum, env)
         if ckpt_dir is not None:
             _carry_best(Path(resume), last_extra, ckpt_dir / BEST, agent, result)
         if start_epoch >= config.n_epochs:
@@ -366,6 +378,7 @@ def train(
     try:
         for epoch in range(start_epoch, config.n_epochs):
             start, steps_before = time.perf_counter(), result.total_env_steps
+            stage = curriculum.stage if curriculum is not None else None
             if collector is not None:
                 collector.restart()  # every epoch from fresh resets: a resume goes on exactly
             losses: list[dict[str, float]] = []
@@ -413,6 +426,8 @@ def train(
                     "charts/SPS": sps,
                     "charts/train_wall_s": train_wall,
                 }
+                if stage is not None:
+                    scalars["curriculum/stage"] = stage
                 if losses:
                     scalars["losses/actor"] = float(np.mean([x["actor"] for x in losses]))
                     scalars["losses/critic"] = float(np.mean([x["critic"] for x in losses]))
@@ -426,9 +441,11 @@ def train(
             is_best = success > result.best_success
             result.best_success = max(result.best_success, success)
             result.epochs_trained += 1
+            if curriculum is not None and curriculum.after_epoch(epoch + 1, success):
+                curriculum.apply(env)  # the next epoch's episodes are of the next stage
             if ckpt_dir is not None:
                 _checkpoint(ckpt_dir, agent, buffer, env, eval_env, config, result, epoch + 1,
-                            is_best)
+                            is_best, curriculum)
             if config.target_success is not None and success >= config.target_success:
                 log.info("epoch %d: success %.3f reached the target %.3f; stopping", epoch,
                          success, config.target_success)
@@ -438,12 +455,36 @@ def train(
         if writer is not None:
             writer.close()
         torch.set_num_threads(previous_threads)
+    if curriculum is not None:
+        result.stage_began = list(curriculum.began)
     return result
+
+
+def _resume_stage(path: Path, extra: dict, curriculum: Curriculum | None, env) -> None:
+    """Puts ``curriculum`` (and the training env's mix) at the stage checkpoint ``path``
+    recorded; a checkpoint written without a curriculum resumes in stage 0."""
+    state = extra.get("curriculum")
+    if curriculum is None:
+        if state is not None:
+            log.warning("resume %s: the checkpoint was in curriculum stage %d, but this run has "
+                        "no curriculum", path, state["stage"])
+        return
+    if state is None:
+        log.warning("resume %s: the checkpoint has no curriculum stage; starting at stage 0",
+                    path)
+        return
+    try:
+        curriculum.load_state(state)
+    except ValueError as err:
+        raise CheckpointError(f"checkpoint {path}: {err} (resume with the run's "
+                              f"task.curriculum)") from err
+    curriculum.apply(env)
+    log.info("resumed in curriculum stage %d", curriculum.stage)
 
 
 def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.Env,
                 eval_env: gym.Env, config: TrainConfig, result: TrainResult, epochs_done: int,
-                is_best: bool) -> None:
+                is_best: bool, curriculum: Curriculum | None = None) -> None:
     """Writes generation ``epochs_done``: its replay buffer (a new file), then ``last.pt`` (the
     commit: it names the replay file), then ``best.pt`` when the epoch is the best, then removes
     the older replay files. A kill at any point leaves one complete generation."""
@@ -463,6 +504,8 @@ def _checkpoint(ckpt_dir: Path, agent: DDPG, buffer: HerReplayBuffer, env: gym.E
         "replay_file": replay,
         "replay_n_stored_total": buffer.n_stored_total,
     }
+    if curriculum is not None:  # (absent without one: such checkpoints stay as they were)
+        extra["curriculum"] = curriculum.state()
     buffer.save(ckpt_dir / replay, generation=generation)
     extra["replay_sha256"] = file_digest(ckpt_dir / replay)
     agent.save(ckpt_dir / LAST, extra=extra)

@@ -5,6 +5,7 @@ env_id: Labyrinth-v0
 layouts: [classic]
 generated: []
 weights: null
+curriculum: null         # stages of the training mix, easy to hard (see track_curriculum.yaml)
 env:                     # maze.env.LabyrinthEnv keyword arguments
   goal_tolerance: 0.01   # m
 max_episode_steps: 500   # env steps: 5 s of simulated time, the reference's step limit

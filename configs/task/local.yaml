@@ -8,6 +8,7 @@ generated:               # seeded procedural layouts (seeds apart from the bench
   - {kind: braid, size: 15, seed: 1000, count: 2}
   - {kind: rooms, size: 15, seed: 1000, count: 2}
 weights: null            # relative frequency per layout (null: uniform)
+curriculum: null         # stages of the training mix, easy to hard (see track_curriculum.yaml)
 env:                     # maze.env.LabyrinthLocalEnv keyword arguments
   min_goal_dist: 0.02    # m
   max_goal_dist: 0.08    # m

@@ -18,6 +18,7 @@ lattices:                # one carved lattice drawn at several cell sizes and co
 boards:                  # generated metric boards: 4-5 mm strips and 7-7.5 mm holes
   - {seed: 1000, count: 3, size: [0.24, 0.21]}
 weights: null            # relative frequency per layout (null: uniform)
+curriculum: null         # stages of the training mix, easy to hard (see track_curriculum.yaml)
 env:                     # maze.env.LabyrinthLocalEnv keyword arguments
   goal_velocity: true    # goals (x, y, vx, vy): position and velocity
   velocity_tolerance: 0.025      # m/s at a stop

@@ -15,6 +15,7 @@ lattices:                # corridors of 1.3-4 ball diameters at 3-8 mm cells
 boards:                  # real-size generated boards: holes beside the turns of the course
   - {seed: 2000, count: 5, size: [0.276, 0.231], holes: [35, 50]}
 weights: null
+curriculum: null         # stages of the training mix, easy to hard (see track_curriculum.yaml)
 env:                     # maze.env.LabyrinthLocalEnv keyword arguments (as local_vel, plus sensing)
   goal_velocity: true
   velocity_tolerance: 0.025
