@@ -14,6 +14,9 @@ task of ``configs/task/``:
   (``task.env.sensing``), demonstrations of the ``cmpc`` low level (``task.demos``, collected
   into a file once and read afterwards; :func:`task_demos`) and, as an ablation, a residual over
   ``cmpc`` (``task.residual``).
+- ``track_curriculum``: ``track`` with a curriculum (``task.curriculum``, :mod:`rl.curriculum`):
+  from open hops to the hard boards, the next stage when the evaluation success reaches the
+  stage's ``advance_at``.
 
 Writes into the Hydra run directory (``outputs/train/<task>-<rl>-s<seed>/<time>-<pid>/``, a
 folder of its own per process): TensorBoard events (``tb/<task>-<rl>-s<seed>/``, the config and
