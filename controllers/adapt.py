@@ -194,16 +194,8 @@ class Adaptation:
 
     def _tilt_step(self, tilt: np.ndarray, rate: np.ndarray, u: np.ndarray, pos) -> np.ndarray:
         """The actuator's law for one step: ``(..., 2)`` tilts after it, rad."""
-        a, dt = self.actuator, self.dt
         lever = max(abs(float(pos[0])) + abs(float(pos[1])), 1e-3)
-        vmax = min(a.max_rate, a.lift_speed / lever)
-        amax = a.lift_accel / lever
-        err = u - tilt
-        w = np.clip(a.kp * err, -vmax, vmax)
-        brake = np.sqrt(2.0 * amax * np.abs(err))
-        w = np.clip(w, -brake, brake)
-        w = np.clip(w, rate - amax * dt, rate + amax * dt)
-        return tilt + w * dt
+        return tilt + self.actuator.rate(u - tilt, rate, lever, self.dt) * self.dt
 
     def _update_delay(self, prev: State, now: State, cmds: list) -> None:
         n = self.max_delay + 1

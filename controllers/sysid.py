@@ -62,6 +62,19 @@ class ActuatorParams:
     delay: int
     backlash: float
 
+    def rate(self, err, rate, lever, dt: float):
+        """The tilt's rate over the next step, rad/s, for the error ``err`` between the
+        command (past the play) and the tilt, the rate ``rate`` now and the ball's ``|x| + |y|``
+        ``lever`` (m; arrays broadcast): the servo's ``kp * err`` within the rate and lift
+        limits, braking in time to stop at the command, changing by at most the lift's
+        acceleration."""
+        vmax = np.minimum(self.max_rate, self.lift_speed / lever)
+        amax = self.lift_accel / lever
+        w = np.clip(self.kp * err, -vmax, vmax)
+        brake = np.sqrt(2.0 * amax * np.abs(err))
+        w = np.clip(w, -brake, brake)
+        return np.clip(w, rate - amax * dt, rate + amax * dt)
+
 
 @dataclass(frozen=True)
 class BallParams:
@@ -264,13 +277,7 @@ class BoardModel:
             c = cmds[..., k, :]
             play = np.clip(play, c - half, c + half) if half > 0 else c
             lever = np.maximum(np.abs(p[..., :1]) + np.abs(p[..., 1:]), 1e-3)
-            vmax = np.minimum(a.max_rate, a.lift_speed / lever)
-            amax = a.lift_accel / lever
-            err = play - th
-            u = np.clip(a.kp * err, -vmax, vmax)
-            brake = np.sqrt(2.0 * amax * np.abs(err))
-            u = np.clip(u, -brake, brake)
-            u = np.clip(u, w - amax * dt, w + amax * dt)
+            u = a.rate(play - th, w, lever, dt)
             th_new = th + u * dt
             alpha = (u - w) / dt
             mid = 0.5 * (th + th_new)
