@@ -504,15 +504,16 @@ def ablation_rows(sweep_dir: str | Path) -> list[dict]:
 
 def ablation_table(rows: list[dict]) -> str:
     """The markdown table of :func:`ablation_rows`."""
+    from experiments.results import seed_cells
+
     lines = ["| observation | demonstrations | policy | success (mean ± sd) | per seed | "
              "episodes | CPU s / run | wall s / run |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         obs, demos, policy = r["key"]
-        vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
-        sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
-        seeds = " / ".join(f"{v:.0%}" for v in vals)
-        lines.append(f"| {obs} | {demos} | {policy} | {vals.mean():.0%}{sd} | {seeds} "
-                     f"({len(vals)} seed{'s' if len(vals) > 1 else ''}) | {r['episodes']} | "
+        mean, seeds = seed_cells(r["seeds"])
+        n = len(r["seeds"])
+        lines.append(f"| {obs} | {demos} | {policy} | {mean} | {seeds} "
+                     f"({n} seed{'s' if n > 1 else ''}) | {r['episodes']} | "
                      f"{np.nanmean(r['cpu']):.0f} | {np.mean(r['wall']):.0f} |")
     teachers = sorted({r["teacher"] for r in rows if r["teacher"] is not None})
     if teachers:

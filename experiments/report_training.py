@@ -72,12 +72,12 @@ def ablation_table(rows: list[dict]) -> str:
     """The markdown table of :func:`ablation_rows`."""
     lines = ["| HER | action repeat | chained hops | success (mean ± sd) | per seed | "
              "episodes | wall s / run |", "|---|---|---|---|---|---|---|"]
+    from experiments.results import seed_cells
+
     for r in rows:
-        vals = np.array([r["seeds"][k] for k in sorted(r["seeds"])])
-        sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
-        seeds = " / ".join(f"{v:.0%}" for v in vals)
+        mean, seeds = seed_cells(r["seeds"])
         lines.append(f"| {r['strategy']} | {r['repeat']} | {'on' if r['hops'] > 1 else 'off'} "
-                     f"| {vals.mean():.0%}{sd} | {seeds} | {r['episodes']} | "
+                     f"| {mean} | {seeds} | {r['episodes']} | "
                      f"{r['wall_s']:.0f} |")
     return "\n".join(lines)
 

@@ -630,3 +630,12 @@ def replace_between(text: str, table: str, start: str, end: str) -> str:
     if i < 0 or j < i:
         raise ValueError(f"no {start} ... {end} markers")
     return text[:i + len(start)] + "\n" + table + "\n" + text[j:]
+
+
+def seed_cells(seeds: dict) -> tuple[str, str]:
+    """A table's two cells for a success measured per seed (``{seed: share}``): the mean with
+    the standard deviation across seeds (``"75% ± 7%"``; the mean alone for one seed) and the
+    seeds' values in seed order (``"82% / 68% / 76%"``)."""
+    vals = np.array([seeds[k] for k in sorted(seeds)], dtype=float)
+    sd = f" ± {vals.std(ddof=1):.0%}" if len(vals) > 1 else ""
+    return f"{vals.mean():.0%}{sd}", " / ".join(f"{v:.0%}" for v in vals)
