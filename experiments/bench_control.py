@@ -1,7 +1,7 @@
 """Benchmark of the low level: ``python -m experiments.bench control [--quick] [--families ...]
 [--controllers cmpc,mpc,pid] [--seeds 5] [--course-boards wooden] [--course-episodes 20]
 [--before] [--hard-episodes 10] [--before-episodes 10] [--wooden-episodes 20] [--trajectory]
-[--no-suite]``.
+[--no-suite] [--checkpoint policy.pt]``.
 
 On the generalisation suite (:mod:`maze.suite`, never tuned on), each layout from its start to its
 goal (the start placed by hand: moved by up to 1 mm), with the env's default time limit, for each
@@ -19,7 +19,7 @@ Every episode goes through :mod:`experiments.evaluation` (one loop, one summary)
 cmpc + convex >= 98 % success within the budget, 0 falls, p99 CPU time per step < 5 ms; the
 wooden course >= 95 % finished with 0 holes; with ``--controllers ddpg`` the learned low level
 against the MPC of the same run (>= 95 % success, 0 falls, median arrival <= 2 cm/s, wall hits
-no more than the MPC's).
+no more than the MPC's); ``--checkpoint`` gives it another policy than its shipped one.
 
 The safe corridor and the racing line (docs/control.md, "Inside the corridor"), against the
 low level as it was before them (``cmpc before``: the taut plan at its speed profile, the
@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 from experiments import stats
 from experiments.evaluation import (
@@ -65,8 +66,12 @@ COURSE_COLUMNS = (("episodes", "n", "d"), ("course_finished", "finished", ".0%")
                   ("median_time_to_goal_s", "med_t_s", ".2f"), ("median_pace_mps", "pace", ".3f"))
 
 
-def _setups(controllers, planner: str | None) -> list[Setup]:
-    return [Setup(controller=c, planner=planner) for c in controllers]
+def _setups(controllers, planner: str | None, checkpoint: str | None = None) -> list[Setup]:
+    """A setup per controller behind ``planner``; ``checkpoint``: the ddpg controller's policy
+    (default its shipped one)."""
+    return [Setup(controller=c, planner=planner,
+                  controller_params={"checkpoint": checkpoint} if c == "ddpg" and checkpoint
+                  else {}) for c in controllers]
 
 
 def suite_targets(results: dict, planner: str) -> list[Target]:
@@ -159,7 +164,8 @@ def print_suite(results: dict, families: list[str], seeds: int) -> None:
             print(f"  {name} failures ({len(failed)}): {shown}")
 
 
-def course_runs(controllers, boards: list[str], episodes: int) -> tuple[dict, list[Target]]:
+def course_runs(controllers, boards: list[str], episodes: int, checkpoint: str | None = None
+                ) -> tuple[dict, list[Target]]:
     """``episodes`` course runs of each controller on each board (start placed by hand); a
     suite family (``hard``) stands for its boards. With ``ddpg`` beside ``cmpc``: the learned
     level's targets on them (>= 90 % finished, 0 falls, median pace >= cmpc's)."""
@@ -167,7 +173,8 @@ def course_runs(controllers, boards: list[str], episodes: int) -> tuple[dict, li
 
     mazes = resolve_layouts(boards)
     boards = [m.name for m in mazes if m.course is not None]
-    results = compare(_setups(controllers, "course"), layouts=mazes, seeds=range(episodes),
+    results = compare(_setups(controllers, "course", checkpoint), layouts=mazes,
+                      seeds=range(episodes),
                       course=True)
     record_pace = RECORD_M / RECORD_S
     print(f"\ncourse runs (+planner=course), {episodes} episodes each; the real-board record: "
@@ -415,6 +422,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="hard and wooden boards: episodes of 'cmpc before' (0: none)")
     parser.add_argument("--wooden-episodes", type=int, default=20,
                         help="wooden / wooden_easy behind convex: episodes each (0: skip)")
+    parser.add_argument("--checkpoint", default=None,
+                        help="the ddpg controller's policy file (default: its shipped one)")
     parser.add_argument("--trajectory", action="store_true",
                         help="the racing line's formulations and solvers, and the tracking error")
     args = parser.parse_args(argv)
@@ -429,7 +438,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"control benchmark ({load()}): suite v{suite.VERSION}, families "
           f"{', '.join(families)}{' (quick)' if args.quick else ''}, start to goal, {args.seeds} "
           f"seed(s), the env's default time limits, planner {args.planner}")
-    setups = _setups(chosen, args.planner)
+    if args.checkpoint is not None and not Path(args.checkpoint).is_file():
+        parser.error(f"--checkpoint {args.checkpoint}: no such file")
+    setups = _setups(chosen, args.planner, args.checkpoint)
     if args.before and "cmpc" in chosen:
         setups.append(Setup(controller="cmpc", planner=args.planner, follow=BEFORE,
                             label="cmpc before"))
@@ -450,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{st['p99_s'] * 1e3:.2f} ms; {st['solves']} solves, {st['fallbacks']} fallbacks")
     if args.course_episodes > 0 and args.course_boards:
         boards = [b.strip() for b in args.course_boards.split(",") if b.strip()]
-        _, course_checks = course_runs(chosen, boards, args.course_episodes)
+        _, course_checks = course_runs(chosen, boards, args.course_episodes, args.checkpoint)
         checks += course_checks
     progress = None if args.quiet else print
     hard = {}

@@ -298,6 +298,51 @@ def learned_turn_png(out: Path, board: str | None = None, half: float = 0.04) ->
     return [path]
 
 
+def course_hops_png(out: Path, seed: int = 2100, n: int = 60) -> list[Path]:
+    """``learning/course_hops.png``: the hops of ``task.courses`` on a hard training board: its
+    ``course`` plan and ``n`` hops drawn along it (start dot, arrow to the goal, coloured by the
+    goal's speed), with the board's holes beyond the turns."""
+    import gymnasium as gym
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    import maze as _maze  # noqa: F401  (registers the env ids)
+    from experiments.training import _hard_board, course_hops
+    from maze import render
+
+    plt = _agg()
+    m = _hard_board(seed, (0.276, 0.231))
+    hops = course_hops(m)
+    env = gym.make("LabyrinthLocal-v0", maze=m, goal_velocity=True, min_goal_dist=0.015,
+                   max_goal_dist=0.1, **hops).unwrapped
+    fig, (ax,) = render.new_figure(1, size=6.0)
+    render.draw_layout(ax, m, title=None, course=False)
+    ax.plot(*hops["hop_path"].T, color="0.45", lw=0.8, ls="--", zorder=3, label="course plan")
+    norm = Normalize(0.0, 0.2)
+    cmap = plt.get_cmap("viridis")
+    for k in range(n):
+        obs, _ = env.reset(seed=k)
+        a, g = obs["achieved_goal"][:2], obs["desired_goal"]
+        colour = cmap(norm(float(np.hypot(*g[2:]))))
+        ax.annotate("", xy=g[:2], xytext=a, zorder=4,
+                    arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.0})
+        ax.plot(*a, "o", ms=2.5, color=colour, zorder=4)
+    ax.plot([], [], "o", ms=3, color=cmap(0.0), label="hop start (arrow: to its goal)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7,
+              frameon=False)
+    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7,
+                 label="goal speed (m/s; 0: at rest)")
+    ax.set_title(f"{m.name}: {n} hops along the course plan ({len(m.geometry.holes)} holes)",
+                 fontsize=9)
+    path = out / "learning" / "course_hops.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return [path]
+
+
 # What each producer writes, relative to the output folder (a test checks that every picture
 # the handbook and the README show is one of these).
 OUTPUTS: dict[str, tuple[str, ...]] = {
@@ -308,6 +353,7 @@ OUTPUTS: dict[str, tuple[str, ...]] = {
     "boards": ("boards/*.png",),
     "learning": ("learning/*_success.png",),
     "turn": ("learning/worst_turn.png",),
+    "hops": ("learning/course_hops.png",),
     "vision": ("vision/*.png",),
     "results": ("results/*.png",),
     "corridor": ("control/racing_line.png", "control/overshoot.png"),
@@ -358,6 +404,7 @@ FIGURES: dict[str, Callable[[Path], list[Path]]] = {
     "boards": boards_png,
     "learning": learning_png,
     "turn": learned_turn_png,
+    "hops": course_hops_png,
     "vision": vision_png,
     "results": results_png,
     "corridor": corridor_png,

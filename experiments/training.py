@@ -12,6 +12,7 @@ a whole training into a folder (:func:`run_training`). The command line is
 
 from __future__ import annotations
 
+import functools
 import inspect
 import logging
 import math
@@ -51,14 +52,16 @@ BALL_DIAMETER = STEEL_BALL_DIAMETER  # m: the unit of corridor widths in task.la
 
 # The groups of a task's layouts, in the order build_layouts gives them: each is the config
 # section the layouts come from (a curriculum's stages weight these groups).
-LAYOUT_GROUPS = ("layouts", "generated", "lattices", "boards")
+LAYOUT_GROUPS = ("layouts", "generated", "lattices", "boards", "courses")
 
 
 def build_layouts(task: DictConfig) -> list:
     """The task's layouts: built-in names (``layouts``), seeded 2 cm grids (``generated``),
-    lattice mazes drawn at other cell sizes and corridor widths (``lattices``) and metric
-    boards with holes (``boards``). None of them is a layout of the generalisation suite
-    (``maze.suite``): give seeds it does not use (it uses 0 for grids and 1-6 for boards)."""
+    lattice mazes drawn at other cell sizes and corridor widths (``lattices``), metric
+    boards with holes (``boards``) and hard boards whose hops follow the plan of their course
+    (``courses``, :func:`course_hops`). None of them is a layout of the generalisation suite
+    (``maze.suite``): give seeds it does not use (it uses 0 for grids, 1-6 for boards and 1-8
+    for hard boards)."""
     return [m for _, m in build_layout_groups(task)]
 
 
@@ -86,9 +89,58 @@ def build_layout_groups(task: DictConfig) -> list[tuple[str, Any]]:
             out.append(("boards", board(seed=int(spec["seed"]) + i,
                                         size=tuple(float(v) for v in spec["size"]),
                                         n_holes=holes)))
+    if task.get("courses") and str(task.get("env_id")) != "LabyrinthLocal-v0":
+        raise ConfigError(f"task.courses: hops along a course need env_id LabyrinthLocal-v0, "
+                          f"not {task.get('env_id')}")
+    for spec in task.get("courses") or []:
+        spec = _spec("task.courses", spec, {"seed", "count", "size"})
+        for i in range(int(spec.get("count", 1))):
+            out.append(("courses", _hard_board(int(spec["seed"]) + i,
+                                               tuple(float(v) for v in spec["size"]))))
     if not out:
         raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
     return out
+
+
+@functools.lru_cache(maxsize=32)
+def _hard_board(seed: int, size: tuple[float, float]):
+    from maze.generate import hard_board
+
+    return hard_board(seed=seed, size=size)
+
+
+_COURSE_PLANS: dict[tuple[str, tuple[float, float], float], dict[str, np.ndarray]] = {}
+
+
+def course_hops(maze, max_tilt: float | None = None) -> dict[str, np.ndarray]:
+    """The env keyword arguments that make hops follow ``maze``'s course (``task.courses``):
+    ``hop_path``, the ``course`` planner's plan from the board's start through its course to its
+    goal at the layout's clearances (what ``+planner=course`` follows), and ``hop_path_speed``,
+    its speed profile under the plan follower's default top speed and acceleration share of the
+    tilt (``controllers.PlanFollower``). Planned once per board and process.
+
+    Args:
+        maze: a layout with a course, a start and a goal.
+        max_tilt: the env's largest tilt, radians (default the env's default).
+    """
+    import planners
+    from controllers import PlanFollower
+    from maze.env import LabyrinthEnv
+    from planners.profile import max_accel_for_tilt, speed_profile
+
+    if max_tilt is None:
+        max_tilt = math.radians(inspect.signature(LabyrinthEnv.__init__)
+                                .parameters["max_tilt_deg"].default)
+    key = (maze.name, tuple(maze.size_m), float(max_tilt))
+    if key not in _COURSE_PLANS:
+        wall, hole = maze.clearances(STEEL_BALL_DIAMETER / 2)
+        graph = planners.build("course", maze, clearance=wall, hole_clearance=hole, seed=0)
+        path = np.asarray(graph.plan(maze.start_xy, maze.goal_xy), dtype=float)
+        follow = inspect.signature(PlanFollower.__init__).parameters
+        accel = float(follow["accel_share"].default) * max_accel_for_tilt(float(max_tilt))
+        profile = speed_profile(path, accel, float(follow["max_speed"].default))
+        _COURSE_PLANS[key] = {"hop_path": path, "hop_path_speed": np.asarray(profile.v)}
+    return {k: v.copy() for k, v in _COURSE_PLANS[key].items()}
 
 
 def slot_layouts(groups: Sequence[str], slot: int, n_slots: int, by_group: bool = False
@@ -168,7 +220,11 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
         keep = slot_layouts([g for g, _ in grouped], slot, n_slots, by_group=staged)
         grouped = [grouped[i] for i in keep]
         weights = [weights[i] for i in keep] if weights is not None else None
-    envs = [gym.make(str(task.env_id), maze=m, **kwargs).unwrapped for _, m in grouped]
+    tilt = kwargs.get("max_tilt_deg")
+    envs = [gym.make(str(task.env_id), maze=m, **kwargs,
+                     **(course_hops(m, None if tilt is None else math.radians(float(tilt)))
+                        if g == "courses" else {})).unwrapped
+            for g, m in grouped]
     if hops > 1:
         envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
     if staged:  # a curriculum sets the weights of groups: always a MultiLayoutEnv

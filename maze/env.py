@@ -57,6 +57,7 @@ from maze.geometry import DEFAULT_HOLE_CLEARANCE, DEFAULT_MARGIN, Raster
 from maze.layout import LayoutError, Maze, load_maze
 from maze.numbers import plain
 from maze.observation import HISTORY, ObsLayout, Sensing
+from maze.path_hops import PathHops
 from maze.perturb import ObservationChannel, Perturbation, PerturbValues, episode_rng
 
 logger = logging.getLogger(__name__)
@@ -770,6 +771,15 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         axis_share: the share of hop directions drawn along the board's axes instead of at
             any angle, so that hops are found along corridors barely wider than the ball
             (where a hop at a random angle is almost never clear).
+        hop_path: ``(K, 2)`` a plan on this board, metres: hops are then drawn along it
+            (:class:`maze.path_hops.PathHops`): the ball starts at rest at a point of the plan,
+            each goal is the farthest point up to a hop's distance ahead along the plan in clear
+            sight of the ball (its centre keeps the ball radius from walls and half the layout's
+            hole margin outside holes), passed in the plan's direction; ``goal_turn_deg`` and
+            ``axis_share`` are not used.
+        hop_path_speed: ``(K,)`` the plan's speed profile, m/s: a goal passed at speed is no
+            faster than the profile there (None: the ``goal_speed`` and ``goal_accel`` caps
+            only).
         **kwargs: as :class:`LabyrinthEnv`.
     """
 
@@ -786,6 +796,8 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         goal_accel: float = 0.3,
         goal_turn_deg: float = 45.0,
         axis_share: float = 0.0,
+        hop_path=None,
+        hop_path_speed=None,
         **kwargs,
     ) -> None:
         del jitter
@@ -809,6 +821,20 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         self.place_hole_clearance = max(self.place_hole_clearance, self.hole_clearance)
         self._region_parts()  # fail now, not at the first reset, on a board with no room
         self._check_reach(lo)
+        self.hop_path = None
+        if hop_path is not None:
+            self.hop_path = PathHops(hop_path, hop_path_speed, self.maze.geometry,
+                                     self.board.ball.radius,
+                                     0.5 * self.maze.clearances(self.board.ball.radius)[1],
+                                     min_hop=max(2 * self.goal_tolerance, lo))
+            outside = np.flatnonzero(~np.asarray(self.maze.geometry.contains(
+                self.hop_path.path), dtype=bool))
+            if len(outside):
+                q = self.hop_path.path[outside[0]]
+                raise LayoutError(f"hop_path point {int(outside[0])} ({q[0]:.4f}, {q[1]:.4f}) m "
+                                  f"is outside the board {self.maze.name!r}")
+        elif hop_path_speed is not None:
+            raise ValueError("hop_path_speed needs hop_path (the plan it is the profile of)")
 
     def _check_reach(self, min_goal_dist: float) -> None:
         w, h = self.maze.size_m
@@ -885,10 +911,33 @@ class LabyrinthLocalEnv(LabyrinthEnv):
             ``(goal (2,), velocity (2,))`` in metres and m/s, or None when no hop is clear.
         """
         gen = self.np_random if rng is None else rng
+        if self.hop_path is not None:
+            hop = self.hop_path.goal(start, gen.uniform(self.min_goal_dist, self.max_goal_dist))
+            if hop is None:
+                return None
+            return hop[0], self._path_velocity(start, hop, gen, moving)
         goal = self._goal_in_sight(np.asarray(start, dtype=float), rng=gen)
         if goal is None:
             return None
         return goal, self.draw_goal_velocity(start, goal, rng=gen, moving=moving)
+
+    def _path_velocity(self, start, hop, rng: np.random.Generator, moving: bool | None
+                       ) -> np.ndarray:
+        """The velocity of a goal drawn along :attr:`hop_path`: as :meth:`draw_goal_velocity`,
+        in the plan's direction there, no faster than its profile; at rest at the plan's end."""
+        goal, direction, s = hop
+        if not self.goal_velocity:
+            return np.zeros(2)
+        u = rng.random(3)
+        if moving is None:
+            moving = bool(u[0] < self.moving_goal_share)
+        length = float(np.hypot(*(np.asarray(goal) - np.asarray(start, dtype=float)[:2])))
+        if not moving or length <= 0 or s >= self.hop_path.length - 1e-6:
+            return np.zeros(2)
+        lo, hi = self.goal_speed
+        hi = min(hi, math.sqrt(2.0 * self.goal_accel * length), self.hop_path.speed_at(s))
+        speed = lo + u[1] * max(hi - lo, 0.0) if hi > lo else hi
+        return speed * np.asarray(direction, dtype=float)
 
     def _draw_goal(self, start: np.ndarray) -> np.ndarray:
         goal = self._goal_in_sight(start)
@@ -939,6 +988,15 @@ class LabyrinthLocalEnv(LabyrinthEnv):
         return start + lo[best] * dirs[best]
 
     def _draw_start_and_goal(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.hop_path is not None:
+            for _ in range(40):
+                start = self.hop_path.start(self.np_random)
+                hop = self.draw_hop(start)
+                if hop is not None:
+                    self._path_goal_velocity = hop[1]
+                    return start, hop[0]
+            raise LayoutError(f"hop_path on {self.maze.name!r}: no goal in clear sight ahead of "
+                              f"40 points drawn along it")
         for attempt in range(40):
             start = self._draw_start()
             goal = self._goal_in_sight(start, allow_short=attempt >= 20)
@@ -959,6 +1017,7 @@ class LabyrinthLocalEnv(LabyrinthEnv):
             else:
                 options["start"], options["goal"] = self._draw_start_and_goal()
                 if self.goal_velocity and "goal_velocity" not in options:
-                    options["goal_velocity"] = self.draw_goal_velocity(options["start"],
-                                                                       options["goal"])
+                    options["goal_velocity"] = (
+                        self._path_goal_velocity if self.hop_path is not None else
+                        self.draw_goal_velocity(options["start"], options["goal"]))
         return super().reset(seed=seed, options=options)

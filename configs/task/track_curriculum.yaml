@@ -1,13 +1,15 @@
-# task=track with a curriculum: training starts on open hops (the open board, short hops, slow
-# goals) and moves on to the narrow lattices and then to the real-size boards with holes beside
-# the turns, with longer hops passed at speed (rl.curriculum). After each epoch's evaluation, when
-# its success reaches the stage's advance_at the next stage begins: every training env gets the
-# stage's weights of the layout groups and its hop settings. The evaluation stays the whole
-# task=track mix (open board, lattices, boards; task.env's hops), so the epochs compare.
-# Groups: the config sections of the layouts (layouts: the built-in `open`; lattices; boards;
-# generated, empty here). A stage's goal names what differs from task.env.
+# task=track_courses with a curriculum: training starts on open hops (the open board, short hops,
+# slow goals) and moves on to the narrow lattices, then to the real-size boards with holes beside
+# the turns, with longer hops passed at speed, and ends on whole hard courses: hops along the
+# plan of hard boards' courses, past the holes beyond their turns (rl.curriculum). After each
+# epoch's evaluation, when its success reaches the stage's advance_at the next stage begins:
+# every training env gets the stage's weights of the layout groups and its hop settings. The
+# evaluation stays the whole task=track_courses mix (open board, lattices, boards, courses;
+# task.env's hops), so the epochs compare. Groups: the config sections of the layouts (layouts:
+# the built-in `open`; lattices; boards; courses; generated, empty here). A stage's goal names
+# what differs from task.env.
 defaults:
-  - track
+  - track_courses
   - _self_
 
 name: track_curriculum
@@ -20,4 +22,6 @@ curriculum:
     advance_at: 0.6
   - weights: {layouts: 1, lattices: 2, boards: 2}  # the boards with holes join
     advance_at: 0.7
-  - weights: {lattices: 1, boards: 3}              # the hard boards, hops of task.env at speed
+  - weights: {lattices: 1, boards: 3}              # the boards, hops of task.env at speed
+    advance_at: 0.75
+  - weights: {boards: 1, courses: 3}               # whole hard courses: hops along their plans

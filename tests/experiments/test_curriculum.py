@@ -180,3 +180,38 @@ def test_a_curriculum_of_the_tasks_own_mix_trains_bitwise_as_none(compose_cfg, t
     b = DDPG.from_checkpoint(tmp_path / "same" / "checkpoints" / "last.pt")
     for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
         assert torch.equal(p, q)
+
+
+def test_a_course_stage_plays_hops_along_the_plan_of_a_hard_board(compose_cfg):
+    # task.courses: hard boards whose hops follow the course planner's plan (maze.path_hops).
+    cfg = compose_cfg("train", [*TINY, "+task.courses=[{seed: 2100, count: 1, size: [0.276, "
+                                       "0.231]}]", "task.curriculum=[{weights: {courses: 1}}]"])
+    env = build_env(cfg.task)
+    multi = env.unwrapped
+    assert isinstance(multi, MultiLayoutEnv)
+    course = [e.unwrapped for e, g in zip(multi.envs, multi.groups, strict=True)
+              if g == "courses"]
+    assert [e.maze.name for e in course] == ["hard-s2100"]
+    assert all(e.unwrapped.hop_path is None for e, g in zip(multi.envs, multi.groups,
+                                                             strict=True) if g != "courses")
+    multi.set_mix({"courses": 1})  # (the stage, as training sets it)
+    for seed in range(4):  # only the course is played: every start lies on its plan
+        obs, _ = env.reset(seed=seed)
+        assert multi.current.unwrapped is course[0]
+        path = course[0].hop_path
+        p, _ = path.at(path.where)
+        assert np.hypot(*(obs["achieved_goal"][:2] - p[0])) < 1e-6
+    env.close()
+
+
+@pytest.mark.parametrize(("override", "named"), [
+    ("task.courses=[{seed: 2100, size: [0.276, 0.231], holes: 3}]",
+     "task.courses: unknown key(s) ['holes']"),
+    ("task.env_id=Labyrinth-v0", "task.courses: hops along a course need env_id "
+                                 "LabyrinthLocal-v0"),
+])
+def test_bad_courses_are_named(compose_cfg, override, named):
+    cfg = compose_cfg("train", [*TINY, "+task.courses=[{seed: 2100, size: [0.276, 0.231]}]",
+                                override])
+    with pytest.raises(ConfigError, match=re.escape(named)):
+        build_env(cfg.task)
