@@ -18,8 +18,11 @@ the same run:
 3. With ``--peer sb3``: Stable-Baselines3's DDPG + HER and TD3 + HER trained on exactly the
    same task (the same env, the same action repeat, chained hops and layouts; the same budget
    in agent steps as ours; the same evaluation episodes) after ours, one after the other, with
-   success against training wall time for all three. SB3 is an optional extra: ``pip install
-   -e .[bench]``.
+   success against training wall time for all three. ``--peer-budget wall`` gives each SB3
+   algorithm ours' training wall time instead (evaluations excluded; evaluated at ours'
+   evaluation times and at its end), with the agent steps and CPU seconds each reached and the
+   load: a budget that no other machine or load reproduces. SB3 is an optional extra: ``pip
+   install -e .[bench]``.
 
 4. With ``--suite`` (instead of 1-3): the learned low level behind the ``convex`` planner on the
    generalisation suite (``maze.suite``: layouts never used in training), one episode per layout
@@ -45,6 +48,8 @@ import argparse
 import copy
 import os
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import gymnasium as gym
@@ -269,32 +274,108 @@ def seeds_table(runs: list[dict], label: str) -> list:
 
 
 # --------------------------------------------------------------------------- SB3 side by side
-class _EvalCallback:
-    """Evaluates an SB3 model every ``every`` agent steps on ``eval_env`` (deterministic, the
-    same episodes as ours); records ``(training wall s, agent steps, success)``, evaluation
-    time excluded."""
+WALL_STEP_CAP = 20  # a wall budget's bound in agent steps, times ours (it sizes SB3's replay)
 
-    def __init__(self, eval_env, every: int, n_episodes: int, seed: int) -> None:
+
+@dataclass
+class PeerRun:
+    """What one training of the side by side recorded (:func:`train_sb3`, and ours).
+
+    Attributes:
+        history: ``(training wall s, agent steps, success)`` of each evaluation.
+        agent_steps: agent steps taken.
+        wall_s: training wall time (s, evaluations excluded) at the end.
+        cpu_s: training CPU time (s, ``time.process_time``, evaluations excluded) at the end.
+        stop: why training ended: ``"steps"`` (the budget in agent steps), ``"wall budget"``
+            (the callback stopped it) or ``"step cap"`` (a wall budget's bound in agent steps,
+            :data:`WALL_STEP_CAP` times ours, came first).
+        wall_before_stop: with a wall budget, the training wall time (s) at the step before
+            the last one: below the budget when the callback stopped at the first step past it.
+        load: ``os.getloadavg()`` at the end (None where there is none).
+    """
+
+    history: list[tuple[float, int, float]] = field(default_factory=list)
+    agent_steps: int = 0
+    wall_s: float = 0.0
+    cpu_s: float = 0.0
+    stop: str | None = None
+    wall_before_stop: float | None = None
+    load: tuple[float, float, float] | None = None
+
+
+class _EvalCallback:
+    """Evaluates an SB3 model during training on ``eval_env`` (deterministic, the same
+    episodes as ours) and records a :class:`PeerRun` in ``run``; its training wall and CPU
+    times exclude the evaluations.
+
+    Two schedules: every ``every`` agent steps (SB3's ``total_timesteps`` is the budget), or,
+    with ``wall_budget`` (s), at the training wall times ``marks`` (s; those below the budget)
+    and once more at the first step whose training wall time reaches ``wall_budget``, where
+    ``_on_step`` returns False, which ends ``learn`` before that step's gradient update.
+    """
+
+    def __init__(self, eval_env, n_episodes: int, seed: int, every: int | None = None,
+                 wall_budget: float | None = None, marks: Sequence[float] = ()) -> None:
         from stable_baselines3.common.callbacks import BaseCallback
 
+        if (every is None) == (wall_budget is None):
+            raise ValueError("_EvalCallback takes one of every (agent steps) and wall_budget "
+                             f"(s); got every={every}, wall_budget={wall_budget}")
+        self.eval_env, self.n_episodes, self.seed = eval_env, n_episodes, seed
+        self.run = PeerRun()
+        self.marks = sorted(m for m in marks if wall_budget is None or m < wall_budget)
+        self.t0 = self.c0 = self.excluded = self.excluded_cpu = 0.0
         outer = self
 
         class Callback(BaseCallback):
             def _on_training_start(self) -> None:
-                outer.t0, outer.excluded = time.perf_counter(), 0.0
+                outer.t0, outer.c0 = time.perf_counter(), time.process_time()
 
             def _on_step(self) -> bool:
-                if self.num_timesteps % every == 0:
-                    t = time.perf_counter()
-                    success = evaluate_sb3(self.model, eval_env, n_episodes, seed)
-                    outer.excluded += time.perf_counter() - t
-                    outer.history.append((t - outer.t0 - outer.excluded, self.num_timesteps,
-                                          success))
+                if wall_budget is None:
+                    if self.num_timesteps % every == 0:
+                        outer.evaluate(self.model, outer.train_wall(), self.num_timesteps)
+                    return True
+                wall = outer.train_wall()
+                if wall >= wall_budget:
+                    outer.evaluate(self.model, wall, self.num_timesteps)
+                    outer.run.stop = "wall budget"
+                    return False
+                if outer.marks and wall >= outer.marks[0]:
+                    outer.evaluate(self.model, wall, self.num_timesteps)
+                    outer.marks = [m for m in outer.marks if m > wall]
+                outer.run.wall_before_stop = wall
                 return True
 
+            def _on_training_end(self) -> None:
+                outer.finish(self.model, self.num_timesteps, wall_budget is not None)
+
         self.callback = Callback()
-        self.history: list[tuple[float, int, float]] = []
-        self.t0 = self.excluded = 0.0
+
+    def train_wall(self) -> float:
+        """Training wall time (s) since the start, evaluations excluded."""
+        return time.perf_counter() - self.t0 - self.excluded
+
+    def evaluate(self, model, wall: float, steps: int) -> None:
+        """Evaluates ``model`` and records the result at ``wall`` (s) and ``steps``; the
+        evaluation's wall and CPU time are excluded from training's."""
+        t, c = time.perf_counter(), time.process_time()
+        success = evaluate_sb3(model, self.eval_env, self.n_episodes, self.seed)
+        self.excluded += time.perf_counter() - t
+        self.excluded_cpu += time.process_time() - c
+        self.run.history.append((wall, steps, success))
+
+    def finish(self, model, steps: int, wall_budget: bool) -> None:
+        """Fills in ``run`` when ``learn`` ends (a wall budget's step cap evaluated too)."""
+        run = self.run
+        if run.stop is None:
+            run.stop = "step cap" if wall_budget else "steps"
+            if wall_budget:
+                self.evaluate(model, self.train_wall(), steps)
+        run.agent_steps = steps
+        run.wall_s = run.history[-1][0] if run.stop == "wall budget" else self.train_wall()
+        run.cpu_s = time.process_time() - self.c0 - self.excluded_cpu
+        run.load = os.getloadavg() if hasattr(os, "getloadavg") else None
 
 
 def evaluate_sb3(model, env, n_episodes: int, seed: int) -> float:
@@ -336,23 +417,39 @@ def prefill_sb3(model, episodes) -> int:
     return n
 
 
-def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: int = 0,
-              demos=None) -> list[tuple[float, int, float]]:
+def train_sb3(algo: str, cfg, total_steps: int, every: int | None, n_eval: int, seed: int = 0,
+              demos=None, wall_budget: float | None = None,
+              marks: Sequence[float] = ()) -> PeerRun:
     """Trains SB3's ``algo`` (``DDPG`` or ``TD3``) with its HER replay buffer on the task's env
     (one env: the same wrappers, action repeat and layouts as ours) for ``total_steps`` agent
-    steps; returns the evaluation history. The settings follow ours where both have them
-    (network 256 x 256, learning rate, gamma, tau, batch 256, Gaussian noise, HER future with
-    k = 4) and are SB3's own otherwise (one update per agent step, no input normalisation).
-    ``demos`` (episodes of :mod:`rl.demos`) are put into its replay buffer before it learns:
-    the demonstrations budget of ours, as pre-filled replay (SB3 has no BC loss)."""
+    steps, evaluated every ``every`` agent steps; or, with ``wall_budget`` (s), until its
+    training wall time (evaluations excluded) reaches ``wall_budget``, evaluated at the
+    training wall times ``marks`` (s) and at the end (``every`` unused; ``total_steps``, ours,
+    then only sets when learning starts and a bound of :data:`WALL_STEP_CAP` times it).
+
+    The settings follow ours where both have them (network 256 x 256, learning rate, gamma,
+    tau, batch 256, Gaussian noise, HER future with k = 4) and are SB3's own otherwise (one
+    update per agent step, no input normalisation). ``demos`` (episodes of :mod:`rl.demos`)
+    are put into its replay buffer before it learns: the demonstrations budget of ours, as
+    pre-filled replay (SB3 has no BC loss); the buffer holds them and every step of the budget
+    (none overwritten).
+
+    Returns:
+        The :class:`PeerRun`: evaluations, agent steps, training wall and CPU time, why it
+        stopped.
+    """
     sb3 = import_sb3()
     import torch
     from stable_baselines3 import HerReplayBuffer
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from experiments.training import build_env
+    from experiments.training import agent_steps, build_env
 
     agent_cfg, replay_cfg = cfg.rl.agent, cfg.rl.replay
+    # HER samples only whole episodes: learning waits for the first one to end
+    starts = max(min(1000, total_steps // 10), agent_steps(cfg.task))
+    steps = total_steps if wall_budget is None else WALL_STEP_CAP * max(total_steps, 1)
+    n_demo = sum(len(ep["action"]) for ep in demos) if demos else 0
     env = build_env(cfg.task)
     eval_env = build_env(cfg.task, evaluation=True)
     env.reset(seed=seed)
@@ -365,20 +462,23 @@ def train_sb3(algo: str, cfg, total_steps: int, every: int, n_eval: int, seed: i
             "MultiInputPolicy", env, seed=seed, verbose=0, device="cpu",
             learning_rate=float(agent_cfg.actor_lr), gamma=float(agent_cfg.gamma),
             tau=float(agent_cfg.tau), batch_size=int(cfg.rl.schedule.batch_size),
-            buffer_size=max(total_steps, 1000), learning_starts=min(1000, total_steps // 10),
+            buffer_size=max(steps, 1000) + n_demo,
+            learning_starts=starts,
             action_noise=noise, policy_kwargs={"net_arch": list(agent_cfg.hidden_sizes)},
             replay_buffer_class=HerReplayBuffer,
             replay_buffer_kwargs={"n_sampled_goal": int(replay_cfg.k),
                                   "goal_selection_strategy": "future"})
         if demos:
             prefill_sb3(model, demos)
-        cb = _EvalCallback(eval_env, every, n_eval, seed + 1)
-        model.learn(total_timesteps=total_steps, callback=cb.callback)
+        cb = (_EvalCallback(eval_env, n_eval, seed + 1, every=every) if wall_budget is None
+              else _EvalCallback(eval_env, n_eval, seed + 1, wall_budget=wall_budget,
+                                 marks=marks))
+        model.learn(total_timesteps=steps, callback=cb.callback)
     finally:
         torch.set_num_threads(threads)
         env.close()
         eval_env.close()
-    return cb.history
+    return cb.run
 
 
 def _first(history: list[tuple[float, int, float]], target: float):
@@ -552,6 +652,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--peer", choices=["sb3"], help="also train SB3 DDPG + HER, TD3 + HER")
     parser.add_argument("--peer-episodes", type=int, default=None,
                         help="our episode budget in the SB3 comparison (default: the task's)")
+    parser.add_argument("--peer-budget", choices=["steps", "wall"], default="steps",
+                        help="the SB3 comparison's budget: ours' agent steps (default) or ours' "
+                             "training wall time (not reproducible across machines)")
     parser.add_argument("--suite", action="store_true",
                         help="the policy behind convex on the generalisation suite, with mpc")
     parser.add_argument("--checkpoint", default=None, help="--suite: the policy (.pt)")
@@ -571,6 +674,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="--ablations: also write the table into this docs page")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides of configs/train.yaml")
     args = parser.parse_args(argv)
+    if args.peer_budget == "wall" and args.peer != "sb3":
+        parser.error("--peer-budget wall is the budget of the SB3 comparison: it needs "
+                     "--peer sb3")
     if args.ablations:
         table = ablation_table(ablation_rows(args.ablations))
         print(table)
@@ -674,9 +780,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _peer(cfg, overrides: list[str], args) -> int:
-    """Ours, then SB3 DDPG + HER and TD3 + HER on the same task and budget; curves and times."""
+    """Ours, then SB3 DDPG + HER and TD3 + HER on the same task, with the same budget of agent
+    steps (``args.peer_budget == "steps"``) or of training wall time (``"wall"``); curves,
+    times and targets."""
     import tempfile
 
+    from experiments.evaluation import load
     from experiments.training import buffer_kwargs, task_demos
     from rl import train
     from rl.demos import read_demos
@@ -701,27 +810,58 @@ def _peer(cfg, overrides: list[str], args) -> int:
         eval_env.close()
     total = result.total_env_steps
     every = max(1, total // config.n_epochs)
-    rows = {"ours (DDPG+HER)": list(zip(result.wall_history, result.steps_history,
-                                        result.success_history, strict=True))}
+    wall = args.peer_budget == "wall"
+    budget_s = result.wall_history[-1]
+    runs = {"ours (DDPG+HER)": PeerRun(
+        history=list(zip(result.wall_history, result.steps_history, result.success_history,
+                         strict=True)),
+        agent_steps=total, wall_s=budget_s, cpu_s=result.cpu_history[-1], stop="steps",
+        load=os.getloadavg() if hasattr(os, "getloadavg") else None)}
     for algo in ("DDPG", "TD3"):
-        rows[f"SB3 {algo}+HER"] = train_sb3(algo, cfg, total, every, config.n_eval_episodes,
-                                            demos=demos)
+        runs[f"SB3 {algo}+HER"] = train_sb3(
+            algo, cfg, total, every, config.n_eval_episodes, demos=demos,
+            wall_budget=budget_s if wall else None, marks=result.wall_history if wall else ())
     repeat = int(cfg.task.get("action_repeat") or 1)
-    print(f"SB3 side by side: task {cfg.task.name} ({cfg.task.env_id}), action repeat {repeat}, "
-          f"chained hops {cfg.task.get('chain_hops') or 1}, budget {total} agent steps each, "
-          f"evaluation {config.n_eval_episodes} single hops every {every} agent steps "
-          f"(time excluded), torch threads {cfg.num_threads}")
-    _print_curves(rows)
+    task = (f"SB3 side by side: task {cfg.task.name} ({cfg.task.env_id}), action repeat "
+            f"{repeat}, chained hops {cfg.task.get('chain_hops') or 1}")
+    if wall:
+        marks = ", ".join(f"{m:.1f}" for m in result.wall_history)
+        print(f"{task}, budget {budget_s:.1f} s of training wall time each (ours' run of "
+              f"{result.total_episodes} episodes, {total} agent steps), evaluation "
+              f"{config.n_eval_episodes} single hops at ours' marks ({marks} s) and at the "
+              f"end (time excluded), torch threads {cfg.num_threads}")
+        print(f"a wall-clock budget is not reproducible across machines or loads: the agent "
+              f"steps each algorithm reaches within it depend on the machine and on what else "
+              f"runs on it ({load()} at the end)")
+    else:
+        print(f"{task}, budget {total} agent steps each, evaluation {config.n_eval_episodes} "
+              f"single hops every {every} agent steps (time excluded), torch threads "
+              f"{cfg.num_threads} ({load()} at the end)")
+    _print_curves({name: run.history for name, run in runs.items()})
     print()
     print(f"{'algorithm':<18} {'final':>6} {'best':>6} {f'wall s to {TARGET:.0%}':>12} "
-          f"{'agent steps to it':>17} {'train wall s':>12}")
+          f"{'agent steps to it':>17} {'train wall s':>12} {'train CPU s':>11} "
+          f"{'agent steps':>11}")
     firsts = {}
-    for name, hist in rows.items():
+    for name, run in runs.items():
+        hist = run.history
         hit = _first(hist, TARGET)
         firsts[name] = hit
         print(f"{name:<18} {hist[-1][2]:6.0%} {max(h[2] for h in hist):6.0%} "
               f"{(f'{hit[0]:.1f}' if hit else 'not reached'):>12} "
-              f"{(str(hit[1]) if hit else '-'):>17} {hist[-1][0]:12.1f}")
+              f"{(str(hit[1]) if hit else '-'):>17} {run.wall_s:12.1f} {run.cpu_s:11.1f} "
+              f"{run.agent_steps:11d}")
+    print("load (1 / 5 / 15 min) at the end of each: " + "; ".join(
+        f"{name} " + (" / ".join(f"{x:.1f}" for x in run.load) if run.load else "unknown")
+        for name, run in runs.items()))
+    if wall:
+        for name, run in runs.items():
+            if name.startswith("SB3"):
+                why = {"wall budget": "stopped by the wall budget",
+                       "step cap": f"stopped by the bound of {WALL_STEP_CAP} x ours' agent "
+                                   f"steps before the wall budget"}[run.stop]
+                print(f"  {name}: {why} after {run.agent_steps} agent steps "
+                      f"({run.agent_steps / max(total, 1):.2f} x ours')")
     ours = firsts["ours (DDPG+HER)"]
     peers = [h for k, h in firsts.items() if k.startswith("SB3") and h is not None]
     if ours is not None:
@@ -730,6 +870,14 @@ def _peer(cfg, overrides: list[str], args) -> int:
               f"algorithm")
     else:
         print(f"MISS  ours did not reach {TARGET:.0%} within the budget")
+    if wall:
+        finals = {name: run.history[-1][2] for name, run in runs.items()}
+        top = max(finals.values())
+        best = [name for name, s in finals.items() if s == top]
+        others = ", ".join(f"{name} {s:.0%}" for name, s in finals.items() if s != top)
+        who = best[0] if len(best) == 1 else " and ".join(best) + " (tied)"
+        print(f"best final success within the same {budget_s:.1f} s of training wall time: "
+              f"{who}, {top:.0%}" + (f" (the others: {others})" if others else ""))
     return 0
 
 

@@ -123,6 +123,9 @@ class TrainResult:
             trained (the resumed epochs already reach ``n_epochs``).
         wall_history: training wall time (s, evaluations excluded) at each epoch's end, since
             the start of this call.
+        cpu_history: training CPU time (s, this process's ``time.process_time``: the workers of
+            an async vector env not counted; evaluations excluded) at each epoch's end, since
+            the start of this call.
         episodes_history: training episodes collected at each epoch's end.
         steps_history: training agent steps at each epoch's end.
         stage_began: with a curriculum, the epoch (from 1) each stage reached began with (all
@@ -138,6 +141,7 @@ class TrainResult:
     epochs_trained: int = 0
     budget_spent: str | None = None
     wall_history: list[float] = field(default_factory=list)
+    cpu_history: list[float] = field(default_factory=list)
     episodes_history: list[int] = field(default_factory=list)
     steps_history: list[int] = field(default_factory=list)
     stage_began: list[int] = field(default_factory=list)
@@ -374,10 +378,11 @@ def train(
         torch.set_num_threads(config.num_threads)
     bar = tqdm(total=config.n_epochs * config.n_cycles, initial=start_epoch * config.n_cycles,
                disable=not config.progress, desc="train", unit="cycle")
-    train_wall = 0.0
+    train_wall = train_cpu = 0.0
     try:
         for epoch in range(start_epoch, config.n_epochs):
             start, steps_before = time.perf_counter(), result.total_env_steps
+            start_cpu = time.process_time()
             stage = curriculum.stage if curriculum is not None else None
             if collector is not None:
                 collector.restart()  # every epoch from fresh resets: a resume goes on exactly
@@ -407,10 +412,12 @@ def train(
                 bar.update(1)
             epoch_wall = time.perf_counter() - start
             train_wall += epoch_wall
+            train_cpu += time.process_time() - start_cpu
             sps = (result.total_env_steps - steps_before) / max(epoch_wall, 1e-9)
             success, eval_length = evaluate(eval_env, agent, config.n_eval_episodes, T)
             result.success_history.append(success)
             result.wall_history.append(train_wall)
+            result.cpu_history.append(train_cpu)
             result.episodes_history.append(result.total_episodes)
             result.steps_history.append(result.total_env_steps)
             bar.set_postfix(success=f"{success:.2f}")

@@ -365,6 +365,102 @@ def test_bench_rl_names_the_extra_when_sb3_is_missing(monkeypatch):
         bench_rl.main(["--peer", "sb3"])
 
 
+# The SB3 side by side on a tiny budget: two epochs of two episodes on one open layout.
+PEER_TINY = [
+    "task=local", "task.layouts=[open]", "task.generated=[]", "task.budget.n_epochs=2",
+    "task.budget.n_cycles=1", "task.budget.n_episodes_per_cycle=2", "task.budget.n_batches=2",
+    "task.budget.n_eval_episodes=2", "rl.agent.hidden_sizes=[32,32]",
+    "rl.schedule.batch_size=16", "progress=false",
+]
+
+
+def _peer_table(out: str) -> dict[str, list[str]]:
+    """The rows of the side by side's final table: algorithm -> the cells after its name."""
+    lines = out.splitlines()
+    head = next(i for i, line in enumerate(lines)
+                if line.startswith("algorithm") and "train CPU s" in line)
+    names = ("ours (DDPG+HER)", "SB3 DDPG+HER", "SB3 TD3+HER")
+    return {name: line[len(name):].split() for line in lines[head + 1:head + 4]
+            for name in names if line.startswith(name)}
+
+
+@pytest.fixture
+def torch_threads():
+    """Restores torch's thread count after a benchmark set it."""
+    threads = torch.get_num_threads()
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_sb3_wall_budget_stops_at_the_first_step_past_it(compose_cfg, torch_threads):
+    pytest.importorskip("stable_baselines3")
+    from experiments import bench_rl
+
+    cfg = compose_cfg("train", PEER_TINY)
+    budget = 1.0
+    run = bench_rl.train_sb3("TD3", cfg, total_steps=1000, every=None, n_eval=2,
+                             wall_budget=budget, marks=[0.3, budget])
+    assert run.stop == "wall budget"
+    # stopped at the first step whose training wall time reached the budget, not later
+    assert run.wall_before_stop < budget <= run.wall_s
+    assert run.agent_steps < bench_rl.WALL_STEP_CAP * 1000
+    # evaluated at the mark below the budget and once at the stopping step
+    (wall0, steps0, _), (wall1, steps1, _) = run.history
+    assert 0.3 <= wall0 < budget and steps0 < steps1 == run.agent_steps and wall1 == run.wall_s
+    assert run.cpu_s > 0
+
+
+def test_sb3_wall_budget_is_bounded_in_agent_steps(compose_cfg, torch_threads, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    from experiments import bench_rl
+
+    monkeypatch.setattr(bench_rl, "WALL_STEP_CAP", 2)
+    run = bench_rl.train_sb3("DDPG", compose_cfg("train", PEER_TINY), total_steps=60,
+                             every=None, n_eval=2, wall_budget=1e6)
+    assert run.stop == "step cap" and run.agent_steps == 120
+    assert [h[1] for h in run.history] == [120]  # evaluated once, at its end
+
+
+def test_sb3_step_budget_gives_each_algorithm_ours_agent_steps(torch_threads, capsys):
+    pytest.importorskip("stable_baselines3")
+    from experiments import bench_rl
+
+    assert bench_rl.main(["--peer", "sb3", *PEER_TINY]) == 0
+    out = capsys.readouterr().out
+    total = int(re.search(r"budget (\d+) agent steps each", out).group(1))
+    rows = _peer_table(out)
+    assert set(rows) == {"ours (DDPG+HER)", "SB3 DDPG+HER", "SB3 TD3+HER"}
+    assert all(int(cells[-1]) == total for cells in rows.values())
+    assert "best final success" not in out and "not reproducible" not in out
+
+
+def test_sb3_wall_budget_run_prints_steps_cpu_load_and_the_best_within_it(torch_threads,
+                                                                          capsys):
+    pytest.importorskip("stable_baselines3")
+    from experiments import bench_rl
+
+    assert bench_rl.main(["--peer", "sb3", "--peer-budget", "wall", *PEER_TINY]) == 0
+    out = capsys.readouterr().out
+    budget = float(re.search(r"budget ([\d.]+) s of training wall time each", out).group(1))
+    assert "not reproducible" in out and "load (1 / 5 / 15 min)" in out
+    rows = _peer_table(out)
+    for name in ("SB3 DDPG+HER", "SB3 TD3+HER"):
+        assert float(rows[name][-3]) >= budget  # its training wall s reached ours'
+        assert f"{name}: stopped by the wall budget after {rows[name][-1]} agent steps" in out
+    assert re.search(r"^(PASS|MISS)  ours", out, re.M)
+    assert re.search(r"^best final success within the same [\d.]+ s of training wall time: ",
+                     out, re.M)
+
+
+def test_wall_budget_without_the_sb3_peer_is_refused(capsys):
+    from experiments import bench_rl
+
+    with pytest.raises(SystemExit) as exc:
+        bench_rl.main(["--peer-budget", "wall", "task=local"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "--peer-budget wall" in err and "needs --peer sb3" in err
+
+
 def test_an_export_into_a_folder_that_cannot_be_written_fails_before_training(compose_cfg,
                                                                              tmp_path):
     (tmp_path / "a-file").write_text("x")
