@@ -79,6 +79,9 @@ def test_logs_scalars_and_checkpoints(tmp_path):
     steps = [e.step for e in events.Scalars("eval/success_rate")]
     assert steps[-1] == result.total_env_steps and steps == sorted(steps)
     assert "hyperparameters/text_summary" in events.Tags()["tensors"]
+    # training CPU time per epoch's end beside the wall time, both growing, both of 3 epochs
+    assert len(result.cpu_history) == len(result.wall_history) == 3
+    assert result.cpu_history == sorted(result.cpu_history) and result.cpu_history[0] > 0
 
     last = DDPG.read_checkpoint(result.last_checkpoint)["extra"]
     best = DDPG.read_checkpoint(result.best_checkpoint)["extra"]
