@@ -34,6 +34,14 @@ with the one function the env uses. A *residual* policy (its checkpoint's ``extr
 ``{"base": "cmpc", "scale": s, "params": {...}}``) adds ``s`` times its action to the base low
 level's, which gets the same target and reference (Johannink et al. 2019, residual RL).
 
+A policy trained to *track* the follower's reference (``task=track_follow``: its checkpoint's
+``extra["goal"]`` is ``{"ahead_steps": n}``) is handed, instead of the point ``lead`` ahead, the
+reference's point and velocity ``n`` control steps on (:func:`ahead_goal`): where the ball
+should be when the policy next chooses (``n`` = the action repeat), the goal it was trained on.
+Its plan follower then starts the reference ``extra["goal"]["boost"]`` m/s faster than the ball
+(``reference_boost``), as in training (:mod:`rl.tracking`): the goal asks for a little more
+speed than the ball has, up to the speed profile.
+
 The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
 within 1 cm *and* slow brakes as late as it can, inside the 1 cm disc, so it would enter the disc
 fast. Within ``creep_distance`` of that goal (when the waypoint or the reference's point is the
@@ -64,6 +72,16 @@ TRAIN_COMMAND = f"python -m experiments.train task=track rl=ddpg_demo export={DE
 VEL_COMMAND = ("python -m experiments.train task=local_vel rl=ddpg_vel "
                "export=checkpoints/ddpg_local_vel.pt")
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
+
+
+def ahead_goal(reference, steps: int) -> np.ndarray:
+    """The tracking goal ``(x, y, vx, vy)`` (float64) of a reference: its position and velocity
+    ``steps`` control steps on (``reference.pos[steps - 1]``: the reference starts one step
+    ahead), or its last point when it is shorter."""
+    pos = np.asarray(reference.pos, dtype=np.float64).reshape(-1, 2)
+    vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)
+    k = min(int(steps), len(pos)) - 1
+    return np.concatenate([pos[k], vel[k]])
 
 
 class MissingCheckpoint(FileNotFoundError):
@@ -105,6 +123,10 @@ class DdpgController(Controller):
             cuts the corner, over a hole); None (the default): the point at ``lead`` as it
             is. (On ``boards/wooden_easy`` it did not prevent the fall the policies make: the
             ball drifts 2 mm off a plan that passes 1.5 mm from a hole's edge.)
+        ahead_steps: with a moving reference, hand a velocity-goal policy the reference's
+            point ``ahead_steps`` control steps on (:func:`ahead_goal`) instead of the point
+            ``lead`` ahead, and no slow approach; None takes the checkpoint's
+            ``extra["goal"]["ahead_steps"]`` (a tracking policy's), absent: ``lead``.
 
     Raises:
         MissingCheckpoint: no file at ``checkpoint``; the message says how to train one.
@@ -121,7 +143,8 @@ class DdpgController(Controller):
                  creep_distance: float = DEFAULT_CREEP_DISTANCE,
                  creep_offset: float = DEFAULT_CREEP_OFFSET,
                  creep_speed: float = DEFAULT_CREEP_SPEED,
-                 sight_margin: float | None = DEFAULT_SIGHT_MARGIN) -> None:
+                 sight_margin: float | None = DEFAULT_SIGHT_MARGIN,
+                 ahead_steps: int | None = None) -> None:
         super().__init__(physics)
         path = Path(checkpoint)
         if not path.is_file() and not path.is_absolute() and (ROOT / path).is_file():
@@ -164,6 +187,16 @@ class DdpgController(Controller):
             self.base = make_controller(str(residual["base"]), env=env, physics=physics,
                                         **dict(residual.get("params") or {}))
             self.residual_scale = float(residual["scale"])
+        if ahead_steps is None:
+            ahead_steps = (payload["extra"].get("goal") or {}).get("ahead_steps")
+        if ahead_steps is not None and (isinstance(ahead_steps, bool) or not isinstance(
+                ahead_steps, int | np.integer) or ahead_steps < 1):
+            raise ValueError(f"ddpg controller: ahead_steps must be a positive integer or None, "
+                             f"got {ahead_steps!r}")
+        self.ahead_steps = None if ahead_steps is None else int(ahead_steps)
+        # a tracking policy's reference starts this much faster than the ball (PlanFollower)
+        self.reference_boost = float((payload["extra"].get("goal") or {}).get("boost", 0.0)) \
+            if self.ahead_steps is not None else 0.0
         if action_repeat is None:
             action_repeat = payload["extra"].get("action_repeat") or 1
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int | float) or \
@@ -240,6 +273,8 @@ class DdpgController(Controller):
                 pos, vel = self._stage(ball, pos, dist)
             else:
                 self._sub = None
+        elif self.ahead_steps is not None and self.velocity_goals:  # a tracking policy
+            return ahead_goal(reference, self.ahead_steps).astype(np.float32)
         else:
             ref_pos = np.asarray(reference.pos, dtype=np.float64).reshape(-1, 2)
             ref_vel = np.asarray(reference.vel, dtype=np.float64).reshape(-1, 2)

@@ -397,7 +397,11 @@ class PlanFollower:
         if reason is not None:
             self._replan(ball, reason, speed)
             self._project(ball, speed)
-        ref = self._tracker.reference(self.horizon, speed_now=speed)
+        # The reference starts from the ball's speed, plus the low level's reference_boost
+        # (m/s; a tracking policy's, controllers.ddpg.ahead_goal: asked to go a little faster
+        # than now, up to the profile, as in its training).
+        ref = self._tracker.reference(
+            self.horizon, speed_now=speed + float(getattr(self.low, "reference_boost", 0.0)))
         return self.low.act(obs, self.waypoint, reference=ref)
 
     def _project(self, ball: np.ndarray, speed: float) -> None:

@@ -52,16 +52,17 @@ BALL_DIAMETER = STEEL_BALL_DIAMETER  # m: the unit of corridor widths in task.la
 
 # The groups of a task's layouts, in the order build_layouts gives them: each is the config
 # section the layouts come from (a curriculum's stages weight these groups).
-LAYOUT_GROUPS = ("layouts", "generated", "lattices", "boards", "courses")
+LAYOUT_GROUPS = ("layouts", "generated", "lattices", "boards", "courses", "tracking")
 
 
 def build_layouts(task: DictConfig) -> list:
     """The task's layouts: built-in names (``layouts``), seeded 2 cm grids (``generated``),
     lattice mazes drawn at other cell sizes and corridor widths (``lattices``), metric
-    boards with holes (``boards``) and hard boards whose hops follow the plan of their course
-    (``courses``, :func:`course_hops`). None of them is a layout of the generalisation suite
-    (``maze.suite``): give seeds it does not use (it uses 0 for grids, 1-6 for boards and 1-8
-    for hard boards)."""
+    boards with holes (``boards``), hard boards whose hops follow the plan of their course
+    (``courses``, :func:`course_hops`) and hard boards whose episodes track the plan follower's
+    timed line along that plan (``tracking``, :class:`rl.tracking.FollowerGoals`). None of them
+    is a layout of the generalisation suite (``maze.suite``): give seeds it does not use (it
+    uses 0 for grids, 1-6 for boards and 1-8 for hard boards)."""
     return [m for _, m in build_layout_groups(task)]
 
 
@@ -89,14 +90,16 @@ def build_layout_groups(task: DictConfig) -> list[tuple[str, Any]]:
             out.append(("boards", board(seed=int(spec["seed"]) + i,
                                         size=tuple(float(v) for v in spec["size"]),
                                         n_holes=holes)))
-    if task.get("courses") and str(task.get("env_id")) != "LabyrinthLocal-v0":
-        raise ConfigError(f"task.courses: hops along a course need env_id LabyrinthLocal-v0, "
-                          f"not {task.get('env_id')}")
-    for spec in task.get("courses") or []:
-        spec = _spec("task.courses", spec, {"seed", "count", "size"})
-        for i in range(int(spec.get("count", 1))):
-            out.append(("courses", _hard_board(int(spec["seed"]) + i,
-                                               tuple(float(v) for v in spec["size"]))))
+    for section in ("courses", "tracking"):
+        if task.get(section) and str(task.get("env_id")) != "LabyrinthLocal-v0":
+            raise ConfigError(f"task.{section}: hops along a course need env_id "
+                              f"LabyrinthLocal-v0, not {task.get('env_id')}")
+        known = {"seed", "count", "size"} | ({"stretch"} if section == "tracking" else set())
+        for spec in task.get(section) or []:
+            spec = _spec(f"task.{section}", spec, known)
+            for i in range(int(spec.get("count", 1))):
+                out.append((section, _hard_board(int(spec["seed"]) + i,
+                                                 tuple(float(v) for v in spec["size"]))))
     if not out:
         raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
     return out
@@ -110,6 +113,21 @@ def _hard_board(seed: int, size: tuple[float, float]):
 
 
 _COURSE_PLANS: dict[tuple[str, tuple[float, float], float], dict[str, np.ndarray]] = {}
+_COURSE_GRAPHS: dict[tuple[str, tuple[float, float]], Any] = {}
+TRACK_STRETCH = 0.3  # m of plan a tracking episode follows (task.tracking[i].stretch)
+
+
+def course_graph(maze):
+    """The ``course`` planner of ``maze`` at the layout's clearances (built once per board and
+    process)."""
+    import planners
+
+    key = (maze.name, tuple(maze.size_m))
+    if key not in _COURSE_GRAPHS:
+        wall, hole = maze.clearances(STEEL_BALL_DIAMETER / 2)
+        _COURSE_GRAPHS[key] = planners.build("course", maze, clearance=wall,
+                                             hole_clearance=hole, seed=0)
+    return _COURSE_GRAPHS[key]
 
 
 def course_hops(maze, max_tilt: float | None = None) -> dict[str, np.ndarray]:
@@ -123,7 +141,6 @@ def course_hops(maze, max_tilt: float | None = None) -> dict[str, np.ndarray]:
         maze: a layout with a course, a start and a goal.
         max_tilt: the env's largest tilt, radians (default the env's default).
     """
-    import planners
     from controllers import PlanFollower
     from maze.env import LabyrinthEnv
     from planners.profile import max_accel_for_tilt, speed_profile
@@ -133,9 +150,7 @@ def course_hops(maze, max_tilt: float | None = None) -> dict[str, np.ndarray]:
                                 .parameters["max_tilt_deg"].default)
     key = (maze.name, tuple(maze.size_m), float(max_tilt))
     if key not in _COURSE_PLANS:
-        wall, hole = maze.clearances(STEEL_BALL_DIAMETER / 2)
-        graph = planners.build("course", maze, clearance=wall, hole_clearance=hole, seed=0)
-        path = np.asarray(graph.plan(maze.start_xy, maze.goal_xy), dtype=float)
+        path = np.asarray(course_graph(maze).plan(maze.start_xy, maze.goal_xy), dtype=float)
         follow = inspect.signature(PlanFollower.__init__).parameters
         accel = float(follow["accel_share"].default) * max_accel_for_tilt(float(max_tilt))
         profile = speed_profile(path, accel, float(follow["max_speed"].default))
@@ -197,7 +212,8 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
 
     Args:
         task: the ``task`` config.
-        evaluation: the evaluation env: single hops, no ``chain_hops`` (the task as defined).
+        evaluation: the evaluation env: single hops, no ``chain_hops`` (the task as defined; a
+            ``tracking`` board's episode follows its whole stretch in both).
         slot: with ``n_slots`` > 1, the env of one of several envs stepped together
             (:func:`build_vector_env`): it plays the layouts ``slot::n_slots`` (all of them
             when there are fewer layouts than slots), so the envs share the layouts out.
@@ -221,17 +237,27 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
         grouped = [grouped[i] for i in keep]
         weights = [weights[i] for i in keep] if weights is not None else None
     tilt = kwargs.get("max_tilt_deg")
-    envs = [gym.make(str(task.env_id), maze=m, **kwargs,
+    # A tracking episode follows a whole stretch, in training and in evaluation alike.
+    whole = int(task.max_episode_steps) * int(task.get("chain_hops") or 1)
+    envs = [gym.make(str(task.env_id), maze=m,
+                     **{**kwargs, **({"max_steps": whole} if g == "tracking" else {})},
                      **(course_hops(m, None if tilt is None else math.radians(float(tilt)))
-                        if g == "courses" else {})).unwrapped
+                        if g in ("courses", "tracking") else {})).unwrapped
             for g, m in grouped]
-    if hops > 1:
-        envs = [ChainedHops(e, hops, int(task.max_episode_steps)) for e in envs]
+    repeat = int(task.get("action_repeat") or 1)
+    stretch = _tracking_stretches(task)
+    for i, (g, m) in enumerate(grouped):
+        if g == "tracking":  # episodes behind the plan follower (rl.tracking)
+            from rl.tracking import FollowerGoals
+
+            envs[i] = FollowerGoals(envs[i], course_graph(m), stretch[m.name], repeat, whole,
+                                    boost=tracking_boost(task))
+        elif hops > 1:
+            envs[i] = ChainedHops(envs[i], hops, int(task.max_episode_steps))
     if staged:  # a curriculum sets the weights of groups: always a MultiLayoutEnv
         env = MultiLayoutEnv(envs, weights=weights, groups=[g for g, _ in grouped])
     else:
         env = envs[0] if len(envs) == 1 else MultiLayoutEnv(envs, weights=weights)
-    repeat = int(task.get("action_repeat") or 1)
     env = ActionRepeat(env, repeat) if repeat > 1 else env
     spec = residual_spec(task)
     if spec is not None:  # the policy corrects a base low level (rl.residual)
@@ -240,6 +266,40 @@ def build_env(task: DictConfig, evaluation: bool = False, slot: int = 0, n_slots
         env = ResidualAction(env, teacher_of(env, spec["base"], spec.get("params"), repeat),
                              float(spec["scale"]))
     return env
+
+
+def _tracking_stretches(task: DictConfig) -> dict[str, float]:
+    """The stretch (m) of each ``task.tracking`` board, by its name."""
+    out = {}
+    for spec in task.get("tracking") or []:
+        stretch = float(spec.get("stretch", TRACK_STRETCH))
+        if not (math.isfinite(stretch) and stretch > 0):
+            raise ConfigError(f"task.tracking: stretch must be a positive number of metres, got "
+                              f"{spec.get('stretch')!r}")
+        for i in range(int(spec.get("count", 1))):
+            out[f"hard-s{int(spec['seed']) + i}"] = stretch
+    return out
+
+
+TRACK_BOOST = 0.03  # m/s: a tracking reference starts this much faster than the ball
+
+
+def tracking_boost(task: DictConfig) -> float:
+    """``task.tracking_boost`` (m/s, default ``TRACK_BOOST``), checked."""
+    boost = task.get("tracking_boost", TRACK_BOOST)
+    if isinstance(boost, bool) or not isinstance(boost, int | float) or \
+            not math.isfinite(boost) or boost <= 0:
+        raise ConfigError(f"task.tracking_boost: must be a positive speed in m/s, got {boost!r}")
+    return float(boost)
+
+
+def goal_spec(task: DictConfig) -> dict | None:
+    """What a tracking policy's checkpoint records of its goal (``{"ahead_steps": n, "boost":
+    m/s}``: the action repeat and the reference's boost, :func:`controllers.ddpg.ahead_goal`)
+    when the task has ``tracking`` boards; else None."""
+    if not task.get("tracking"):
+        return None
+    return {"ahead_steps": int(task.get("action_repeat") or 1), "boost": tracking_boost(task)}
 
 
 def residual_spec(task: DictConfig) -> dict | None:
@@ -711,7 +771,7 @@ def run_training(cfg: DictConfig, out_dir: str | Path, command: str | None = Non
         if best is not None and best.is_file():
             export_policy(best, path, info,
                           action_repeat=int(cfg.task.get("action_repeat") or 1),
-                          residual=residual_spec(cfg.task))
+                          residual=residual_spec(cfg.task), goal=goal_spec(cfg.task))
             info["exported_to"] = str(path)
             log.info("exported the best policy to %s%s", path, "" if final is not None else
                      " (final_eval_episodes=0: its .json has no final evaluation)")

@@ -170,6 +170,16 @@ class ActionRepeat(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
+def step_for_goal(env: gym.Env, action, goal) -> tuple[dict, float, bool, dict, bool]:
+    """One step of ``env`` scored for a goal a wrapper owns (its chained or tracked goal, not
+    the env's): ``(obs, reward, truncated, info, failed)``, the reward the env's
+    ``compute_reward`` for ``goal``, ``failed`` a fall off the board or into a hole."""
+    obs, _, _, truncated, info = env.step(action)
+    reward = float(env.unwrapped.compute_reward(obs["achieved_goal"],
+                                                np.asarray(goal, dtype=np.float32), info))
+    return obs, reward, bool(truncated), info, bool(info["fell"] or info["hole"])
+
+
 class ChainedHops(gym.Wrapper):
     """Chains ``hops`` short hops into one episode of ``LabyrinthLocal-v0``.
 
@@ -233,13 +243,10 @@ class ChainedHops(gym.Wrapper):
 
     def step(self, action):
         base = self.env.unwrapped
-        obs, _, _, truncated, info = self.env.step(action)
+        obs, reward, truncated, info, failed = step_for_goal(self.env, action, self.goal)
         self._since += 1
         ball = np.asarray(obs["achieved_goal"], dtype=np.float64)
-        goal32 = self.goal.astype(np.float32)
-        reward = float(base.compute_reward(obs["achieved_goal"], goal32, info))
         distance = float(np.linalg.norm(ball[:2] - self.goal[:2]))
-        failed = bool(info["fell"] or info["hole"])
         if hasattr(base, "goal_success"):
             reached = bool(base.goal_success(ball, self.goal))
         else:

@@ -265,6 +265,10 @@ class TeacherPolicy:
     """A low level (``act(obs, target_xy, reference)``) in the agent's place (``act(obs, goal,
     deterministic)``) on a goal env, for :func:`rl.train.rollout`.
 
+    It is handed a straight reference to the goal (:func:`hop_reference`), or, where the
+    layout's env follows a plan behind the plan follower (:class:`rl.tracking.FollowerGoals`),
+    the follower's own reference, as at run time.
+
     Args:
         low: the low level (e.g. a ``cmpc`` controller).
         env: the training env (one env, possibly over several layouts): the low level is given
@@ -286,10 +290,24 @@ class TeacherPolicy:
         self.layout: ObsLayout = env.unwrapped.obs_layout if hasattr(
             env.unwrapped, "obs_layout") else ObsLayout()
 
-    def _current_maze(self):
+    def _current(self):
+        """The env of the layout being played (a MultiLayoutEnv's current one)."""
         base = self.env.unwrapped
         cur = getattr(base, "current", None)
-        return (cur.unwrapped if cur is not None else base).maze
+        return cur if cur is not None else self.env
+
+    def _current_maze(self):
+        return self._current().unwrapped.maze
+
+    def _follower_reference(self):
+        """The plan follower's reference where the layout's env follows a plan
+        (:class:`rl.tracking.FollowerGoals`), else None."""
+        env = self._current()
+        while env is not None:
+            if isinstance(getattr(type(env), "reference", None), property):
+                return env.reference
+            env = getattr(env, "env", None)
+        return None
 
     def act(self, obs: np.ndarray, goal: np.ndarray, deterministic: bool = True) -> np.ndarray:
         del deterministic
@@ -304,8 +322,10 @@ class TeacherPolicy:
         v = self.layout.velocities(obs)[-1]
         gv = goal[2:4] if len(goal) >= 4 else np.zeros(2)
         dt = float(self.layout.dt)
-        ref = hop_reference(ball, float(np.hypot(*v)), goal[:2], gv, self.max_speed,
-                            self.max_accel, dt, self.horizon)
+        ref = self._follower_reference()
+        if ref is None:
+            ref = hop_reference(ball, float(np.hypot(*v)), goal[:2], gv, self.max_speed,
+                                self.max_accel, dt, self.horizon)
         return np.asarray(self.low.act({"observation": obs}, goal[:2], reference=ref),
                           dtype=np.float32)
 

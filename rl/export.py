@@ -21,13 +21,15 @@ __all__ = ["export_policy", "json_default"]
 
 
 def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: int = 1,
-                  residual: dict | None = None) -> Path:
+                  residual: dict | None = None, goal: dict | None = None) -> Path:
     """Writes a shippable copy of checkpoint ``best`` to ``path`` and ``info`` to ``.json``.
 
     The copy keeps networks, target networks and normalisers and drops the optimiser moments, so
     it is about half the size; it loads with ``rl.DDPG.from_checkpoint``. Its ``extra`` records
     ``action_repeat`` (env steps per action), which the ``ddpg`` controller follows, and for a
-    residual policy ``residual`` (``{"base", "scale", "params"}``: :mod:`rl.residual`).
+    residual policy ``residual`` (``{"base", "scale", "params"}``: :mod:`rl.residual`), for a
+    policy that tracks the follower's reference ``goal`` (``{"ahead_steps": n}``:
+    :mod:`rl.tracking`).
 
     Raises:
         rl.CheckpointError: ``best`` is damaged (its checksum is verified) or not a checkpoint.
@@ -46,7 +48,8 @@ def export_policy(best: Path, path: Path, info: dict[str, Any], action_repeat: i
                  json.dumps(info, indent=2, default=json_default) + "\n")
     fresh.save(path, extra={"source": str(best), "action_repeat": int(action_repeat),
                             "final_success_rate": final.get("success_rate"),
-                            **({"residual": dict(residual)} if residual else {})})
+                            **({"residual": dict(residual)} if residual else {}),
+                            **({"goal": dict(goal)} if goal else {})})
     return path
 
 

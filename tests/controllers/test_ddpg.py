@@ -159,3 +159,47 @@ def test_a_sensing_policy_computes_its_rays_on_an_env_without_them(tmp_path):
         make_controller("ddpg", env=other, checkpoint=str(path))
     for e in (sensed, plain, other):
         e.close()
+
+
+def test_a_tracking_policy_gets_the_reference_two_steps_on_and_its_boost(tmp_path, open_env):
+    """A checkpoint that records a tracking goal (extra["goal"]) is handed the reference's point
+    ``ahead_steps`` on with its velocity (no lead, no slow approach), and its follower starts
+    the reference ``boost`` faster than the ball; a policy without one keeps the lead goal."""
+    from controllers.cmpc import Reference
+    from controllers.ddpg import DEFAULT_LEAD, ahead_goal
+
+    agent = DDPG(16, 4, 2, hidden_sizes=(8, 8), rng=np.random.default_rng(0))
+    path = tmp_path / "track.pt"
+    agent.save(path, extra={"action_repeat": 2, "goal": {"ahead_steps": 2, "boost": 0.03}})
+    c = make_controller("ddpg", env=open_env, checkpoint=str(path))
+    assert (c.ahead_steps, c.reference_boost) == (2, 0.03)
+    obs, _ = open_env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.05, 0.0)})
+    c.reset(obs)
+    xs = 0.004 * np.arange(1, 31)
+    ref = Reference(np.stack([xs, np.zeros(30)], axis=1),
+                    np.tile([0.4, 0.0], (30, 1)) * np.arange(1, 31)[:, None] / 30)
+    np.testing.assert_allclose(c.goal(obs, np.array([0.05, 0.0]), reference=ref),
+                               ahead_goal(ref, 2), atol=1e-6)
+    np.testing.assert_allclose(ahead_goal(ref, 2), [0.008, 0.0, 0.4 * 2 / 30, 0.0])
+    four = tmp_path / "lead.pt"
+    DDPG(16, 4, 2, hidden_sizes=(8, 8), rng=np.random.default_rng(0)).save(
+        four, extra={"action_repeat": 1})
+    lead = make_controller("ddpg", env=open_env, checkpoint=str(four))
+    assert lead.ahead_steps is None and lead.reference_boost == 0.0
+    lead.reset(obs)
+    g = lead.goal(obs, np.array([0.05, 0.0]), reference=ref)
+    assert g[0] == pytest.approx(float(xs[np.argmax(xs >= DEFAULT_LEAD)]))
+    with pytest.raises(ValueError, match="ahead_steps must be a positive integer"):
+        make_controller("ddpg", env=open_env, checkpoint=str(four), ahead_steps=0)
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "checkpoints").glob("*.pt")))
+def test_every_shipped_policy_loads_and_acts(name, open_env):
+    c = make_controller("ddpg", env=open_env, checkpoint=f"checkpoints/{name}")
+    obs, _ = open_env.reset(seed=0, options={"start": (0.0, 0.0), "goal": (0.05, 0.02)})
+    c.reset(obs)
+    a = c.act(obs, np.array([0.05, 0.02]))
+    assert a.shape == (2,) and np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
+    if name == "ddpg_track_follow_residual.pt":  # tracks the follower's reference, over cmpc
+        assert (c.ahead_steps, c.reference_boost, c.action_repeat) == (2, 0.03, 2)
+        assert c.base is not None and c.residual_scale == 0.25

@@ -300,3 +300,40 @@ def test_bad_corridor_options_are_named(l_setup):
                               ("line_solver", "cplex", "line_solver must be 'qp' or 'nlp'")):
         with pytest.raises(ValueError, match=match):
             PlanFollower(maze=m, planner=graph, low=low, env=env, **{key: value})
+
+
+class _Tap:
+    """A low level that keeps the references it is handed."""
+
+    def __init__(self, boost: float) -> None:
+        self.reference_boost, self.refs = boost, []
+
+    def reset(self, obs) -> None:
+        del obs
+
+    def act(self, obs, target_xy, reference=None):
+        del obs, target_xy
+        self.refs.append(reference)
+        return np.zeros(2)
+
+
+def test_a_low_level_with_a_reference_boost_is_asked_for_more_speed():
+    # A ball rolled gently down a long straight, slower than the plan's profile allows: the
+    # plain reference starts from its speed, a boosted one boost m/s faster.
+    m = Maze.from_geometry(size=(0.4, 0.1), walls=[], holes=[], start=(-0.15, 0.0),
+                           goal=(0.15, 0.0))
+    env = LabyrinthEnv(m, max_steps=400)
+    speeds = {}
+    for boost in (0.0, 0.05):
+        obs, _ = env.reset(seed=0)
+        tap = _Tap(boost)
+        f = PlanFollower(maze=m, planner=None, low=tap, env=env, speed_profile=True)
+        f.reset(obs)
+        for _ in range(40):
+            f.act(obs)
+            obs, *_ = env.step(np.array([0.1, 0.0], dtype=np.float32))
+        f.act(obs)
+        speeds[boost] = float(np.hypot(*tap.refs[-1].vel[0]))
+    env.close()
+    assert speeds[0.0] >= 0.02
+    assert speeds[0.0] + 0.025 <= speeds[0.05] <= speeds[0.0] + 0.05 + 0.01  # (profile-capped)

@@ -215,3 +215,23 @@ def test_bad_courses_are_named(compose_cfg, override, named):
                                 override])
     with pytest.raises(ConfigError, match=re.escape(named)):
         build_env(cfg.task)
+
+
+def test_a_tracking_board_follows_a_whole_stretch_and_its_policy_records_the_goal(compose_cfg):
+    from experiments.training import goal_spec
+    from rl.tracking import FollowerGoals
+
+    cfg = compose_cfg("train", ["task=track_follow", "task.tracking=[{seed: 2200, count: 1, "
+                                                     "size: [0.276, 0.231], stretch: 0.2}]"])
+    for evaluation in (False, True):  # the whole stretch in training and evaluation
+        env = build_env(cfg.task, evaluation=evaluation)
+        follow = env.env if not isinstance(env, FollowerGoals) else env
+        while not isinstance(follow, FollowerGoals):
+            follow = follow.env
+        assert follow.stretch == 0.2 and follow.ahead_steps == cfg.task.action_repeat == 2
+        assert follow.max_steps == cfg.task.max_episode_steps * cfg.task.chain_hops
+        env.close()
+    assert goal_spec(cfg.task) == {"ahead_steps": 2, "boost": 0.03}
+    assert goal_spec(compose_cfg("train", ["task=track"]).task) is None
+    with pytest.raises(ConfigError, match="task.tracking_boost: must be a positive speed"):
+        goal_spec(compose_cfg("train", ["task=track_follow", "task.tracking_boost=0"]).task)

@@ -95,7 +95,9 @@ def test_every_task_and_rl_option_composes_and_builds_its_env(compose_cfg):
             assert layout.size >= 16
             hops = cfg.task.get("chain_hops") or 1
             assert train_env.unwrapped.max_steps == cfg.task.max_episode_steps * hops
-            assert eval_env.unwrapped.max_steps == cfg.task.max_episode_steps
+            # (a tracking episode follows its whole stretch in the evaluation too)
+            assert eval_env.unwrapped.max_steps == cfg.task.max_episode_steps * (
+                hops if cfg.task.get("tracking") else 1)
         finally:
             train_env.close()
             eval_env.close()
