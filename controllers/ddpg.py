@@ -1,12 +1,15 @@
 """A learnt low-level controller: our DDPG policy (reference, section 4.2.4).
 
 The policy is goal-conditioned (a universal value function approximator): it reads the env's
-observation vector and a goal, here the current waypoint. The shipped policy,
-``checkpoints/ddpg_track.pt``, sees the board around the ball (rays to walls and holes) and was
-trained from ``cmpc``'s demonstrations on velocity-goal hops on real-size boards with holes
-(``python -m experiments.train task=track rl=ddpg_demo``, docs/learning.md); the earlier
-velocity-goal policy ``checkpoints/ddpg_local_vel.pt`` (``task=local_vel``) and the reference's
-position-goal policy ``checkpoints/ddpg_local.pt`` (``task=local``) still load with
+observation vector and a goal, here the current waypoint or the plan follower's reference. The
+shipped policy, ``checkpoints/ddpg_track_follow_residual.pt``, sees the board around the ball
+(rays to walls and holes), chooses every 20 ms and was trained to track the plan follower's
+reference along hard boards' courses as a residual over ``cmpc`` (``python -m experiments.train
+task=track_follow rl=ddpg_follow +variant=rays_residual task.residual.scale=0.25``,
+docs/learning.md); the earlier policies, ``checkpoints/ddpg_track.pt`` (hops, ``task=track``),
+``ddpg_track_courses.pt`` (hops along hard courses), ``ddpg_track_dr.pt`` (randomised physics),
+the velocity-goal policy ``checkpoints/ddpg_local_vel.pt`` (``task=local_vel``) and the
+reference's position-goal policy ``checkpoints/ddpg_local.pt`` (``task=local``) still load with
 ``controller.checkpoint=<file>``, and any other file the same way.
 
 A checkpoint is checked before it acts: its checksum (:mod:`rl.checkpoint`), and its
@@ -40,7 +43,8 @@ reference's point and velocity ``n`` control steps on (:func:`ahead_goal`): wher
 should be when the policy next chooses (``n`` = the action repeat), the goal it was trained on.
 Its plan follower then starts the reference ``extra["goal"]["boost"]`` m/s faster than the ball
 (``reference_boost``), as in training (:mod:`rl.tracking`): the goal asks for a little more
-speed than the ball has, up to the speed profile.
+speed than the ball has, up to the speed profile. Without a reference (no plan follower) it
+tracks a straight one to the waypoint (:meth:`DdpgController.straight_reference`).
 
 The episode's own goal (``obs["desired_goal"]``) is approached slowly: a policy trained to be
 within 1 cm *and* slow brakes as late as it can, inside the 1 cm disc, so it would enter the disc
@@ -58,7 +62,7 @@ import numpy as np
 from controllers.base import HISTORY, Controller, Physics
 from maze.observation import ObsLayout, Sensing
 
-DEFAULT_CHECKPOINT = "checkpoints/ddpg_track.pt"
+DEFAULT_CHECKPOINT = "checkpoints/ddpg_track_follow_residual.pt"
 DEFAULT_LEAD = 0.03  # m: how far ahead of the ball the reference point taken as the goal lies
 DEFAULT_MAX_HOP = 0.06  # m: farthest goal handed to a velocity-goal policy without a reference
 DEFAULT_CRUISE = 0.15  # m/s: speed of the intermediate goal on the way to a far waypoint
@@ -67,8 +71,11 @@ DEFAULT_CREEP_DISTANCE = 0.04  # m from the episode's goal where the slow approa
 DEFAULT_CREEP_OFFSET = 0.008  # m short of the episode's goal: the slow approach's goal point
 DEFAULT_CREEP_SPEED = 0.02  # m/s towards the episode's goal at that point
 DEFAULT_SIGHT_MARGIN = None  # m: off (see sight_margin)
+STRAIGHT_SPEED, STRAIGHT_ACCEL = 0.25, 0.3  # m/s, m/s^2: a straight reference to a waypoint
 ROOT = Path(__file__).resolve().parents[1]  # the project root, where checkpoints/ lives
-TRAIN_COMMAND = f"python -m experiments.train task=track rl=ddpg_demo export={DEFAULT_CHECKPOINT}"
+TRAIN_COMMAND = (f"python -m experiments.train task=track_follow rl=ddpg_follow "
+                 f"+variant=rays_residual task.residual.scale=0.25 task.budget.n_epochs=5 "
+                 f"export={DEFAULT_CHECKPOINT}")
 VEL_COMMAND = ("python -m experiments.train task=local_vel rl=ddpg_vel "
                "export=checkpoints/ddpg_local_vel.pt")
 MAP_FREE_OBS = 4 * HISTORY  # ball positions and board tilts, before any map entries
@@ -266,6 +273,8 @@ class DdpgController(Controller):
                 velocity.
         """
         ball = np.asarray(obs["observation"], dtype=np.float64)[self.agent.layout.slice("ball")]
+        if reference is None and self.ahead_steps is not None and self.velocity_goals:
+            reference = self.straight_reference(obs, target_xy)
         if reference is None:
             pos, vel = self.target(target_xy), np.zeros(2)
             dist = float(np.hypot(*(pos - ball)))
@@ -297,6 +306,18 @@ class DdpgController(Controller):
         out = np.concatenate([pos, vel]) if self.velocity_goals else pos
         return out.astype(np.float32)
 
+    def straight_reference(self, obs: dict, target_xy):
+        """A reference along the straight line from the ball to ``target_xy``, arriving at rest
+        (:func:`rl.demos.hop_reference`, from the ball's speed plus :attr:`reference_boost`):
+        what a tracking policy (and a residual policy's base) follows without a plan follower."""
+        from rl.demos import hop_reference
+
+        lay = self.agent.layout
+        vec = np.asarray(obs["observation"], dtype=np.float64)
+        speed = float(np.hypot(*lay.velocities(vec)[-1])) + self.reference_boost
+        return hop_reference(vec[lay.slice("ball")], speed, self.target(target_xy), np.zeros(2),
+                             STRAIGHT_SPEED, STRAIGHT_ACCEL, lay.dt, 30)
+
     def _stage(self, ball: np.ndarray, target: np.ndarray, dist: float
                ) -> tuple[np.ndarray, np.ndarray]:
         """The intermediate goal on the way to a waypoint ``dist`` > ``max_hop`` metres away.
@@ -322,6 +343,8 @@ class DdpgController(Controller):
         follower's moving ``reference`` (see :meth:`goal`). An action is held for
         :attr:`action_repeat` steps; a new waypoint (not a reference that moves on) chooses
         afresh at once."""
+        if reference is None and self.ahead_steps is not None and self.velocity_goals:
+            reference = self.straight_reference(obs, target_xy)  # (the base follows it too)
         goal = self.goal(obs, target_xy, reference)
         target = self.target(target_xy)
         fresh = (self._held is None or self._age >= self.action_repeat
@@ -345,8 +368,8 @@ class DdpgController(Controller):
                     lay = self.agent.layout
                     v = lay.velocities(np.asarray(obs["observation"], float))[-1]
                     ref = hop_reference(vec[lay.slice("ball")], float(np.hypot(*v)), goal[:2],
-                                        goal[2:4] if len(goal) >= 4 else np.zeros(2), 0.25, 0.3,
-                                        lay.dt, 30)
+                                        goal[2:4] if len(goal) >= 4 else np.zeros(2),
+                                        STRAIGHT_SPEED, STRAIGHT_ACCEL, lay.dt, 30)
                 base = self.base.act(obs, target_xy, reference=ref)
                 action = np.asarray(base) + self.residual_scale * action
             self._held = np.clip(action, -1.0, 1.0).astype(np.float32)

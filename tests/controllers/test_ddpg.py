@@ -73,8 +73,9 @@ def test_missing_checkpoint_names_a_command_that_writes_it_and_the_override(tmp_
     with pytest.raises(MissingCheckpoint) as err:
         make_controller("ddpg", checkpoint=str(tmp_path / "none.pt"))
     text = str(err.value)
-    assert ("`python -m experiments.train task=track rl=ddpg_demo "
-            "export=checkpoints/ddpg_track.pt`") in text
+    assert ("`python -m experiments.train task=track_follow rl=ddpg_follow +variant=rays_residual "
+            "task.residual.scale=0.25 task.budget.n_epochs=5 "
+            "export=checkpoints/ddpg_track_follow_residual.pt`") in text
     assert ("`python -m experiments.train task=local_vel rl=ddpg_vel "
             "export=checkpoints/ddpg_local_vel.pt`") in text
     assert "controller.checkpoint=<file.pt>" in text
