@@ -435,9 +435,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--seeds must be at least 1, got {args.seeds}")
     families = [f.strip() for f in args.families.split(",") if f.strip()]
     t_start, c_start = time.perf_counter(), time.process_time()
-    print(f"control benchmark ({load()}): suite v{suite.VERSION}, families "
-          f"{', '.join(families)}{' (quick)' if args.quick else ''}, start to goal, {args.seeds} "
-          f"seed(s), the env's default time limits, planner {args.planner}")
+    if args.no_suite:
+        print(f"control benchmark ({load()}): suite v{suite.VERSION} skipped (--no-suite)")
+    else:
+        print(f"control benchmark ({load()}): suite v{suite.VERSION}, families "
+              f"{', '.join(families)}{' (quick)' if args.quick else ''}, start to goal, "
+              f"{args.seeds} seed(s), the env's default time limits, planner {args.planner}")
     if args.checkpoint is not None and not Path(args.checkpoint).is_file():
         parser.error(f"--checkpoint {args.checkpoint}: no such file")
     setups = _setups(chosen, args.planner, args.checkpoint)

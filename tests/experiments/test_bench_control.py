@@ -22,3 +22,11 @@ def test_a_bad_choice_is_refused_before_anything_runs(capsys, argv, named):
         bench_control.main(argv)
     assert err.value.code == 2
     assert named in capsys.readouterr().err
+
+
+def test_without_the_suite_the_header_says_so_and_names_no_seeds(capsys):
+    code = bench_control.main(["--no-suite", "--course-episodes", "0", "--hard-episodes", "0",
+                               "--wooden-episodes", "0"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "skipped (--no-suite)" in out.splitlines()[0] and "seed(s)" not in out
