@@ -307,11 +307,11 @@ def course_hops_png(out: Path, seed: int = 2100, n: int = 60) -> list[Path]:
     from matplotlib.colors import Normalize
 
     import maze as _maze  # noqa: F401  (registers the env ids)
-    from experiments.training import _hard_board, course_hops
+    from experiments.training import course_hops, training_hard_board
     from maze import render
 
     plt = _agg()
-    m = _hard_board(seed, (0.276, 0.231))
+    m = training_hard_board(seed, (0.276, 0.231))
     hops = course_hops(m)
     env = gym.make("LabyrinthLocal-v0", maze=m, goal_velocity=True, min_goal_dist=0.015,
                    max_goal_dist=0.1, **hops).unwrapped

@@ -98,15 +98,17 @@ def build_layout_groups(task: DictConfig) -> list[tuple[str, Any]]:
         for spec in task.get(section) or []:
             spec = _spec(f"task.{section}", spec, known)
             for i in range(int(spec.get("count", 1))):
-                out.append((section, _hard_board(int(spec["seed"]) + i,
-                                                 tuple(float(v) for v in spec["size"]))))
+                out.append((section, training_hard_board(
+                    int(spec["seed"]) + i, tuple(float(v) for v in spec["size"]))))
     if not out:
         raise ConfigError("task: no layouts (give task.layouts, generated, lattices or boards)")
     return out
 
 
 @functools.lru_cache(maxsize=32)
-def _hard_board(seed: int, size: tuple[float, float]):
+def training_hard_board(seed: int, size: tuple[float, float]):
+    """The hard board of ``seed`` and ``size`` (:func:`maze.generate.hard_board`), made once
+    per process (``task.courses`` and ``task.tracking``: every env of a run plays the same)."""
     from maze.generate import hard_board
 
     return hard_board(seed=seed, size=size)
@@ -276,8 +278,9 @@ def _tracking_stretches(task: DictConfig) -> dict[str, float]:
         if not (math.isfinite(stretch) and stretch > 0):
             raise ConfigError(f"task.tracking: stretch must be a positive number of metres, got "
                               f"{spec.get('stretch')!r}")
+        size = tuple(float(v) for v in spec["size"])
         for i in range(int(spec.get("count", 1))):
-            out[f"hard-s{int(spec['seed']) + i}"] = stretch
+            out[training_hard_board(int(spec["seed"]) + i, size).name] = stretch
     return out
 
 

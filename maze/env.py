@@ -987,21 +987,22 @@ class LabyrinthLocalEnv(LabyrinthEnv):
                            self.min_goal_dist, 2 * self.goal_tolerance)
         return start + lo[best] * dirs[best]
 
-    def _draw_start_and_goal(self) -> tuple[np.ndarray, np.ndarray]:
+    def _draw_start_and_goal(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """A start and a goal in clear sight of it, with the goal's velocity when it is drawn
+        with them (along :attr:`hop_path`), else None."""
         if self.hop_path is not None:
             for _ in range(40):
                 start = self.hop_path.start(self.np_random)
                 hop = self.draw_hop(start)
                 if hop is not None:
-                    self._path_goal_velocity = hop[1]
-                    return start, hop[0]
+                    return start, hop[0], hop[1]
             raise LayoutError(f"hop_path on {self.maze.name!r}: no goal in clear sight ahead of "
                               f"40 points drawn along it")
         for attempt in range(40):
             start = self._draw_start()
             goal = self._goal_in_sight(start, allow_short=attempt >= 20)
             if goal is not None:
-                return start, goal
+                return start, goal, None
         raise LayoutError(f"layout {self.maze.name!r} has no free straight stretch of "
                           f"{2 * self.goal_tolerance * 100:g} cm for a hop")
 
@@ -1015,9 +1016,9 @@ class LabyrinthLocalEnv(LabyrinthEnv):
             if "goal" in options:
                 options["start"] = self._draw_start()
             else:
-                options["start"], options["goal"] = self._draw_start_and_goal()
+                start, goal, vel = self._draw_start_and_goal()
+                options["start"], options["goal"] = start, goal
                 if self.goal_velocity and "goal_velocity" not in options:
-                    options["goal_velocity"] = (
-                        self._path_goal_velocity if self.hop_path is not None else
-                        self.draw_goal_velocity(options["start"], options["goal"]))
+                    options["goal_velocity"] = (vel if vel is not None else
+                                                self.draw_goal_velocity(start, goal))
         return super().reset(seed=seed, options=options)

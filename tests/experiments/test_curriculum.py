@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from experiments.config import ConfigError
 from experiments.training import build_env, build_vector_env, curriculum_of, run_training
 from maze.wrappers import MultiLayoutEnv
 from rl import DDPG
+from tests.experiments.helpers import assert_same_actor
 
 # One epoch of one cycle of one episode on two built-in layouts and one small 2 cm grid (two
 # layout groups: ``layouts`` and ``generated``).
@@ -122,10 +122,8 @@ def test_a_resumed_run_goes_on_in_its_stage(compose_cfg, tmp_path, caplog):
     assert resumed["curriculum"]["next_stage"] == 2
     assert resumed["total_agent_steps"] == straight["total_agent_steps"]
     assert resumed["success_per_epoch"] == straight["success_per_epoch"]
-    a = DDPG.from_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
-    b = DDPG.from_checkpoint(tmp_path / "resumed" / "checkpoints" / "last.pt")
-    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
-        assert torch.equal(p, q)
+    assert_same_actor(tmp_path / "straight" / "checkpoints" / "last.pt",
+                      tmp_path / "resumed" / "checkpoints" / "last.pt")
     # A checkpoint of a run without a curriculum still loads, and resumes in stage 0.
     run_training(compose_cfg("train", TINY), tmp_path / "plain")
     plain_last = tmp_path / "plain" / "checkpoints" / "last.pt"
@@ -176,10 +174,8 @@ def test_a_curriculum_of_the_tasks_own_mix_trains_bitwise_as_none(compose_cfg, t
     assert same["curriculum"]["stage_per_epoch"] == [0, 0]
     assert plain["success_per_epoch"] == same["success_per_epoch"]
     assert plain["total_agent_steps"] == same["total_agent_steps"]
-    a = DDPG.from_checkpoint(tmp_path / "plain" / "checkpoints" / "last.pt")
-    b = DDPG.from_checkpoint(tmp_path / "same" / "checkpoints" / "last.pt")
-    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
-        assert torch.equal(p, q)
+    assert_same_actor(tmp_path / "plain" / "checkpoints" / "last.pt",
+                      tmp_path / "same" / "checkpoints" / "last.pt")
 
 
 def test_a_course_stage_plays_hops_along_the_plan_of_a_hard_board(compose_cfg):

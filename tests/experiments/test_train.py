@@ -12,6 +12,7 @@ from hydra.errors import ConfigCompositionException
 from experiments.config import ConfigError
 from experiments.training import MultiLayoutEnv, build_env, export_policy, run_training
 from rl import DDPG
+from tests.experiments.helpers import assert_same_actor
 
 ROOT = Path(__file__).resolve().parents[2]
 # A tiny budget on two small layouts: one epoch of one cycle of one episode.
@@ -58,10 +59,8 @@ def test_resume_continues_as_an_uninterrupted_run(compose_cfg, tmp_path):
     assert resumed["total_episodes"] == 2 == straight["total_episodes"]
     assert resumed["total_agent_steps"] == straight["total_agent_steps"]
     assert resumed["success_per_epoch"] == straight["success_per_epoch"]
-    a = DDPG.from_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
-    b = DDPG.from_checkpoint(tmp_path / "resumed" / "checkpoints" / "last.pt")
-    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
-        assert torch.equal(p, q)
+    assert_same_actor(tmp_path / "straight" / "checkpoints" / "last.pt",
+                      tmp_path / "resumed" / "checkpoints" / "last.pt")
 
 
 def test_unknown_option_is_refused_by_hydra(compose_cfg):
@@ -206,10 +205,8 @@ def test_a_resume_without_a_new_best_keeps_the_best_final_evaluation_and_export(
     assert resumed["final_evaluation"]["episodes"] == 2 and resumed["budget_spent"] is None
     assert resumed["epochs_trained"] == 2
     assert export.is_file() and export.with_suffix(".json").is_file()
-    a = DDPG.from_checkpoint(tmp_path / "killed" / "checkpoints" / "best.pt")
-    b = DDPG.from_checkpoint(best)
-    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
-        assert torch.equal(p, q)  # the earlier best, carried over
+    # the earlier best, carried over
+    assert_same_actor(tmp_path / "killed" / "checkpoints" / "best.pt", best)
 
 
 def test_a_resume_with_its_budget_spent_says_so_and_still_evaluates(compose_cfg, tmp_path,

@@ -7,7 +7,7 @@ import pytest
 import maze  # noqa: F401  (registers the env ids)
 from controllers import make_controller
 from controllers.ddpg import ahead_goal
-from experiments.training import _hard_board, course_graph, course_hops
+from experiments.training import course_graph, course_hops, training_hard_board
 from rl.demos import TeacherPolicy
 from rl.tracking import FollowerGoals
 
@@ -16,7 +16,7 @@ SEED, SIZE = 2200, (0.276, 0.231)  # a hard training board (the suite's hard fam
 
 @pytest.fixture(scope="module")
 def board():
-    m = _hard_board(SEED, SIZE)
+    m = training_hard_board(SEED, SIZE)
     return m, course_hops(m), course_graph(m)
 
 
